@@ -5,7 +5,9 @@
 // size class and stack level right, top-centre error under 3 mm, yaw error under 3 degrees
 // modulo 90. Blocks covered by another are not visible from above and are not expected.
 //
-// ARMLAB_DETECTION_SCENES=N sets the number of scenes per test (default 10).
+// ARMLAB_DETECTION_SCENES=N sets the number of scenes per test (default 10);
+// ARMLAB_DETECTION_DUMP=DIR writes, for every block that fails, the annotated frame around it
+// (DIR/<seed>_block<id>.png, 4x enlarged), to look at what went wrong.
 #include "armlab/host/vision/detection.hpp"
 
 #include <gtest/gtest.h>
@@ -17,6 +19,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <random>
 #include <set>
 #include <string>
@@ -81,8 +85,34 @@ Rig& rig() {
 
 struct Worst {
   double centre_mm = 0, yaw_deg = 0, ms = 0, total_ms = 0;
-  int frames = 0, blocks = 0;
+  int frames = 0, blocks = 0, hidden = 0;
 };
+
+// Share of a block's top face in the camera's view: a 9 x 9 grid of points on the face
+// (1.5 mm inside its edges) projected into the noise-free depth frame, each visible when the
+// depth there is the point's own to 3 mm.
+constexpr double kMinVisible = 0.5;
+double visible_share(const hil::CameraRenderer& renderer, const cv::Mat& clean_depth_mm,
+                     const hil::Block& block) {
+  const Eigen::Vector3d h = block.half_extents();
+  int in_view = 0, total = 0;
+  for (int i = 0; i < 9; ++i) {
+    for (int j = 0; j < 9; ++j) {
+      const Eigen::Vector3d local((h.x() - 0.0015) * (i / 4.0 - 1),
+                                  (h.y() - 0.0015) * (j / 4.0 - 1), h.z());
+      const Eigen::Vector3d w = block.pose * local;
+      ++total;
+      const auto px = renderer.project(w);
+      if (!px) continue;
+      const int c = static_cast<int>(std::lround(px->x())),
+                r = static_cast<int>(std::lround(px->y()));
+      if (c < 0 || r < 0 || c >= clean_depth_mm.cols || r >= clean_depth_mm.rows) continue;
+      const double z = (renderer.camera_from_world() * w).z();
+      if (std::abs(clean_depth_mm.at<std::uint16_t>(r, c) * 1e-3 - z) < 0.003) ++in_view;
+    }
+  }
+  return static_cast<double>(in_view) / total;
+}
 
 enum class Lighting : std::uint8_t { kDefault, kRandom };
 
@@ -90,13 +120,16 @@ enum class Lighting : std::uint8_t { kDefault, kRandom };
 Worst run_scenes(const hil::SceneSpec& spec, int scenes, std::uint64_t seed0, Lighting lighting,
                  const char* name) {
   Rig& r = rig();
-  const BlockDetector detector;
+  const BlockDetector detector(options_for_board(board()));
   Worst worst;
   hil::Frame frame;
   std::mt19937 rng(static_cast<std::uint32_t>(seed0));
   std::uniform_real_distribution<double> gain(0.6, 1.4), kelvin(3000, 6500);
   const hil::LightingConfig default_light = r.renderer.config().lighting;
-  for (int s = 0; s < scenes; ++s) {
+  // ARMLAB_DETECTION_SKIP=K starts at the K-th scene (to look at one).
+  const int skip =
+      std::getenv("ARMLAB_DETECTION_SKIP") ? std::atoi(std::getenv("ARMLAB_DETECTION_SKIP")) : 0;
+  for (int s = skip; s < skip + scenes; ++s) {
     const std::uint64_t seed = seed0 + static_cast<std::uint64_t>(s);
     hil::World world(arm_config(), board());
     world.load(hil::generate_scene(board(), spec, seed));
@@ -107,6 +140,14 @@ Worst run_scenes(const hil::SceneSpec& spec, int scenes, std::uint64_t seed0, Li
       light.colour_temperature = kelvin(rng);
     }
     r.renderer.set_lighting(light);
+    // A noise-free depth frame of the same scene, for which blocks the camera can see.
+    hil::NoiseConfig noise = r.renderer.config().noise;
+    const hil::NoiseConfig noise_on = noise;
+    noise.enabled = false;
+    r.renderer.set_noise(noise);
+    r.renderer.render(world.blocks(), {}, seed, frame);
+    const cv::Mat clean_depth = depth_of(frame);
+    r.renderer.set_noise(noise_on);
     r.renderer.render(world.blocks(), {}, seed, frame);
     const cv::Mat colour = colour_of(frame), depth = depth_of(frame);
     const auto t0 = std::chrono::steady_clock::now();
@@ -124,11 +165,18 @@ Worst run_scenes(const hil::SceneSpec& spec, int scenes, std::uint64_t seed0, Li
     const std::string where = std::string(name) + " scene seed " + std::to_string(seed) +
                               " (brightness " + std::to_string(light.brightness) + ", " +
                               std::to_string(light.colour_temperature) + " K)";
+    std::vector<std::pair<int, Eigen::Vector3d>> failed;  // block id, top centre
+    const auto note_failure = [&](int id, const Eigen::Vector3d& at, bool bad = true) {
+      if (bad) failed.emplace_back(id, at);
+    };
     for (const hil::BlockTruth& bt : truth) {
       if (bt.held || bt.off_board || bt.level < 0) continue;
       if (supports.count(bt.block.id) != 0) continue;  // covered: not visible from above
       const Eigen::Vector3d top =
           bt.block.pose * Eigen::Vector3d(0, 0, bt.block.half_extents().z());
+      // A block whose top face is less than half in view (behind a taller neighbour, in
+      // perspective) cannot be required; found, it is matched and not judged.
+      const double seen = visible_share(r.renderer, clean_depth, bt.block);
       // The nearest detection in x, y.
       int best = -1;
       double best_d = 1e9;
@@ -140,12 +188,18 @@ Worst run_scenes(const hil::SceneSpec& spec, int scenes, std::uint64_t seed0, Li
         }
       }
       const bool cube = bt.block.shape == hil::Shape::kCube;
+      if (seen < kMinVisible) {
+        if (best >= 0 && best_d <= 0.010) ++used[static_cast<std::size_t>(best)];
+        ++worst.hidden;
+        continue;
+      }
       if (best < 0 || best_d > 0.010) {
         if (cube)
           ADD_FAILURE() << where << ": block " << bt.block.id << " ("
                         << hil::to_string(bt.block.colour) << ", " << bt.block.size * 1e3
                         << " mm, level " << bt.level << ") at (" << top.x() << ", " << top.y()
-                        << ") not found";
+                        << "), " << seen * 100 << " % of its top in view, not found";
+        note_failure(bt.block.id, top, cube);
         continue;
       }
       const DetectedBlock& d = found[static_cast<std::size_t>(best)];
@@ -153,6 +207,7 @@ Worst run_scenes(const hil::SceneSpec& spec, int scenes, std::uint64_t seed0, Li
       if (!cube) {
         EXPECT_TRUE(d.distractor) << where << ": " << hil::to_string(bt.block.shape) << " block "
                                   << bt.block.id << " not flagged as a distractor";
+        note_failure(bt.block.id, top, !d.distractor);
         continue;
       }
       ++worst.blocks;
@@ -164,13 +219,19 @@ Worst run_scenes(const hil::SceneSpec& spec, int scenes, std::uint64_t seed0, Li
       worst.yaw_deg = std::max(worst.yaw_deg, yaw_err);
       const std::string what = where + ": block " + std::to_string(bt.block.id);
       EXPECT_FALSE(d.distractor) << what << " flagged as a distractor (edge " << d.edge_mm
-                                 << " mm, fill " << d.fill << ", aspect " << d.aspect << ")";
+                                 << " mm, fill " << d.fill << ", aspect " << d.aspect
+                                 << ", side residual " << d.fit_rms_mm << " mm, "
+                                 << (d.occluded ? "partly hidden" : "in full view") << ")";
       EXPECT_EQ(d.colour, bt.block.colour) << what;
       EXPECT_EQ(d.size, bt.block.size > 0.03 ? SizeClass::kLarge : SizeClass::kSmall)
           << what << ": edge " << d.edge_mm << " mm";
       EXPECT_EQ(d.level, bt.level) << what << ": top at " << d.top_centre.z() * 1e3 << " mm";
       EXPECT_LT(err_mm, 3.0) << what;
       EXPECT_LT(yaw_err, 3.0) << what;
+      note_failure(bt.block.id, top,
+                   d.distractor || d.colour != bt.block.colour ||
+                       d.size != (bt.block.size > 0.03 ? SizeClass::kLarge : SizeClass::kSmall) ||
+                       d.level != bt.level || err_mm >= 3.0 || yaw_err >= 3.0);
     }
     for (std::size_t i = 0; i < found.size(); ++i) {
       EXPECT_LE(used[i], 1) << where << ": detection " << i << " matched " << used[i] << " blocks";
@@ -179,13 +240,29 @@ Worst run_scenes(const hil::SceneSpec& spec, int scenes, std::uint64_t seed0, Li
                       << found[i].top_centre.x() << ", " << found[i].top_centre.y() << ", "
                       << found[i].top_centre.z() << "), edge " << found[i].edge_mm << " mm, "
                       << found[i].pixels << " px";
+      note_failure(-1, found[i].top_centre, used[i] != 1);
+    }
+    if (const char* dir = std::getenv("ARMLAB_DETECTION_DUMP"); dir != nullptr && !failed.empty()) {
+      const cv::Mat shown = annotate(colour, found, r.calibration);
+      for (const auto& [id, at] : failed) {
+        const auto px = r.calibration.world_to_pixel(at);
+        if (!px) continue;
+        const cv::Rect box =
+            cv::Rect(static_cast<int>(px->x) - 50, static_cast<int>(px->y) - 50, 100, 100) &
+            cv::Rect(0, 0, shown.cols, shown.rows);
+        cv::Mat big;
+        cv::resize(shown(box), big, cv::Size(), 4, 4, cv::INTER_NEAREST);
+        cv::imwrite(
+            std::string(dir) + "/" + std::to_string(seed) + "_block" + std::to_string(id) + ".png",
+            big);
+      }
     }
   }
   r.renderer.set_lighting(default_light);
   std::printf(
-      "[ detection ] %s: %d scenes, %d blocks: worst top-centre error %.2f mm, yaw %.2f deg; "
-      "detection %.1f ms mean, %.1f ms worst\n",
-      name, worst.frames, worst.blocks, worst.centre_mm, worst.yaw_deg,
+      "[ detection ] %s: %d scenes, %d blocks (%d more less than half in view): worst top-centre "
+      "error %.2f mm, yaw %.2f deg; detection %.1f ms mean, %.1f ms worst\n",
+      name, worst.frames, worst.blocks, worst.hidden, worst.centre_mm, worst.yaw_deg,
       worst.total_ms / std::max(1, worst.frames), worst.ms);
   return worst;
 }

@@ -3,9 +3,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <nlohmann/json.hpp>
 #include <opencv2/calib3d.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <string>
+#include <utility>
 
 #include "armlab/hil/camera.hpp"
 
@@ -54,7 +58,438 @@ int level_of(double h, double size) {
   return best;
 }
 
+// Per-channel gains (B, G, R) that bring the board's mat, as this frame shows it, to its
+// reference colour: the light's brightness and colour cast measured on a surface known to be
+// grey. Samples every 8th pixel whose depth puts it on the board plane inside the board's
+// extent; the median per channel ignores grid lines, tags and blocks. Gains of 1 when fewer
+// than 200 samples are found (e.g. a view without the board).
+cv::Scalar board_gains(const cv::Mat& colour, const cv::Mat& depth_mm, const Calibration& cal,
+                       const DetectorOptions& o) {
+  std::array<std::vector<int>, 3> ch;
+  const Eigen::Matrix3d R = cal.world_from_camera.linear();
+  const Eigen::Vector3d t = cal.world_from_camera.translation();
+  for (int r = 4; r < colour.rows; r += 8) {
+    for (int c = 4; c < colour.cols; c += 8) {
+      const std::uint16_t d = depth_mm.at<std::uint16_t>(r, c);
+      if (d == 0) continue;
+      const Eigen::Vector3d w = R * (cal.pixel_ray(cv::Point2d(c, r)) * (d * 1e-3)) + t;
+      if (std::abs(w.z()) > 0.004 || w.x() < o.board_x_min || w.x() > o.board_x_max ||
+          w.y() < o.board_y_min || w.y() > o.board_y_max)
+        continue;
+      const cv::Vec3b& p = colour.at<cv::Vec3b>(r, c);
+      for (std::size_t k = 0; k < 3; ++k) ch[k].push_back(p[static_cast<int>(k)]);
+    }
+  }
+  cv::Scalar gains(1, 1, 1);
+  if (ch[0].size() < 200) return gains;
+  for (std::size_t k = 0; k < 3; ++k) {
+    auto mid = ch[k].begin() + static_cast<std::ptrdiff_t>(ch[k].size() / 2);
+    std::nth_element(ch[k].begin(), mid, ch[k].end());
+    gains[static_cast<int>(k)] = std::clamp(o.board_bgr[k] / std::max(1.0, double(*mid)), 0.3, 3.0);
+  }
+  return gains;
+}
+
+// A square's (or rectangle's) four sides fitted to outline points on the top's plane:
+// the sides' lines u = offset[0], v = offset[1], u = offset[2], v = offset[3] in the frame
+// at `centre` rotated by `theta` (u along theta, v 90 degrees left of it).
+struct SideFit {
+  double theta = 0;                // [rad]
+  cv::Point2d centre;              // [mm] world x, y
+  std::array<double, 4> offset{};  // [mm]
+  std::array<int, 4> inliers{};    // points on each side that the lines were fitted to
+  std::array<double, 4> span{};    // [mm] extent of those points along their side
+  double rms = 0;                  // [mm] residual of the side points, corners and gate aside
+};
+
+// Starting from the min-area rectangle, assigns each visible point to its nearest side
+// (corners left out: the inner 75 % of each side), and solves one shared orientation and
+// four offsets by least squares (two pairs of parallel lines at right angles), iterated with
+// a residual gate of 3 sigma so that stray points (an anti-aliased corner, a neighbour's
+// edge) do not tilt the sides. Occluded points (flag 1) bound the region but are not fitted.
+SideFit fit_sides(const std::vector<cv::Point2f>& pts, const std::vector<std::uint8_t>& occluded,
+                  const cv::RotatedRect& rect) {
+  SideFit f;
+  f.theta = rect.angle * kPi / 180;
+  f.centre = rect.center;
+  const double hw = rect.size.width / 2, hh = rect.size.height / 2;
+  f.offset = {hw, hh, -hw, -hh};
+  double gate = 1e9;
+  for (int iter = 0; iter < 6; ++iter) {
+    const double c = std::cos(f.theta), s = std::sin(f.theta);
+    std::array<std::vector<cv::Point2d>, 4> side;
+    const double mid_u = (f.offset[0] + f.offset[2]) / 2, half_u = (f.offset[0] - f.offset[2]) / 2;
+    const double mid_v = (f.offset[1] + f.offset[3]) / 2, half_v = (f.offset[1] - f.offset[3]) / 2;
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+      if (occluded[i] != 0) continue;
+      const double dx = pts[i].x - f.centre.x, dy = pts[i].y - f.centre.y;
+      const double u = c * dx + s * dy, v = -s * dx + c * dy;
+      std::size_t k = 0;
+      double best = std::abs(u - f.offset[0]);
+      for (std::size_t j = 1; j < 4; ++j) {
+        const double e = std::abs((j % 2 == 0 ? u : v) - f.offset[j]);
+        if (e < best) {
+          best = e;
+          k = j;
+        }
+      }
+      const double along = k % 2 == 0 ? std::abs(v - mid_v) / std::max(half_v, 1e-6)
+                                      : std::abs(u - mid_u) / std::max(half_u, 1e-6);
+      if (along > 0.75 || best > gate) continue;
+      side[k].emplace_back(u, v);
+    }
+    // Small rotation delta of the sides: u + delta v = d (sides 0, 2), v - delta u = d (1, 3).
+    double num = 0, den = 0;
+    std::array<cv::Point2d, 4> mean{};
+    for (std::size_t k = 0; k < 4; ++k) {
+      f.inliers[k] = static_cast<int>(side[k].size());
+      if (side[k].size() < 3) continue;
+      cv::Point2d m(0, 0);
+      for (const auto& p : side[k]) m += p;
+      m *= 1.0 / static_cast<double>(side[k].size());
+      mean[k] = m;
+      double lo = 1e9, hi = -1e9;
+      for (const auto& p : side[k]) {
+        const double du = p.x - m.x, dv = p.y - m.y;
+        if (k % 2 == 0) {
+          num -= du * dv;
+          den += dv * dv;
+        } else {
+          num += dv * du;
+          den += du * du;
+        }
+        const double a = k % 2 == 0 ? p.y : p.x;
+        lo = std::min(lo, a);
+        hi = std::max(hi, a);
+      }
+      f.span[k] = hi - lo;
+    }
+    const double delta = den > 1e-9 ? std::clamp(num / den, -0.2, 0.2) : 0.0;
+    double sq = 0;
+    int n = 0;
+    for (std::size_t k = 0; k < 4; ++k) {
+      if (side[k].size() < 3) continue;
+      const double d = k % 2 == 0 ? mean[k].x + delta * mean[k].y : mean[k].y - delta * mean[k].x;
+      f.offset[k] = d;
+      for (const auto& p : side[k]) {
+        const double r = (k % 2 == 0 ? p.x + delta * p.y : p.y - delta * p.x) - d;
+        sq += r * r;
+        ++n;
+      }
+    }
+    f.theta += delta;
+    f.rms = n > 0 ? std::sqrt(sq / n) : 0;
+    gate = std::max(3 * f.rms, 0.6);
+  }
+  return f;
+}
+
+constexpr double kSmallArea = hil::kSmallBlock * hil::kSmallBlock * 1e6;  // [mm^2]
+
+// Frame-wide inputs of the per-face measurement.
+struct FrameMaps {
+  const cv::Mat& height;    // CV_32FC1 [m] world z of paint pixels, -1 elsewhere
+  const cv::Mat& arm_mask;  // CV_8UC1, non-zero on the arm
+  const cv::Mat& balanced;  // CV_8UC3 the white-balanced colour frame
+  const Calibration& calibration;
+  const DetectorOptions& options;
+};
+
+// A top face's outline, projected onto the face's own plane.
+struct Outline {
+  std::vector<cv::Point2f> world;      // [mm] world x, y of the outline, in contour order
+  std::vector<std::uint8_t> occluded;  // 1: the point lies on an occluding edge
+  int hidden = 0;                      // occluded points
+  double z = 0;                        // [m] the face's height (median world z)
+  int pixels = 0;                      // pixels of the face
+  double area_mm2 = 0;                 // [mm^2] of the outline's convex hull
+};
+
+// From a face's mask (ROI coordinates) to its outline. Side faces just under the top's edge
+// are shaded darker than the top (which shows its paint at full brightness): pixels darker
+// than side_shade of the face's median are dropped first. Contour pixel centres lie half a
+// pixel inside the edge: each is pushed out by edge_push_px along its normal (the outward
+// side follows from the contour's orientation). A point whose outside, 1..3 px along the
+// normal, is higher than the face or is the arm lies on an occluding edge, not on the face's
+// own: it bounds the region but is not fitted.
+std::optional<Outline> outline_of(cv::Mat face, const cv::Rect& roi, const FrameMaps& f) {
+  const DetectorOptions& o = f.options;
+  const cv::Mat cR = f.balanced(roi), hR = f.height(roi);
+  const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3));
+  {
+    const cv::Rect box = cv::boundingRect(face);
+    std::vector<int> bright;
+    for (int r = box.y; r < box.y + box.height; ++r)
+      for (int c = box.x; c < box.x + box.width; ++c)
+        if (face.at<std::uint8_t>(r, c)) {
+          const cv::Vec3b& p = cR.at<cv::Vec3b>(r, c);
+          bright.push_back(p[0] + p[1] + p[2]);
+        }
+    if (bright.empty()) return std::nullopt;
+    const auto bm = bright.begin() + static_cast<std::ptrdiff_t>(bright.size() / 2);
+    std::nth_element(bright.begin(), bm, bright.end());
+    const double limit = o.side_shade * *bm;
+    for (int r = box.y; r < box.y + box.height; ++r)
+      for (int c = box.x; c < box.x + box.width; ++c)
+        if (face.at<std::uint8_t>(r, c)) {
+          const cv::Vec3b& p = cR.at<cv::Vec3b>(r, c);
+          if (p[0] + p[1] + p[2] < limit) face.at<std::uint8_t>(r, c) = 0;
+        }
+    cv::morphologyEx(face, face, cv::MORPH_OPEN, kernel);
+  }
+  std::vector<std::vector<cv::Point>> inner;
+  cv::findContours(face, inner, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
+  if (inner.empty()) return std::nullopt;
+  const auto& contour = *std::max_element(
+      inner.begin(), inner.end(), [](const auto& x, const auto& y) { return x.size() < y.size(); });
+  if (contour.size() < 20) return std::nullopt;
+  Outline out;
+  out.pixels = cv::countNonZero(face);
+  if (out.pixels < o.min_pixels) return std::nullopt;
+  std::vector<float> fz;
+  fz.reserve(static_cast<std::size_t>(out.pixels));
+  for (int r = 0; r < face.rows; ++r) {
+    const auto* m = face.ptr<std::uint8_t>(r);
+    const auto* h = hR.ptr<float>(r);
+    for (int c = 0; c < face.cols; ++c)
+      if (m[c]) fz.push_back(h[c]);
+  }
+  const auto mid = fz.begin() + static_cast<std::ptrdiff_t>(fz.size() / 2);
+  std::nth_element(fz.begin(), mid, fz.end());
+  out.z = *mid;
+
+  const double sign = cv::contourArea(contour, true) > 0 ? 1.0 : -1.0;
+  const std::size_t m = contour.size();
+  out.world.reserve(m);
+  out.occluded.reserve(m);
+  const float above = static_cast<float>(out.z + o.layer_tolerance);
+  const cv::Point2d origin(roi.x, roi.y);
+  for (std::size_t i = 0; i < m; ++i) {
+    const cv::Point a = contour[(i + m - 2) % m], b = contour[(i + 2) % m];
+    const cv::Point2d tan(b.x - a.x, b.y - a.y);
+    const double len = std::hypot(tan.x, tan.y);
+    const cv::Point2d out_dir =
+        len > 0 ? cv::Point2d(tan.y, -tan.x) * (sign / len) : cv::Point2d(0, 0);
+    const cv::Point2d px = cv::Point2d(contour[i].x, contour[i].y) + origin;
+    bool hidden = false;
+    for (int step = 1; step <= 3 && !hidden; ++step) {
+      const cv::Point q(static_cast<int>(std::lround(px.x + out_dir.x * step)),
+                        static_cast<int>(std::lround(px.y + out_dir.y * step)));
+      if (q.x < 0 || q.y < 0 || q.x >= f.height.cols || q.y >= f.height.rows) continue;
+      hidden = f.height.at<float>(q) > above || f.arm_mask.at<std::uint8_t>(q) != 0;
+    }
+    const auto w = f.calibration.pixel_to_plane(px + out_dir * o.edge_push_px, out.z);
+    if (!w) continue;
+    out.world.emplace_back(static_cast<float>(w->x() * 1e3), static_cast<float>(w->y() * 1e3));
+    out.occluded.push_back(hidden ? 1 : 0);
+    out.hidden += hidden ? 1 : 0;
+  }
+  if (out.world.size() < 8) return std::nullopt;
+  std::vector<cv::Point2f> hull;
+  cv::convexHull(out.world, hull);
+  out.area_mm2 = std::abs(cv::contourArea(hull));
+  return out;
+}
+
+// Measures a top face from its outline: the min-area rectangle (or `start`), the sides fitted
+// to the visible outline, size class, centre, yaw, level, the distractor tests and a
+// confidence. nullopt for what is not a top: a sliver (a side face, a covered block's rim) or
+// a face whose centre is under something higher (a block on it, a block in front of it).
+std::optional<DetectedBlock> judge(const Outline& face, const std::optional<cv::RotatedRect>& start,
+                                   std::size_t colour_index, const FrameMaps& f) {
+  const DetectorOptions& o = f.options;
+  if (face.world.size() - static_cast<std::size_t>(face.hidden) < 8) return std::nullopt;
+  const cv::RotatedRect rect = start ? *start : cv::minAreaRect(face.world);
+  const double a = std::max(rect.size.width, rect.size.height);
+  const double b = std::min(rect.size.width, rect.size.height);
+  if (b < 12.0) return std::nullopt;  // a sliver: a side face or a covered block's rim
+  const double fill = face.area_mm2 / std::max(1e-9, a * b);
+  const double aspect = a / std::max(1e-9, b);
+  const bool partial =
+      face.hidden > static_cast<int>(o.max_occluded_share * static_cast<double>(face.world.size()));
+
+  // The sides, fitted to the visible outline; a side counts when enough of it is seen (a third
+  // of a small cube's edge).
+  const SideFit fit = fit_sides(face.world, face.occluded, rect);
+  std::array<bool, 4> seen{};
+  for (std::size_t sd = 0; sd < 4; ++sd)
+    seen[sd] = fit.inliers[sd] >= 5 && fit.span[sd] >= hil::kSmallBlock * 1e3 / 3;
+  const bool u_pair = seen[0] && seen[2], v_pair = seen[1] && seen[3];
+  const double edge_u = fit.offset[0] - fit.offset[2];
+  const double edge_v = fit.offset[1] - fit.offset[3];
+  double edge = 0;
+  if (u_pair && v_pair)
+    edge = (edge_u + edge_v) / 2;
+  else if (u_pair)
+    edge = edge_u;
+  else if (v_pair)
+    edge = edge_v;
+  else
+    edge = a;  // no side pair seen whole: the visible extent, a lower bound
+  const double mid_size = (hil::kSmallBlock + hil::kLargeBlock) / 2 * 1e3;
+  const SizeClass size =
+      std::max(edge, partial ? a : 0.0) > mid_size ? SizeClass::kLarge : SizeClass::kSmall;
+  const double size_mm = (size == SizeClass::kLarge ? hil::kLargeBlock : hil::kSmallBlock) * 1e3;
+  // Centre from opposite sides; from one side and the class's edge when the other is hidden.
+  const auto centre_of = [&](std::size_t pos, std::size_t neg, bool pair) {
+    if (pair) return (fit.offset[pos] + fit.offset[neg]) / 2;
+    if (seen[pos] && !seen[neg]) return fit.offset[pos] - size_mm / 2;
+    if (seen[neg] && !seen[pos]) return fit.offset[neg] + size_mm / 2;
+    return (fit.offset[pos] + fit.offset[neg]) / 2;
+  };
+  const double cu = centre_of(0, 2, u_pair), cv_ = centre_of(1, 3, v_pair);
+  const double c0 = std::cos(fit.theta), s0 = std::sin(fit.theta);
+  const double cx = fit.centre.x + c0 * cu - s0 * cv_;
+  const double cy = fit.centre.y + s0 * cu + c0 * cv_;
+  const Eigen::Vector3d centre(cx * 1e-3, cy * 1e-3, face.z);
+
+  // Covered: the middle of the top is under something higher.
+  if (const auto px = f.calibration.world_to_pixel(centre)) {
+    int higher = 0, total = 0;
+    const int u0 = static_cast<int>(std::lround(px->x)), v0 = static_cast<int>(std::lround(px->y));
+    for (int dv = -2; dv <= 2; ++dv)
+      for (int du = -2; du <= 2; ++du) {
+        const int u = u0 + du, v = v0 + dv;
+        if (u < 0 || v < 0 || u >= f.height.cols || v >= f.height.rows) continue;
+        ++total;
+        if (f.height.at<float>(v, u) > face.z + o.layer_tolerance ||
+            f.arm_mask.at<std::uint8_t>(v, u) != 0)
+          ++higher;
+      }
+    if (total > 0 && 2 * higher > total) return std::nullopt;
+  }
+
+  DetectedBlock blk;
+  blk.top_centre = centre;
+  blk.yaw = fold_quarter(fit.theta);
+  blk.edge_mm = edge;
+  blk.size = size;
+  blk.colour = hil::kColours[colour_index];
+  blk.level = level_of(face.z, size_mm * 1e-3);
+  blk.pixels = face.pixels;
+  blk.fill = fill;
+  blk.aspect = aspect;
+  blk.fit_rms_mm = fit.rms;
+  blk.occluded = partial;
+  // Not a cube: a round or oblong top in full view, sides that do not fit straight lines, two
+  // measured edges that disagree, or an edge that is neither cube's.
+  const double edge_aspect =
+      u_pair && v_pair ? std::max(edge_u, edge_v) / std::max(1e-9, std::min(edge_u, edge_v)) : 1.0;
+  const double size_err = std::abs(edge - size_mm) / size_mm;
+  blk.distractor = fit.rms > o.max_side_rms || edge_aspect > o.max_aspect ||
+                   ((u_pair || v_pair) && size_err > o.max_edge_error) ||
+                   (!partial && (fill < o.min_fill || aspect > o.max_aspect));
+  const double height_err = std::abs(face.z - size_mm * 1e-3 * (blk.level + 1)) / (size_mm * 1e-3);
+  blk.confidence = std::clamp(1.0 - 2 * (partial ? 0.0 : size_err) - (partial ? 0.2 : 0.0) -
+                                  (partial ? 0.0 : std::abs(1 - fill)) - (edge_aspect - 1) -
+                                  0.5 * std::min(height_err, 0.5) - 0.2 * fit.rms,
+                              0.0, 1.0);
+  return blk;
+}
+
+// Touching blocks of one colour and height make one region. Tries 2, 3, 4 cubes: k-means on
+// the region's pixels gives each cube's middle; each outline point goes to the nearest
+// middle, and each cube's sides are fitted to its own points only (the rest counted as
+// occluded), so that the seams, which the outline does not show, come from the sides seen and
+// the cube's size. Accepted when every part is a cube; empty when no split works.
+std::vector<DetectedBlock> split_touching(const Outline& face, const cv::Mat& region,
+                                          const cv::Rect& roi, std::size_t colour_index,
+                                          const FrameMaps& f) {
+  std::vector<cv::Point> pts;
+  cv::findNonZero(region, pts);
+  if (pts.size() < 40) return {};
+  cv::Mat samples(static_cast<int>(pts.size()), 2, CV_32F);
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    samples.at<float>(static_cast<int>(i), 0) = static_cast<float>(pts[i].x);
+    samples.at<float>(static_cast<int>(i), 1) = static_cast<float>(pts[i].y);
+  }
+  for (int kk = 2; kk <= 4; ++kk) {
+    if (face.area_mm2 < 0.8 * kk * kSmallArea) break;
+    cv::Mat labels, centres;
+    cv::theRNG().state = 0x5eed;  // the same split for the same frame
+    cv::kmeans(samples, kk, labels,
+               cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 30, 0.1), 3,
+               cv::KMEANS_PP_CENTERS, centres);
+    std::vector<cv::Point2d> middle;
+    for (int part = 0; part < kk; ++part) {
+      const cv::Point2d px(double(centres.at<float>(part, 0)) + roi.x,
+                           double(centres.at<float>(part, 1)) + roi.y);
+      const auto w = f.calibration.pixel_to_plane(px, face.z);
+      if (!w) break;
+      middle.emplace_back(w->x() * 1e3, w->y() * 1e3);
+    }
+    if (static_cast<int>(middle.size()) != kk) continue;
+    std::vector<int> owner(face.world.size(), 0);
+    for (std::size_t i = 0; i < face.world.size(); ++i) {
+      double best = 1e18;
+      for (int part = 0; part < kk; ++part) {
+        const cv::Point2d d = cv::Point2d(face.world[i]) - middle[static_cast<std::size_t>(part)];
+        if (d.dot(d) < best) {
+          best = d.dot(d);
+          owner[i] = part;
+        }
+      }
+    }
+    const cv::RotatedRect whole = cv::minAreaRect(face.world);
+    const double side_guess =
+        std::clamp(std::sqrt(face.area_mm2 / kk), hil::kSmallBlock * 1e3, hil::kLargeBlock * 1e3);
+    std::vector<DetectedBlock> parts;
+    for (int part = 0; part < kk; ++part) {
+      Outline mine = face;
+      std::vector<cv::Point2f> own;
+      mine.hidden = 0;
+      for (std::size_t i = 0; i < face.world.size(); ++i) {
+        if (owner[i] != part) mine.occluded[i] = 1;
+        if (mine.occluded[i] != 0)
+          ++mine.hidden;
+        else
+          own.push_back(face.world[i]);
+      }
+      if (own.size() < 8) break;
+      // Start from a square of the parts' mean size at the part's middle, turned as the
+      // whole region (touching blocks are often pushed square to each other); the fit turns
+      // it to the part's own sides.
+      const cv::RotatedRect start(
+          cv::Point2f(middle[static_cast<std::size_t>(part)]),
+          cv::Size2f(static_cast<float>(side_guess), static_cast<float>(side_guess)), whole.angle);
+      const auto d = judge(mine, start, colour_index, f);
+      if (std::getenv("ARMLAB_DEBUG_FIT")) {
+        const auto rr = cv::minAreaRect(own);
+        std::fprintf(stderr,
+                     "  union %zu pts, hidden %d, area %.0f; part %d own %zu, middle (%.1f, %.1f) "
+                     "rect %.1f x %.1f at (%.1f, %.1f)\n",
+                     face.world.size(), face.hidden, face.area_mm2, part, own.size(),
+                     middle[std::size_t(part)].x, middle[std::size_t(part)].y,
+                     double(rr.size.width), double(rr.size.height), double(rr.center.x),
+                     double(rr.center.y));
+        if (d)
+          std::fprintf(stderr,
+                       "split %d part %d: at (%.1f, %.1f) edge %.1f rms %.2f aspect %.2f fill %.2f "
+                       "partial %d distractor %d\n",
+                       kk, part, d->top_centre.x() * 1e3, d->top_centre.y() * 1e3, d->edge_mm,
+                       d->fit_rms_mm, d->aspect, d->fill, int(d->occluded), int(d->distractor));
+        else
+          std::fprintf(stderr, "split %d part %d: none\n", kk, part);
+      }
+      if (!d || d->distractor) break;
+      parts.push_back(*d);
+      parts.back().confidence *= 0.8;
+    }
+    if (static_cast<int>(parts.size()) == kk) return parts;
+  }
+  return {};
+}
+
 }  // namespace
+
+DetectorOptions options_for_board(const hil::Board& board, DetectorOptions options) {
+  for (std::size_t k = 0; k < 3; ++k) options.board_bgr[k] = board.surface_bgr[k];
+  options.board_x_min = board.x_min;
+  options.board_x_max = board.x_max;
+  options.board_y_min = board.y_min;
+  options.board_y_max = board.y_max;
+  return options;
+}
 
 std::string_view to_string(SizeClass s) noexcept {
   return s == SizeClass::kLarge ? "large" : "small";
@@ -95,9 +530,15 @@ std::vector<DetectedBlock> BlockDetector::detect(const cv::Mat& colour, const cv
         "of the same size");
   const int rows = colour.rows, cols = colour.cols;
 
-  // 1. Colour labels per pixel: 0 none, 1..6 the paints. A lookup over hue.
+  // 1. Colour labels per pixel: 0 none, 1..6 the paints. A lookup over hue, on the frame
+  // white-balanced against the board's mat.
+  cv::Mat balanced;
+  if (options_.white_balance)
+    cv::multiply(colour, board_gains(colour, depth_mm, calibration, options_), balanced);
+  else
+    balanced = colour;
   cv::Mat hsv;
-  cv::cvtColor(colour, hsv, cv::COLOR_BGR2HSV);
+  cv::cvtColor(balanced, hsv, cv::COLOR_BGR2HSV);
   std::array<std::uint8_t, 180> hue_label{};
   for (int h = 0; h < 180; ++h) {
     double best_d = 1e9;
@@ -123,8 +564,8 @@ std::vector<DetectedBlock> BlockDetector::detect(const cv::Mat& colour, const cv
   }
 
   // Arm mask: the FK solids' projected hulls.
+  cv::Mat arm_mask(rows, cols, CV_8UC1, cv::Scalar(0));
   if (arm && arm->kinematics != nullptr) {
-    cv::Mat arm_mask(rows, cols, CV_8UC1, cv::Scalar(0));
     for (const hil::Solid& s : hil::arm_solids(*arm->kinematics, arm->q, arm->finger_offset)) {
       std::vector<cv::Point> pts;
       const Eigen::Vector3d h = s.half_extents + Eigen::Vector3d::Constant(options_.arm_margin);
@@ -187,6 +628,7 @@ std::vector<DetectedBlock> BlockDetector::detect(const cv::Mat& colour, const cv
   }
 
   // 3. Per colour: components, then peel top faces from the highest down.
+  const FrameMaps maps{height, arm_mask, balanced, calibration, options_};
   std::vector<DetectedBlock> out;
   const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3));
   for (std::size_t ci = 0; ci < hil::kColours.size(); ++ci) {
@@ -202,22 +644,34 @@ std::vector<DetectedBlock> BlockDetector::detect(const cv::Mat& colour, const cv
                    stats.at<int>(k, cv::CC_STAT_WIDTH) + 6,
                    stats.at<int>(k, cv::CC_STAT_HEIGHT) + 6) &
           cv::Rect(0, 0, cols, rows);
-      const int rr = roi.height, cc = roi.width;
-      const cv::Mat hR = height(roi), cR = colour(roi);
-      const cv::Point2d origin(roi.x, roi.y);
+      const cv::Mat hR = height(roi);
       cv::Mat remaining = comps(roi) == k;
       for (int iter = 0; iter < 8; ++iter) {
         std::vector<float> zs;
-        for (int r = 0; r < rr; ++r) {
+        for (int r = 0; r < roi.height; ++r) {
           const auto* m = remaining.ptr<std::uint8_t>(r);
           const auto* h = hR.ptr<float>(r);
-          for (int c = 0; c < cc; ++c)
+          for (int c = 0; c < roi.width; ++c)
             if (m[c]) zs.push_back(h[c]);
         }
         if (static_cast<int>(zs.size()) < options_.min_pixels) break;
         const auto nth = zs.begin() + static_cast<std::ptrdiff_t>(zs.size() * 9 / 10);
         std::nth_element(zs.begin(), nth, zs.end());
-        const double ztop = *nth;
+        // The highest layer: its height first from the 90th percentile (a high quantile, so
+        // a stack's top wins over the sides and rims below it), then re-centred on the
+        // median of the pixels near it, so that the band holds the top's noisy depths
+        // evenly on both sides and leaves no holes along its edges.
+        double ztop = *nth;
+        {
+          std::vector<float> near;
+          for (const float z : zs)
+            if (std::abs(z - ztop) < options_.layer_tolerance) near.push_back(z);
+          if (!near.empty()) {
+            const auto mid = near.begin() + static_cast<std::ptrdiff_t>(near.size() / 2);
+            std::nth_element(near.begin(), mid, near.end());
+            ztop = *mid;
+          }
+        }
         const float lo = static_cast<float>(ztop - options_.layer_tolerance);
         const float hi = static_cast<float>(ztop + options_.layer_tolerance);
         cv::Mat top = remaining & (hR > lo) & (hR < hi);
@@ -228,233 +682,22 @@ std::vector<DetectedBlock> BlockDetector::detect(const cv::Mat& colour, const cv
         cv::findContours(top, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
         for (const auto& outline : contours) {
           if (outline.size() < 20) continue;
-          cv::Mat region(rr, cc, CV_8UC1, cv::Scalar(0));
+          cv::Mat region(roi.size(), CV_8UC1, cv::Scalar(0));
           cv::drawContours(region, std::vector<std::vector<cv::Point>>{outline}, 0, cv::Scalar(255),
                            cv::FILLED);
           region &= top;
-          auto measure = [&](cv::Mat face, double& area_out) -> std::optional<DetectedBlock> {
-            area_out = 0;
-            // Side faces just under the top's edge are shaded darker than the top (which
-            // shows its paint at full brightness): drop pixels darker than the face's median.
-            {
-              const cv::Rect box = cv::boundingRect(face);
-              std::vector<int> bright;
-              for (int r = box.y; r < box.y + box.height; ++r)
-                for (int c = box.x; c < box.x + box.width; ++c)
-                  if (face.at<std::uint8_t>(r, c)) {
-                    const cv::Vec3b& p = cR.at<cv::Vec3b>(r, c);
-                    bright.push_back(p[0] + p[1] + p[2]);
-                  }
-              if (bright.empty()) return std::nullopt;
-              const auto bm = bright.begin() + static_cast<std::ptrdiff_t>(bright.size() / 2);
-              std::nth_element(bright.begin(), bm, bright.end());
-              const double limit = options_.side_shade * *bm;
-              for (int r = box.y; r < box.y + box.height; ++r)
-                for (int c = box.x; c < box.x + box.width; ++c)
-                  if (face.at<std::uint8_t>(r, c)) {
-                    const cv::Vec3b& p = cR.at<cv::Vec3b>(r, c);
-                    if (p[0] + p[1] + p[2] < limit) face.at<std::uint8_t>(r, c) = 0;
-                  }
-              cv::morphologyEx(face, face, cv::MORPH_OPEN, kernel);
-            }
-            std::vector<std::vector<cv::Point>> inner;
-            cv::findContours(face, inner, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
-            if (inner.empty()) return std::nullopt;
-            const auto& contour =
-                *std::max_element(inner.begin(), inner.end(),
-                                  [](const auto& x, const auto& y) { return x.size() < y.size(); });
-            if (contour.size() < 20) return std::nullopt;
-            const int pixels = cv::countNonZero(face);
-            if (pixels < options_.min_pixels) return std::nullopt;
-            // Top height: median world z of the face.
-            std::vector<float> fz;
-            fz.reserve(static_cast<std::size_t>(pixels));
-            for (int r = 0; r < rr; ++r) {
-              const auto* m = face.ptr<std::uint8_t>(r);
-              const auto* h = hR.ptr<float>(r);
-              for (int c = 0; c < cc; ++c)
-                if (m[c]) fz.push_back(h[c]);
-            }
-            const auto mid = fz.begin() + static_cast<std::ptrdiff_t>(fz.size() / 2);
-            std::nth_element(fz.begin(), mid, fz.end());
-            const double zface = *mid;
-            // A covered block's visible rim: something higher lies inside the face's hull.
-            {
-              std::vector<cv::Point> ihull;
-              cv::convexHull(contour, ihull);
-              const cv::Rect hb = cv::boundingRect(ihull);
-              cv::Mat hm(hb.size(), CV_8UC1, cv::Scalar(0));
-              std::vector<cv::Point> shifted;
-              for (const cv::Point& q : ihull) shifted.push_back(q - hb.tl());
-              cv::fillConvexPoly(hm, shifted, cv::Scalar(255));
-              int inside = 0, higher = 0;
-              for (int r = 0; r < hb.height; ++r)
-                for (int c = 0; c < hb.width; ++c) {
-                  if (!hm.at<std::uint8_t>(r, c)) continue;
-                  ++inside;
-                  if (hR.at<float>(r + hb.y, c + hb.x) > zface + options_.layer_tolerance) ++higher;
-                }
-              if (higher > inside / 10) return std::nullopt;
-            }
-            // Contour points on the top's plane, in world x, y [mm]. Contour pixel centres lie
-            // half a pixel inside the edge: push each out by half a pixel along its normal.
-            // The outward side follows from the contour's orientation.
-            const double sign = cv::contourArea(contour, true) > 0 ? 1.0 : -1.0;
-            std::vector<cv::Point2f> world;
-            world.reserve(contour.size());
-            const std::size_t m = contour.size();
-            for (std::size_t i = 0; i < m; ++i) {
-              const cv::Point a = contour[(i + m - 2) % m], b = contour[(i + 2) % m];
-              const cv::Point2d tan(b.x - a.x, b.y - a.y);
-              const double len = std::hypot(tan.x, tan.y);
-              cv::Point2d px(contour[i].x, contour[i].y);
-              if (len > 0) px += cv::Point2d(tan.y, -tan.x) * (sign * options_.edge_push_px / len);
-              const auto w = calibration.pixel_to_plane(px + origin, zface);
-              if (w)
-                world.emplace_back(static_cast<float>(w->x() * 1e3),
-                                   static_cast<float>(w->y() * 1e3));
-            }
-            if (world.size() < 8) return std::nullopt;
-            const cv::RotatedRect rect = cv::minAreaRect(world);
-            const double a = std::max(rect.size.width, rect.size.height);
-            const double b = std::min(rect.size.width, rect.size.height);
-            if (b < 12.0) return std::nullopt;  // a sliver: a side face or a covered block's rim
-            std::vector<cv::Point2f> hull;
-            cv::convexHull(world, hull);
-            const double area = std::abs(cv::contourArea(hull));
-            const double fill = area / std::max(1e-9, a * b);
-            const double aspect = a / std::max(1e-9, b);
-
-            // Refine yaw and centre: points assigned to the rectangle's sides, corners left
-            // out, a line fit per side with a shared orientation.
-            const double th0 = rect.angle * kPi / 180;
-            const double c0 = std::cos(th0), s0 = std::sin(th0);
-            const double hw = rect.size.width / 2, hh = rect.size.height / 2;
-            std::array<std::vector<cv::Point2d>, 4> side;
-            for (const cv::Point2f& p : world) {
-              const double dx = p.x - rect.center.x, dy = p.y - rect.center.y;
-              const double u = c0 * dx + s0 * dy, v = -s0 * dx + c0 * dy;
-              const double du = hw - std::abs(u), dv = hh - std::abs(v);
-              if (du < dv) {
-                if (std::abs(v) > 0.7 * hh) continue;
-                side[u > 0 ? 0 : 2].emplace_back(u, v);
-              } else {
-                if (std::abs(u) > 0.7 * hw) continue;
-                side[v > 0 ? 1 : 3].emplace_back(u, v);
-              }
-            }
-            // Per side: u = a + b v (sides 0, 2) or v = a + b u (sides 1, 3); small angle.
-            std::array<double, 4> offset{hw, hh, -hw, -hh};
-            std::array<bool, 4> ok{};
-            for (std::size_t sd = 0; sd < 4; ++sd) {
-              const auto& pts = side[sd];
-              if (pts.size() < 5) continue;
-              double sx = 0, sy = 0, sxx = 0, sxy = 0;
-              for (const auto& p : pts) {
-                const double x = (sd % 2 == 0) ? p.y : p.x;
-                const double y = (sd % 2 == 0) ? p.x : p.y;
-                sx += x;
-                sy += y;
-                sxx += x * x;
-                sxy += x * y;
-              }
-              const double nn = static_cast<double>(pts.size());
-              const double den = nn * sxx - sx * sx;
-              if (std::abs(den) < 1e-9) continue;
-              const double slope = (nn * sxy - sx * sy) / den;
-              const double icpt = (sy - slope * sx) / nn;
-              offset[sd] = icpt;
-              ok[sd] = true;
-            }
-            // Yaw: the circular mean (modulo a quarter turn) of the contour's tangents near the
-            // rectangle's orientation, corners left out.
-            double ts = 0, tc = 0;
-            const std::size_t wn = world.size();
-            for (std::size_t i = 0; i < wn; ++i) {
-              const std::size_t tw = 6;
-              const cv::Point2f& pa = world[(i + wn - tw) % wn];
-              const cv::Point2f& pb = world[(i + tw) % wn];
-              const double ang = std::atan2(pb.y - pa.y, pb.x - pa.x);
-              const double rel = fold_quarter(ang - th0);
-              if (std::abs(rel) > 12 * kPi / 180) continue;
-              ts += std::sin(4 * rel);
-              tc += std::cos(4 * rel);
-            }
-            double dth = 0;
-            if (ts != 0 || tc != 0) dth = std::atan2(ts, tc) / 4;
-            // Centre in the rectangle's frame from opposite sides' offsets.
-            double cu = 0, cv_ = 0;
-            if (ok[0] && ok[2]) cu = (offset[0] + offset[2]) / 2;
-            if (ok[1] && ok[3]) cv_ = (offset[1] + offset[3]) / 2;
-            const double cx = rect.center.x + c0 * cu - s0 * cv_;
-            const double cy = rect.center.y + s0 * cu + c0 * cv_;
-            const double edge_u = (ok[0] && ok[2]) ? offset[0] - offset[2] : rect.size.width;
-            const double edge_v = (ok[1] && ok[3]) ? offset[1] - offset[3] : rect.size.height;
-
-            DetectedBlock blk;
-            blk.top_centre = Eigen::Vector3d(cx * 1e-3, cy * 1e-3, zface);
-            blk.yaw = fold_quarter(th0 + dth);
-            blk.edge_mm = (edge_u + edge_v) / 2;
-            const double mid_size = (hil::kSmallBlock + hil::kLargeBlock) / 2 * 1e3;
-            blk.size = blk.edge_mm > mid_size ? SizeClass::kLarge : SizeClass::kSmall;
-            blk.colour = hil::kColours[ci];
-            const double size_m =
-                blk.size == SizeClass::kLarge ? hil::kLargeBlock : hil::kSmallBlock;
-            blk.level = level_of(zface, size_m);
-            blk.pixels = pixels;
-            blk.fill = fill;
-            blk.aspect = aspect;
-            blk.distractor = fill < 0.88 || aspect > 1.3;
-            const double size_err = std::abs(blk.edge_mm - size_m * 1e3) / (size_m * 1e3);
-            const double height_err =
-                std::abs(zface - size_m * (blk.level + 1)) / size_m;  // uniform-stack check
-            blk.confidence = std::clamp(1.0 - 2 * size_err - std::abs(1 - fill) - (aspect - 1) -
-                                            0.5 * std::min(height_err, 0.5),
-                                        0.0, 1.0);
-            area_out = area;
-            return blk;
-          };
-          double area = 0;
-          std::optional<DetectedBlock> one = measure(region.clone(), area);
+          const std::optional<Outline> face = outline_of(region.clone(), roi, maps);
+          if (!face) continue;
+          const std::optional<DetectedBlock> one = judge(*face, std::nullopt, ci, maps);
           if (!one) continue;
-          bool split_done = false;
-          if (one->distractor && area > 1.6 * 625) {
-            // Touching blocks of the same colour and height: try splitting into k cubes.
-            std::vector<cv::Point> pts;
-            cv::findNonZero(region, pts);
-            cv::Mat samples(static_cast<int>(pts.size()), 2, CV_32F);
-            for (std::size_t i = 0; i < pts.size(); ++i) {
-              samples.at<float>(static_cast<int>(i), 0) = static_cast<float>(pts[i].x);
-              samples.at<float>(static_cast<int>(i), 1) = static_cast<float>(pts[i].y);
-            }
-            for (const double cube_area : {625.0, 1444.0}) {
-              const int kk = static_cast<int>(std::lround(area / cube_area));
-              if (kk < 2 || kk > 4 || split_done) continue;
-              cv::Mat labels, centres;
-              cv::kmeans(samples, kk, labels,
-                         cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 30, 0.1),
-                         3, cv::KMEANS_PP_CENTERS, centres);
-              std::vector<DetectedBlock> parts;
-              for (int part = 0; part < kk; ++part) {
-                cv::Mat pm(rr, cc, CV_8UC1, cv::Scalar(0));
-                for (std::size_t i = 0; i < pts.size(); ++i)
-                  if (labels.at<int>(static_cast<int>(i)) == part)
-                    pm.at<std::uint8_t>(pts[i]) = 255;
-                double pa = 0;
-                auto d = measure(pm, pa);
-                if (!d || d->distractor) break;
-                parts.push_back(*d);
-              }
-              if (static_cast<int>(parts.size()) == kk) {
-                for (auto& d : parts) {
-                  d.confidence *= 0.8;
-                  out.push_back(d);
-                }
-                split_done = true;
-              }
+          if (one->distractor && face->area_mm2 > 1.6 * kSmallArea) {
+            std::vector<DetectedBlock> parts = split_touching(*face, region, roi, ci, maps);
+            if (!parts.empty()) {
+              out.insert(out.end(), parts.begin(), parts.end());
+              continue;
             }
           }
-          if (!split_done) out.push_back(*one);
+          out.push_back(*one);
         }
       }
     }
@@ -477,6 +720,59 @@ std::string to_json(const std::vector<DetectedBlock>& blocks) {
                    {"distractor", b.distractor}});
   }
   return arr.dump();
+}
+
+cv::Mat annotate(const cv::Mat& colour, const std::vector<DetectedBlock>& blocks,
+                 const Calibration& calibration, const std::vector<TagDetection>& tags) {
+  cv::Mat out;
+  if (colour.type() == CV_8UC3)
+    out = colour.clone();
+  else if (colour.type() == CV_8UC1)
+    cv::cvtColor(colour, out, cv::COLOR_GRAY2BGR);
+  else
+    throw std::invalid_argument("annotate: need a CV_8UC3 or CV_8UC1 image");
+  const auto to_px = [](const cv::Point2d& p) {
+    return cv::Point(static_cast<int>(std::lround(p.x)), static_cast<int>(std::lround(p.y)));
+  };
+  const cv::Scalar tag_colour(255, 255, 0), block_colour(255, 255, 255),
+      distractor_colour(140, 140, 140), shadow(0, 0, 0);
+  for (const TagDetection& t : tags) {
+    for (std::size_t i = 0; i < 4; ++i)
+      cv::line(out, to_px(t.corners[i]), to_px(t.corners[(i + 1) % 4]), tag_colour, 2, cv::LINE_AA);
+    cv::circle(out, to_px(t.corners[0]), 4, tag_colour, cv::FILLED, cv::LINE_AA);
+    cv::putText(out, "tag " + std::to_string(t.id), to_px(t.centre) + cv::Point(-22, 5),
+                cv::FONT_HERSHEY_SIMPLEX, 0.5, tag_colour, 1, cv::LINE_AA);
+  }
+  for (std::size_t n = 0; n < blocks.size(); ++n) {
+    const DetectedBlock& b = blocks[n];
+    const cv::Scalar ink = b.distractor ? distractor_colour : block_colour;
+    const double h = b.edge_mm * 0.5e-3, c = std::cos(b.yaw), s = std::sin(b.yaw);
+    std::vector<cv::Point> square;
+    for (const auto& [u, v] : {std::pair{1, 1}, {-1, 1}, {-1, -1}, {1, -1}}) {
+      const Eigen::Vector3d w =
+          b.top_centre + Eigen::Vector3d(h * (c * u - s * v), h * (s * u + c * v), 0);
+      if (const auto px = calibration.world_to_pixel(w)) square.push_back(to_px(*px));
+    }
+    const auto centre = calibration.world_to_pixel(b.top_centre);
+    if (square.size() != 4 || !centre) continue;
+    cv::polylines(out, square, true, shadow, 3, cv::LINE_AA);
+    cv::polylines(out, square, true, ink, 1, cv::LINE_AA);
+    if (b.distractor) {
+      cv::line(out, square[0], square[2], ink, 1, cv::LINE_AA);
+      cv::line(out, square[1], square[3], ink, 1, cv::LINE_AA);
+    }
+    const cv::Point cp = to_px(*centre);
+    cv::drawMarker(out, cp, ink, cv::MARKER_CROSS, 8, 1, cv::LINE_AA);
+    char conf[16];
+    std::snprintf(conf, sizeof conf, "%.2f", b.confidence);
+    const std::string label = std::to_string(n) + " " + std::string(hil::to_string(b.colour)) +
+                              " " + std::string(b.distractor ? "other" : to_string(b.size)) + " L" +
+                              std::to_string(b.level) + " " + conf;
+    const cv::Point at = cp + cv::Point(18, -18);
+    cv::putText(out, label, at, cv::FONT_HERSHEY_SIMPLEX, 0.45, shadow, 3, cv::LINE_AA);
+    cv::putText(out, label, at, cv::FONT_HERSHEY_SIMPLEX, 0.45, ink, 1, cv::LINE_AA);
+  }
+  return out;
 }
 
 }  // namespace armlab::host::vision

@@ -50,20 +50,36 @@ struct DetectedBlock {
   int pixels = 0;           // pixels in the top face's region
   double fill = 0;          // top face's area over its min-area rectangle's
   double aspect = 0;        // long over short side of the rectangle
+  double fit_rms_mm = 0;    // [mm] residual of the outline to the fitted sides
+  bool occluded = false;    // part of the top is hidden behind something higher
 };
 
 struct DetectorOptions {
-  double min_height = 0.010;       // [m] above the board to count as an object
-  double min_saturation = 90;      // 0..255 HSV saturation for a paint pixel
-  double min_value = 40;           // 0..255 HSV value for a paint pixel
-  double max_hue_distance = 20;    // OpenCV hue units (0..180) to the nearest paint
-  int min_pixels = 80;             // least pixels of a top face
-  double layer_tolerance = 0.008;  // [m] a pixel belongs to a top within this below it
-  int erode_px = 1;                // erosion of the layer masks before components
-  double arm_margin = 0.01;        // [m] added to the arm solids' half extents for the mask
-  double edge_push_px = 0.5;       // [px] contour pixel centres pushed out to the face's edge
-  double side_shade = 0.85;        // pixels darker than this share of the top's median are sides
+  double min_height = 0.010;         // [m] above the board to count as an object
+  double min_saturation = 90;        // 0..255 HSV saturation for a paint pixel
+  double min_value = 40;             // 0..255 HSV value for a paint pixel
+  double max_hue_distance = 20;      // OpenCV hue units (0..180) to the nearest paint
+  int min_pixels = 80;               // least pixels of a top face
+  double layer_tolerance = 0.008;    // [m] a pixel belongs to a top within this below it
+  int erode_px = 1;                  // erosion of the layer masks before components
+  double arm_margin = 0.01;          // [m] added to the arm solids' half extents for the mask
+  double edge_push_px = 0.5;         // [px] contour pixel centres pushed out to the face's edge
+  double side_shade = 0.85;          // pixels darker than this share of the top's median are sides
+  double max_occluded_share = 0.05;  // of the outline on occluding edges, still a full view
+  // Distractor tests: a cube's top is a square whose outline fits straight sides.
+  double min_fill = 0.88;        // top area over its min-area rectangle's, in full view
+  double max_aspect = 1.3;       // long over short side
+  double max_side_rms = 0.9;     // [mm] outline residual to the fitted sides
+  double max_edge_error = 0.15;  // measured edge off the size class's, relative
+  // White balance against the board's mat (hil::Board::surface_bgr) within its extent [m].
+  bool white_balance = true;
+  std::array<double, 3> board_bgr{70, 72, 74};
+  double board_x_min = -0.5, board_x_max = 0.5, board_y_min = -0.175, board_y_max = 0.475;
 };
+
+// The options with the board's mat colour and extent as the white reference.
+[[nodiscard]] DetectorOptions options_for_board(const hil::Board& board,
+                                                DetectorOptions options = {});
 
 // Arm state for the mask: joint angles and each finger's offset from the tool centre [m].
 struct ArmMask {
@@ -101,5 +117,13 @@ class BlockDetector {
 // JSON array of {x, y, z (m), yaw (rad), size ("small"/"large"), edge_mm, colour, level,
 // confidence, distractor}.
 [[nodiscard]] std::string to_json(const std::vector<DetectedBlock>& blocks);
+
+// A copy of `colour` with the detections and tags drawn over it: each block's top face as
+// its square (edge_mm at yaw, projected through the calibration) with a cross at its
+// centre and a label "<n> <colour> <size> L<level> <confidence>", in white on blocks and
+// grey crossed out on distractors; each tag's outline, first corner marked, and its id.
+[[nodiscard]] cv::Mat annotate(const cv::Mat& colour, const std::vector<DetectedBlock>& blocks,
+                               const Calibration& calibration,
+                               const std::vector<TagDetection>& tags = {});
 
 }  // namespace armlab::host::vision
