@@ -227,7 +227,11 @@ Worst run_scenes(const hil::SceneSpec& spec, int scenes, std::uint64_t seed0, Li
           << what << ": edge " << d.edge_mm << " mm";
       EXPECT_EQ(d.level, bt.level) << what << ": top at " << d.top_centre.z() * 1e3 << " mm";
       EXPECT_LT(err_mm, 3.0) << what;
-      EXPECT_LT(yaw_err, 3.0) << what;
+      EXPECT_LT(yaw_err, 3.0) << what << " at (" << top.x() << ", " << top.y() << "): yaw "
+                              << d.yaw * 180 / kPi << " deg, truth " << yaw_true * 180 / kPi
+                              << " deg (edge " << d.edge_mm << " mm, side residual "
+                              << d.fit_rms_mm << " mm, "
+                              << (d.occluded ? "partly hidden" : "in full view") << ")";
       note_failure(bt.block.id, top,
                    d.distractor || d.colour != bt.block.colour ||
                        d.size != (bt.block.size > 0.03 ? SizeClass::kLarge : SizeClass::kSmall) ||
@@ -250,8 +254,9 @@ Worst run_scenes(const hil::SceneSpec& spec, int scenes, std::uint64_t seed0, Li
         const cv::Rect box =
             cv::Rect(static_cast<int>(px->x) - 50, static_cast<int>(px->y) - 50, 100, 100) &
             cv::Rect(0, 0, shown.cols, shown.rows);
-        cv::Mat big;
-        cv::resize(shown(box), big, cv::Size(), 4, 4, cv::INTER_NEAREST);
+        cv::Mat pair, big;
+        cv::hconcat(colour(box), shown(box), pair);
+        cv::resize(pair, big, cv::Size(), 4, 4, cv::INTER_NEAREST);
         cv::imwrite(
             std::string(dir) + "/" + std::to_string(seed) + "_block" + std::to_string(id) + ".png",
             big);

@@ -191,6 +191,7 @@ struct FrameMaps {
   const cv::Mat& height;    // CV_32FC1 [m] world z of paint pixels, -1 elsewhere
   const cv::Mat& arm_mask;  // CV_8UC1, non-zero on the arm
   const cv::Mat& balanced;  // CV_8UC3 the white-balanced colour frame
+  const cv::Mat& near_depth;  // CV_16UC1 [mm] nearest depth in each 3 x 3, 65535 = none
   const Calibration& calibration;
   const DetectorOptions& options;
 };
@@ -203,6 +204,7 @@ struct Outline {
   double z = 0;                        // [m] the face's height (median world z)
   int pixels = 0;                      // pixels of the face
   double area_mm2 = 0;                 // [mm^2] of the outline's convex hull
+  cv::Mat own;                         // CV_8UC1 the face's pixels, ROI coordinates
 };
 
 // From a face's mask (ROI coordinates) to its outline. Side faces just under the top's edge
@@ -212,7 +214,10 @@ struct Outline {
 // side follows from the contour's orientation). A point whose outside, 1..3 px along the
 // normal, is higher than the face or is the arm lies on an occluding edge, not on the face's
 // own: it bounds the region but is not fitted.
-std::optional<Outline> outline_of(cv::Mat face, const cv::Rect& roi, const FrameMaps& f) {
+std::optional<Outline> outline_along(const std::vector<cv::Point>& contour, const cv::Mat& own,
+                                     const cv::Rect& roi, const FrameMaps& f);
+
+std::vector<Outline> outlines_of(cv::Mat face, const cv::Rect& roi, const FrameMaps& f) {
   const DetectorOptions& o = f.options;
   const cv::Mat cR = f.balanced(roi), hR = f.height(roi);
   const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3));
@@ -225,33 +230,70 @@ std::optional<Outline> outline_of(cv::Mat face, const cv::Rect& roi, const Frame
           const cv::Vec3b& p = cR.at<cv::Vec3b>(r, c);
           bright.push_back(p[0] + p[1] + p[2]);
         }
-    if (bright.empty()) return std::nullopt;
+    if (bright.empty()) return {};
     const auto bm = bright.begin() + static_cast<std::ptrdiff_t>(bright.size() / 2);
     std::nth_element(bright.begin(), bm, bright.end());
     const double limit = o.side_shade * *bm;
+    if (std::getenv("ARMLAB_DEBUG_FIT")) {
+      std::array<int, 24> hist{};
+      for (const int v : bright) hist[std::min<std::size_t>(23, static_cast<std::size_t>(20.0 * v / *bm))]++;
+      std::fprintf(stderr, "shade median %d at (%d, %d):", *bm, roi.x, roi.y);
+      for (std::size_t i = 8; i < 24; ++i) std::fprintf(stderr, " %.2f:%d", double(i) * 0.05, hist[i]);
+      std::fprintf(stderr, "\n");
+    }
     for (int r = box.y; r < box.y + box.height; ++r)
       for (int c = box.x; c < box.x + box.width; ++c)
         if (face.at<std::uint8_t>(r, c)) {
           const cv::Vec3b& p = cR.at<cv::Vec3b>(r, c);
           if (p[0] + p[1] + p[2] < limit) face.at<std::uint8_t>(r, c) = 0;
         }
+    cv::morphologyEx(face, face, cv::MORPH_CLOSE, kernel);
     cv::morphologyEx(face, face, cv::MORPH_OPEN, kernel);
+  }
+  if (std::getenv("ARMLAB_DEBUG_FIT")) {
+    cv::Mat big, both;
+    cv::Mat f3;
+    cv::cvtColor(face, f3, cv::COLOR_GRAY2BGR);
+    cv::hconcat(f3, cR, both);
+    cv::resize(both, big, cv::Size(), 8, 8, cv::INTER_NEAREST);
+    cv::imwrite("/tmp/face_" + std::to_string(roi.x) + "_" + std::to_string(roi.y) + ".png", big);
+    if (roi.x == 340 && roi.y == 143) {
+      for (int r = 4; r < 16; ++r) {
+        std::fprintf(stderr, "row %2d:", r);
+        for (int c = 2; c < 24; ++c) std::fprintf(stderr, " %5.1f", hR.at<float>(r, c) * 1e3);
+        std::fprintf(stderr, "\n");
+      }
+    }
   }
   std::vector<std::vector<cv::Point>> inner;
   cv::findContours(face, inner, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
-  if (inner.empty()) return std::nullopt;
-  const auto& contour = *std::max_element(
-      inner.begin(), inner.end(), [](const auto& x, const auto& y) { return x.size() < y.size(); });
-  if (contour.size() < 20) return std::nullopt;
+  std::vector<Outline> faces;
+  for (const auto& contour : inner) {
+    if (contour.size() < 20) continue;
+    cv::Mat own(face.size(), CV_8UC1, cv::Scalar(0));
+    cv::drawContours(own, std::vector<std::vector<cv::Point>>{contour}, 0, cv::Scalar(255),
+                     cv::FILLED);
+    own &= face;
+    if (auto one = outline_along(contour, own, roi, f)) faces.push_back(std::move(*one));
+  }
+  return faces;
+}
+
+// The outline of one face along its contour (ROI coordinates); `own`: the face's pixels.
+std::optional<Outline> outline_along(const std::vector<cv::Point>& contour, const cv::Mat& own,
+                                     const cv::Rect& roi, const FrameMaps& f) {
+  const DetectorOptions& o = f.options;
+  const cv::Mat hR = f.height(roi);
   Outline out;
-  out.pixels = cv::countNonZero(face);
+  out.own = own;
+  out.pixels = cv::countNonZero(own);
   if (out.pixels < o.min_pixels) return std::nullopt;
   std::vector<float> fz;
   fz.reserve(static_cast<std::size_t>(out.pixels));
-  for (int r = 0; r < face.rows; ++r) {
-    const auto* m = face.ptr<std::uint8_t>(r);
+  for (int r = 0; r < own.rows; ++r) {
+    const auto* m = own.ptr<std::uint8_t>(r);
     const auto* h = hR.ptr<float>(r);
-    for (int c = 0; c < face.cols; ++c)
+    for (int c = 0; c < own.cols; ++c)
       if (m[c]) fz.push_back(h[c]);
   }
   const auto mid = fz.begin() + static_cast<std::ptrdiff_t>(fz.size() / 2);
@@ -272,11 +314,21 @@ std::optional<Outline> outline_of(cv::Mat face, const cv::Rect& roi, const Frame
         len > 0 ? cv::Point2d(tan.y, -tan.x) * (sign / len) : cv::Point2d(0, 0);
     const cv::Point2d px = cv::Point2d(contour[i].x, contour[i].y) + origin;
     bool hidden = false;
-    for (int step = 1; step <= 3 && !hidden; ++step) {
+    for (int step = 1; step <= o.occlusion_reach_px && !hidden; ++step) {
       const cv::Point q(static_cast<int>(std::lround(px.x + out_dir.x * step)),
                         static_cast<int>(std::lround(px.y + out_dir.y * step)));
       if (q.x < 0 || q.y < 0 || q.x >= f.height.cols || q.y >= f.height.rows) continue;
       hidden = f.height.at<float>(q) > above || f.arm_mask.at<std::uint8_t>(q) != 0;
+      if (!hidden) {
+        // Something higher that is not paint (a block's dark side, unpainted things).
+        const std::uint16_t d = f.near_depth.at<std::uint16_t>(q);
+        if (d != 0 && d != 65535) {
+          const Eigen::Vector3d ray = f.calibration.pixel_ray(cv::Point2d(q.x, q.y));
+          const double z = f.calibration.world_from_camera.linear().row(2).dot(ray) * d * 1e-3 +
+                           f.calibration.world_from_camera.translation().z();
+          hidden = z > above;
+        }
+      }
     }
     const auto w = f.calibration.pixel_to_plane(px + out_dir * o.edge_push_px, out.z);
     if (!w) continue;
@@ -298,11 +350,11 @@ std::optional<Outline> outline_of(cv::Mat face, const cv::Rect& roi, const Frame
 std::optional<DetectedBlock> judge(const Outline& face, const std::optional<cv::RotatedRect>& start,
                                    std::size_t colour_index, const FrameMaps& f) {
   const DetectorOptions& o = f.options;
-  if (face.world.size() - static_cast<std::size_t>(face.hidden) < 8) return std::nullopt;
+  if (face.world.size() - static_cast<std::size_t>(face.hidden) < 8) { if (std::getenv("ARMLAB_DEBUG_FIT")) std::fprintf(stderr, "judge none %d at z %.1f, %zu pts\n", 1, face.z * 1e3, face.world.size()); return std::nullopt; }
   const cv::RotatedRect rect = start ? *start : cv::minAreaRect(face.world);
   const double a = std::max(rect.size.width, rect.size.height);
   const double b = std::min(rect.size.width, rect.size.height);
-  if (b < 12.0) return std::nullopt;  // a sliver: a side face or a covered block's rim
+  if (b < 12.0) { if (std::getenv("ARMLAB_DEBUG_FIT")) std::fprintf(stderr, "judge none %d at z %.1f, %zu pts\n", 2, face.z * 1e3, face.world.size()); return std::nullopt; }  // a sliver: a side face or a covered block's rim
   const double fill = face.area_mm2 / std::max(1e-9, a * b);
   const double aspect = a / std::max(1e-9, b);
   const bool partial =
@@ -326,6 +378,7 @@ std::optional<DetectedBlock> judge(const Outline& face, const std::optional<cv::
     edge = edge_v;
   else
     edge = a;  // no side pair seen whole: the visible extent, a lower bound
+  if (edge < 12.0) { if (std::getenv("ARMLAB_DEBUG_FIT")) std::fprintf(stderr, "judge none %d at z %.1f, %zu pts\n", 3, face.z * 1e3, face.world.size()); return std::nullopt; }  // sides that collapsed onto each other: no top
   const double mid_size = (hil::kSmallBlock + hil::kLargeBlock) / 2 * 1e3;
   const SizeClass size =
       std::max(edge, partial ? a : 0.0) > mid_size ? SizeClass::kLarge : SizeClass::kSmall;
@@ -356,7 +409,7 @@ std::optional<DetectedBlock> judge(const Outline& face, const std::optional<cv::
             f.arm_mask.at<std::uint8_t>(v, u) != 0)
           ++higher;
       }
-    if (total > 0 && 2 * higher > total) return std::nullopt;
+    if (total > 0 && 2 * higher > total) { if (std::getenv("ARMLAB_DEBUG_FIT")) std::fprintf(stderr, "judge none %d at z %.1f, %zu pts\n", 4, face.z * 1e3, face.world.size()); return std::nullopt; }
   }
 
   DetectedBlock blk;
@@ -392,11 +445,10 @@ std::optional<DetectedBlock> judge(const Outline& face, const std::optional<cv::
 // middle, and each cube's sides are fitted to its own points only (the rest counted as
 // occluded), so that the seams, which the outline does not show, come from the sides seen and
 // the cube's size. Accepted when every part is a cube; empty when no split works.
-std::vector<DetectedBlock> split_touching(const Outline& face, const cv::Mat& region,
-                                          const cv::Rect& roi, std::size_t colour_index,
-                                          const FrameMaps& f) {
+std::vector<DetectedBlock> split_touching(const Outline& face, const cv::Rect& roi,
+                                          std::size_t colour_index, const FrameMaps& f) {
   std::vector<cv::Point> pts;
-  cv::findNonZero(region, pts);
+  cv::findNonZero(face.own, pts);
   if (pts.size() < 40) return {};
   cv::Mat samples(static_cast<int>(pts.size()), 2, CV_32F);
   for (std::size_t i = 0; i < pts.size(); ++i) {
@@ -475,7 +527,49 @@ std::vector<DetectedBlock> split_touching(const Outline& face, const cv::Mat& re
       parts.push_back(*d);
       parts.back().confidence *= 0.8;
     }
-    if (static_cast<int>(parts.size()) == kk) return parts;
+    if (static_cast<int>(parts.size()) != kk) continue;
+    // Refine: each outline point to the part whose square's boundary it is nearest, and the
+    // sides fitted again (the middles of k-means lean toward the seam).
+    for (int round = 0; round < 2; ++round) {
+      for (std::size_t i = 0; i < face.world.size(); ++i) {
+        double best = 1e18;
+        for (int part = 0; part < kk; ++part) {
+          const DetectedBlock& d = parts[static_cast<std::size_t>(part)];
+          const double dx = face.world[i].x - d.top_centre.x() * 1e3;
+          const double dy = face.world[i].y - d.top_centre.y() * 1e3;
+          const double c = std::cos(d.yaw), s = std::sin(d.yaw);
+          const double h = (d.size == SizeClass::kLarge ? hil::kLargeBlock : hil::kSmallBlock) * 5e2;
+          const double e = std::abs(std::max(std::abs(c * dx + s * dy), std::abs(-s * dx + c * dy)) - h);
+          if (e < best) {
+            best = e;
+            owner[i] = part;
+          }
+        }
+      }
+      std::vector<DetectedBlock> refined;
+      for (int part = 0; part < kk; ++part) {
+        const DetectedBlock& d = parts[static_cast<std::size_t>(part)];
+        Outline mine = face;
+        mine.hidden = 0;
+        for (std::size_t i = 0; i < face.world.size(); ++i) {
+          if (owner[i] != part) mine.occluded[i] = 1;
+          mine.hidden += mine.occluded[i] != 0 ? 1 : 0;
+        }
+        const float edge = static_cast<float>(
+            (d.size == SizeClass::kLarge ? hil::kLargeBlock : hil::kSmallBlock) * 1e3);
+        const cv::RotatedRect start(
+            cv::Point2f(static_cast<float>(d.top_centre.x() * 1e3),
+                        static_cast<float>(d.top_centre.y() * 1e3)),
+            cv::Size2f(edge, edge), static_cast<float>(d.yaw * 180 / kPi));
+        const auto r = judge(mine, start, colour_index, f);
+        if (!r || r->distractor) break;
+        refined.push_back(*r);
+        refined.back().confidence *= 0.8;
+      }
+      if (refined.size() != parts.size()) break;
+      parts = std::move(refined);
+    }
+    return parts;
   }
   return {};
 }
@@ -628,7 +722,7 @@ std::vector<DetectedBlock> BlockDetector::detect(const cv::Mat& colour, const cv
   }
 
   // 3. Per colour: components, then peel top faces from the highest down.
-  const FrameMaps maps{height, arm_mask, balanced, calibration, options_};
+  const FrameMaps maps{height, arm_mask, balanced, dmin, calibration, options_};
   std::vector<DetectedBlock> out;
   const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3));
   for (std::size_t ci = 0; ci < hil::kColours.size(); ++ci) {
@@ -677,6 +771,10 @@ std::vector<DetectedBlock> BlockDetector::detect(const cv::Mat& colour, const cv
         cv::Mat top = remaining & (hR > lo) & (hR < hi);
         cv::Mat below = remaining & (hR <= lo);
         remaining = below;
+        // Close the single pixels that the depth noise put outside the band, then open
+        // away stray pixels.
+        cv::morphologyEx(top, top, cv::MORPH_CLOSE, kernel);
+        top &= comps(roi) == k;
         cv::morphologyEx(top, top, cv::MORPH_OPEN, kernel);
         std::vector<std::vector<cv::Point>> contours;
         cv::findContours(top, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
@@ -686,18 +784,17 @@ std::vector<DetectedBlock> BlockDetector::detect(const cv::Mat& colour, const cv
           cv::drawContours(region, std::vector<std::vector<cv::Point>>{outline}, 0, cv::Scalar(255),
                            cv::FILLED);
           region &= top;
-          const std::optional<Outline> face = outline_of(region.clone(), roi, maps);
-          if (!face) continue;
-          const std::optional<DetectedBlock> one = judge(*face, std::nullopt, ci, maps);
-          if (!one) continue;
-          if (one->distractor && face->area_mm2 > 1.6 * kSmallArea) {
-            std::vector<DetectedBlock> parts = split_touching(*face, region, roi, ci, maps);
-            if (!parts.empty()) {
-              out.insert(out.end(), parts.begin(), parts.end());
-              continue;
+          for (const Outline& face : outlines_of(region.clone(), roi, maps)) {
+            const std::optional<DetectedBlock> one = judge(face, std::nullopt, ci, maps);
+            if ((!one || one->distractor) && face.area_mm2 > 1.6 * kSmallArea) {
+              std::vector<DetectedBlock> parts = split_touching(face, roi, ci, maps);
+              if (!parts.empty()) {
+                out.insert(out.end(), parts.begin(), parts.end());
+                continue;
+              }
             }
+            if (one) out.push_back(*one);
           }
-          out.push_back(*one);
         }
       }
     }
