@@ -27,6 +27,10 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kMinT = 1e-6;                    // [m] hits nearer than this are ignored
 constexpr int kSub = 4;                           // supersampling grid per pixel edge
 constexpr double kReferenceTemperature = 5000.0;  // [K] the camera's white balance
+// The checkerboard's print near a square's edge: a finer grid than kSub, because its corners
+// are what a calibration measures, to a few hundredths of a pixel (4 x 4 leaves 0.25 px
+// corner errors where 8 x 8 leaves 0.16 px; none at all, 0.8 px).
+constexpr int kTargetSub = 8;
 
 // ---- config -----------------------------------------------------------------------------
 
@@ -91,6 +95,13 @@ const std::array<float, 4096>& gaussian_table() {
     return t;
   }();
   return table;
+}
+
+// Uniform in [0, 1) from a counter, the same on every platform (the std:: distributions
+// are not specified bit for bit): the checkerboard poses are a function of the seed alone.
+double unit_draw(std::uint64_t seed, std::uint64_t stream, std::uint64_t index) noexcept {
+  const std::uint64_t z = mix64(mix64(seed) ^ mix64(stream * 0xD1B54A32D192ED03ULL + index));
+  return static_cast<double>(z >> 11) * 0x1.0p-53;
 }
 
 // Relative spectral radiance of a black body at temperature t [K], wavelength l [m].
@@ -189,6 +200,19 @@ inline double nearest(double q) noexcept {
 
 Eigen::Vector3f to_float(const std::array<std::uint8_t, 3>& c) {
   return {static_cast<float>(c[0]), static_cast<float>(c[1]), static_cast<float>(c[2])};
+}
+
+// Pixel of the normalised image point (x, y) = (X / Z, Y / Z), distorted as configured.
+Eigen::Vector2d to_pixel(const CameraIntrinsics& k, double x, double y) noexcept {
+  if (k.distorted()) {
+    const auto& d = k.distortion;
+    const double r2 = x * x + y * y;
+    const double radial = 1 + r2 * (d[0] + r2 * (d[1] + r2 * d[4]));
+    const double xd = x * radial + 2 * d[2] * x * y + d[3] * (r2 + 2 * x * x);
+    const double yd = y * radial + d[2] * (r2 + 2 * y * y) + 2 * d[3] * x * y;
+    x = xd, y = yd;
+  }
+  return {k.fx * x + k.cx, k.fy * y + k.cy};
 }
 
 }  // namespace
@@ -297,6 +321,163 @@ CameraConfig load_camera_config(const std::filesystem::path& path) {
 
 std::filesystem::path default_camera_config_path() {
   return std::filesystem::path(ARMLAB_CONFIG_DIR) / "camera.yaml";
+}
+
+std::optional<Eigen::Vector2d> project_point(const CameraConfig& camera,
+                                             const Eigen::Vector3d& world) {
+  const Eigen::Vector3d p = camera.world_from_camera.inverse() * world;
+  if (p.z() <= 1e-9) return std::nullopt;
+  return to_pixel(camera.intrinsics, p.x() / p.z(), p.y() / p.z());
+}
+
+// ---- checkerboard target ------------------------------------------------------------------
+
+std::vector<Eigen::Vector3d> Checkerboard::inner_corners() const {
+  std::vector<Eigen::Vector3d> out;
+  out.reserve(static_cast<std::size_t>(std::max(0, inner_cols * inner_rows)));
+  for (int j = 0; j < inner_rows; ++j) {
+    for (int i = 0; i < inner_cols; ++i)
+      out.push_back(world_from_board * Eigen::Vector3d(i * square, j * square, 0.0));
+  }
+  return out;
+}
+
+void validate(const Checkerboard& t) {
+  const auto fail = [](const std::string& field, double value, const std::string& rule) {
+    std::ostringstream s;
+    s << "checkerboard: " << field << " " << value << " " << rule;
+    throw ConfigError(s.str());
+  };
+  if (t.inner_cols < 2 || t.inner_cols > 64) fail("inner_cols", t.inner_cols, "is outside 2..64");
+  if (t.inner_rows < 2 || t.inner_rows > 64) fail("inner_rows", t.inner_rows, "is outside 2..64");
+  if (!(t.square >= 0.002 && t.square <= 0.5)) fail("square", t.square, "m is outside 0.002..0.5");
+  if (!(t.margin >= 0 && t.margin <= 1)) fail("margin", t.margin, "m is outside 0..1");
+  if (!(t.thickness >= 0.0001 && t.thickness <= 0.1))
+    fail("thickness", t.thickness, "m is outside 0.0001..0.1");
+  const Eigen::Matrix3d r = t.world_from_board.linear();
+  const double ortho = (r.transpose() * r - Eigen::Matrix3d::Identity()).norm();
+  if (!(ortho <= 1e-6) || !(r.determinant() > 0))
+    fail("world_from_board: |R^T R - I| =", ortho, "(a proper rotation needs <= 1e-6, det > 0)");
+}
+
+std::vector<Eigen::Isometry3d> checkerboard_poses(const CameraConfig& camera,
+                                                  const Checkerboard& target, std::size_t count,
+                                                  std::uint64_t seed) {
+  validate(target);
+  constexpr double kNear = 0.35, kFar = 0.8;          // [m] z-depth of the board's centre
+  constexpr double kMaxTilt = 40.0 * kPi / 180.0;     // [rad] about the camera's x and y
+  constexpr double kMaxOblique = 60.0 * kPi / 180.0;  // [rad] print normal vs line of sight
+  // Corner cells: [m] nearest depth, [rad] tilt about x and y, turn off square.
+  constexpr double kCornerNear = 0.6, kCornerTilt = 30.0 * kPi / 180.0;
+  constexpr double kMaxCornerSpin = 8.0 * kPi / 180.0;
+  constexpr double kEdge = 8.0;              // [px] checker to the image border
+  constexpr double kAbovePlane = 0.005;      // [m] plate above the world's z = 0
+  constexpr std::uint64_t kAttempts = 1000;  // draws per pose before giving up
+  const CameraIntrinsics& k = camera.intrinsics;
+  const double s = target.square;
+  const double x0 = -s, x1 = target.inner_cols * s, y0 = -s, y1 = target.inner_rows * s;
+  // The checker's outline, sampled along its edges: under distortion an edge's extreme
+  // pixel need not be at a corner.
+  std::vector<Eigen::Vector3d> outline;
+  constexpr int kPerEdge = 8;
+  for (int i = 0; i < kPerEdge; ++i) {
+    const double f = static_cast<double>(i) / kPerEdge;
+    outline.emplace_back(x0 + f * (x1 - x0), y0, 0.0);
+    outline.emplace_back(x1, y0 + f * (y1 - y0), 0.0);
+    outline.emplace_back(x1 - f * (x1 - x0), y1, 0.0);
+    outline.emplace_back(x0, y1 - f * (y1 - y0), 0.0);
+  }
+  std::array<Eigen::Vector3d, 8> plate;  // the plate's corners, board frame
+  for (std::size_t i = 0; i < 8; ++i) {
+    plate[i] = {(i & 1) ? x1 + target.margin : x0 - target.margin,
+                (i & 2) ? y1 + target.margin : y0 - target.margin,
+                (i & 4) ? target.thickness : 0.0};
+  }
+  const Eigen::Vector3d centre_b((x0 + x1) / 2, (y0 + y1) / 2, 0.0);
+  const double w = camera.width, h = camera.height;
+  const double umin = kEdge, umax = w - 1 - kEdge, vmin = kEdge, vmax = h - 1 - kEdge;
+
+  std::vector<Eigen::Isometry3d> out;
+  out.reserve(count);
+  for (std::size_t n = 0; n < count; ++n) {
+    const int cell = static_cast<int>(n % 9);  // image cells in turn, row-major 3 x 3
+    bool found = false;
+    for (std::uint64_t attempt = 0; attempt < kAttempts && !found; ++attempt) {
+      const std::uint64_t stream = static_cast<std::uint64_t>(n) * kAttempts + attempt;
+      const auto draw = [&](std::uint64_t j) { return unit_draw(seed, stream, j); };
+      // In a corner cell the board is far, little tilted and turned within a few degrees of
+      // a multiple of 90 deg, so that its own corner (not a side of it) and small squares go
+      // into the image's corner, where the distortion is largest; elsewhere it turns anywhere.
+      const bool corner_cell = cell != 1 && cell != 3 && cell != 4 && cell != 5 && cell != 7;
+      const double closest = corner_cell ? kCornerNear : kNear;
+      const double depth = closest + (kFar - closest) * draw(0);
+      const double tilt = corner_cell ? kCornerTilt : kMaxTilt;
+      const double spin =
+          corner_cell ? std::floor(4 * draw(3)) * kPi / 2 + (2 * draw(6) - 1) * kMaxCornerSpin
+                      : (2 * draw(3) - 1) * kPi;
+      const Eigen::Matrix3d rot =
+          (Eigen::AngleAxisd((2 * draw(1) - 1) * tilt, Eigen::Vector3d::UnitX()) *
+           Eigen::AngleAxisd((2 * draw(2) - 1) * tilt, Eigen::Vector3d::UnitY()) *
+           Eigen::AngleAxisd(spin, Eigen::Vector3d::UnitZ()))
+              .toRotationMatrix();
+      // Aim the centre at the cell's outer border (the image's corner in a corner cell, a
+      // random point of the image's edge in an edge cell, anywhere in the middle cell;
+      // pinhole), then slide the board sideways at constant depth until its distorted outline
+      // is inside the image: it ends up against the image's edges.
+      const auto aim = [&](int index, double size, double r) {
+        return index == 1 ? size * (1 + r) / 3 - 0.5 : (index == 0 ? -0.5 : size - 0.5);
+      };
+      const double u = aim(cell % 3, w, draw(4)), v = aim(cell / 3, h, draw(5));
+      Eigen::Vector3d centre_c((u - k.cx) / k.fx * depth, (v - k.cy) / k.fy * depth, depth);
+      bool fits = false;
+      for (int push = 0; push < 30; ++push) {
+        double lo_u = kInf, hi_u = -kInf, lo_v = kInf, hi_v = -kInf;
+        bool in_front = true;
+        for (const Eigen::Vector3d& q : outline) {
+          const Eigen::Vector3d pc = rot * (q - centre_b) + centre_c;
+          if (pc.z() < 0.05) {
+            in_front = false;
+            break;
+          }
+          const Eigen::Vector2d px = to_pixel(k, pc.x() / pc.z(), pc.y() / pc.z());
+          lo_u = std::min(lo_u, px.x()), hi_u = std::max(hi_u, px.x());
+          lo_v = std::min(lo_v, px.y()), hi_v = std::max(hi_v, px.y());
+        }
+        if (!in_front || hi_u - lo_u > umax - umin || hi_v - lo_v > vmax - vmin) break;
+        const double du = lo_u < umin ? umin - lo_u : (hi_u > umax ? umax - hi_u : 0.0);
+        const double dv = lo_v < vmin ? vmin - lo_v : (hi_v > vmax ? vmax - hi_v : 0.0);
+        if (du == 0 && dv == 0) {
+          fits = true;
+          break;
+        }
+        // 10 % beyond the overflow: converges whether distortion magnifies or shrinks there.
+        centre_c.x() += 1.1 * du / k.fx * depth;
+        centre_c.y() += 1.1 * dv / k.fy * depth;
+      }
+      if (!fits) continue;
+      // The plate's z points into it: along the line of sight when the print faces the camera.
+      if (rot.col(2).dot(centre_c.normalized()) < std::cos(kMaxOblique)) continue;
+      Eigen::Isometry3d camera_from_board = Eigen::Isometry3d::Identity();
+      camera_from_board.linear() = rot;
+      camera_from_board.translation() = centre_c - rot * centre_b;
+      const Eigen::Isometry3d world_from_board = camera.world_from_camera * camera_from_board;
+      const bool clear = std::all_of(plate.begin(), plate.end(), [&](const Eigen::Vector3d& q) {
+        return (world_from_board * q).z() > kAbovePlane &&
+               (camera_from_board * q).z() > camera.depth_min;
+      });
+      if (!clear) continue;
+      out.push_back(world_from_board);
+      found = true;
+    }
+    if (!found) {
+      std::ostringstream m;
+      m << "checkerboard poses: no pose of a " << x1 - x0 << " x " << y1 - y0
+        << " m checker fits the " << camera.width << "x" << camera.height << " image at " << kNear
+        << ".." << kFar << " m (view " << n << ", " << kAttempts << " draws)";
+      throw Error(m.str());
+    }
+  }
+  return out;
 }
 
 // ---- renderer -----------------------------------------------------------------------------
@@ -415,17 +596,7 @@ void CameraRenderer::set_lighting(const LightingConfig& lighting) {
 std::optional<Eigen::Vector2d> CameraRenderer::project(const Eigen::Vector3d& world) const {
   const Eigen::Vector3d p = camera_from_world_ * world;
   if (p.z() <= 1e-9) return std::nullopt;
-  double x = p.x() / p.z(), y = p.y() / p.z();
-  const CameraIntrinsics& k = config_.intrinsics;
-  if (k.distorted()) {
-    const auto& d = k.distortion;
-    const double r2 = x * x + y * y;
-    const double radial = 1 + r2 * (d[0] + r2 * (d[1] + r2 * d[4]));
-    const double xd = x * radial + 2 * d[2] * x * y + d[3] * (r2 + 2 * x * x);
-    const double yd = y * radial + d[2] * (r2 + 2 * y * y) + 2 * d[3] * x * y;
-    x = xd, y = yd;
-  }
-  return Eigen::Vector2d(k.fx * x + k.cx, k.fy * y + k.cy);
+  return to_pixel(config_.intrinsics, p.x() / p.z(), p.y() / p.z());
 }
 
 std::array<Eigen::Vector3d, 4> CameraRenderer::tag_corners(std::size_t index) const {
@@ -487,26 +658,32 @@ Eigen::Vector2d CameraRenderer::ray_at(double u, double v) const noexcept {
   return ((1 - av) * top + av * bottom).cast<double>();
 }
 
+void CameraRenderer::add_primitive(Kind kind, const Eigen::Isometry3d& pose,
+                                   const Eigen::Vector3d& half,
+                                   const std::array<std::uint8_t, 3>& bgr) {
+  const Eigen::Matrix3d& wc = world_rot_cam_;
+  Primitive p;
+  p.kind = kind;
+  p.half = half;
+  p.world_from_body = pose.linear();
+  const Eigen::Matrix3d bw = pose.linear().transpose();
+  p.body_from_cam = bw * wc;
+  p.origin = bw * (centre_ - pose.translation());
+  p.paint = to_float(bgr);
+  std::array<Eigen::Vector3d, 8> corners;
+  for (std::size_t i = 0; i < 8; ++i) {
+    const Eigen::Vector3d s((i & 1) ? 1.0 : -1.0, (i & 2) ? 1.0 : -1.0, (i & 4) ? 1.0 : -1.0);
+    corners[i] = pose * Eigen::Vector3d(half.cwiseProduct(s));
+  }
+  screen_rect(corners, p.x0, p.y0, p.x1, p.y1);
+  if (p.x1 >= p.x0 && p.y1 >= p.y0) prims_.push_back(p);
+}
+
 void CameraRenderer::build_primitives(std::span<const Block> blocks, std::span<const Solid> arm) {
   prims_.clear();
-  const Eigen::Matrix3d& wc = world_rot_cam_;
-  const auto add = [&](Kind kind, const Eigen::Isometry3d& pose, const Eigen::Vector3d& half,
-                       const std::array<std::uint8_t, 3>& bgr) {
-    Primitive p;
-    p.kind = kind;
-    p.half = half;
-    p.world_from_body = pose.linear();
-    const Eigen::Matrix3d bw = pose.linear().transpose();
-    p.body_from_cam = bw * wc;
-    p.origin = bw * (centre_ - pose.translation());
-    p.paint = to_float(bgr);
-    std::array<Eigen::Vector3d, 8> corners;
-    for (std::size_t i = 0; i < 8; ++i) {
-      const Eigen::Vector3d s((i & 1) ? 1.0 : -1.0, (i & 2) ? 1.0 : -1.0, (i & 4) ? 1.0 : -1.0);
-      corners[i] = pose * Eigen::Vector3d(half.cwiseProduct(s));
-    }
-    screen_rect(corners, p.x0, p.y0, p.x1, p.y1);
-    if (p.x1 >= p.x0 && p.y1 >= p.y0) prims_.push_back(p);
+  const auto add = [this](Kind kind, const Eigen::Isometry3d& pose, const Eigen::Vector3d& half,
+                          const std::array<std::uint8_t, 3>& bgr) {
+    add_primitive(kind, pose, half, bgr);
   };
   for (const Block& b : blocks) {
     Kind kind = Kind::kBox;
@@ -537,6 +714,7 @@ bool CameraRenderer::cast(const Primitive& p, const Eigen::Vector3d& dir_cam,
   Interval in;
   switch (p.kind) {
     case Kind::kBox:
+    case Kind::kTarget:
       if (!clip_slab(in, 0, o.x(), d.x(), -h.x(), h.x())) return false;
       if (!clip_slab(in, 1, o.y(), d.y(), -h.y(), h.y())) return false;
       if (!clip_slab(in, 2, o.z(), d.z(), -h.z(), h.z())) return false;
@@ -573,12 +751,16 @@ bool CameraRenderer::cast(const Primitive& p, const Eigen::Vector3d& dir_cam,
   return true;
 }
 
-Eigen::Vector3f CameraRenderer::shade(const Primitive& p,
-                                      const Eigen::Vector3d& normal_body) const noexcept {
+double CameraRenderer::lambert(const Primitive& p,
+                               const Eigen::Vector3d& normal_body) const noexcept {
   const Eigen::Vector3d n = p.world_from_body * normal_body;
   const LightingConfig& l = config_.lighting;
-  const double s = (l.ambient + l.directional * std::max(0.0, n.dot(light_dir_))) * shade_norm_;
-  return p.paint * static_cast<float>(s);
+  return (l.ambient + l.directional * std::max(0.0, n.dot(light_dir_))) * shade_norm_;
+}
+
+Eigen::Vector3f CameraRenderer::shade(const Primitive& p,
+                                      const Eigen::Vector3d& normal_body) const noexcept {
+  return p.paint * static_cast<float>(lambert(p, normal_body));
 }
 
 Eigen::Vector3f CameraRenderer::board_colour(double x, double y, double hx,
@@ -670,6 +852,72 @@ Eigen::Vector3f CameraRenderer::board_pixel(int col, int row, double xn, double 
   return board_colour(x, y, hx, hy);
 }
 
+void CameraRenderer::add_target(const Checkerboard& t) {
+  const double s = t.square;
+  target_.square = s;
+  target_.x_min = -s, target_.x_max = t.inner_cols * s;
+  target_.y_min = -s, target_.y_max = t.inner_rows * s;
+  // The plate: a box around the squares and their margin, its -z face the print (z = 0).
+  const Eigen::Vector3d half((target_.x_max - target_.x_min) / 2 + t.margin,
+                             (target_.y_max - target_.y_min) / 2 + t.margin, t.thickness / 2);
+  const Eigen::Vector3d centre((target_.x_min + target_.x_max) / 2,
+                               (target_.y_min + target_.y_max) / 2, t.thickness / 2);
+  target_.board_from_cam = t.world_from_board.linear().transpose() * world_rot_cam_;
+  target_.origin = t.world_from_board.inverse() * centre_;
+  add_primitive(Kind::kTarget, t.world_from_board * Eigen::Translation3d(centre), half,
+                config_.tag_white_bgr);
+}
+
+bool CameraRenderer::target_plane(const Eigen::Vector2d& ray, double& x, double& y) const noexcept {
+  const Eigen::Vector3d d = target_.board_from_cam * Eigen::Vector3d(ray.x(), ray.y(), 1.0);
+  if (std::abs(d.z()) < 1e-12) return false;
+  const double t = -target_.origin.z() / d.z();
+  if (!(t > 0)) return false;
+  x = target_.origin.x() + t * d.x();
+  y = target_.origin.y() + t * d.y();
+  return true;
+}
+
+Eigen::Vector3f CameraRenderer::target_point(double x, double y) const noexcept {
+  const Target& t = target_;
+  if (x < t.x_min || x >= t.x_max || y < t.y_min || y >= t.y_max) return white_f_;  // margin
+  const double inv = 1.0 / t.square;
+  // Square (a, b) with a = floor(x / square) + 1 (camera.hpp): black where a + b is even.
+  const long a = static_cast<long>(std::floor(x * inv)) + 1;
+  const long b = static_cast<long>(std::floor(y * inv)) + 1;
+  return (a + b) % 2 == 0 ? black_f_ : white_f_;
+}
+
+Eigen::Vector3f CameraRenderer::target_pixel(int col, int row) const noexcept {
+  const Target& t = target_;
+  double x = 0, y = 0, xu = 0, yu = 0, xv = 0, yv = 0;
+  const bool centre_hit = target_plane(ray_at(col, row), x, y);
+  // The pixel's footprint on the print from its neighbours' rays (distortion included).
+  if (centre_hit && target_plane(ray_at(col + 1, row), xu, yu) &&
+      target_plane(ray_at(col, row + 1), xv, yv)) {
+    const double hx = 0.5 * (std::abs(xu - x) + std::abs(xv - x));
+    const double hy = 0.5 * (std::abs(yu - y) + std::abs(yv - y));
+    const double reach = std::hypot(hx, hy) * 1.5;  // [m] beyond the footprint, rotated
+    if (x < t.x_min - reach || x > t.x_max + reach || y < t.y_min - reach || y > t.y_max + reach)
+      return white_f_;  // in the margin, no square within reach
+    // Inside one square by more than the footprint: one sample is exact.
+    const double cu = x / t.square, cv = y / t.square;
+    const double fu = cu - std::floor(cu), fv = cv - std::floor(cv);
+    const double margin = reach / t.square;
+    if (fu > margin && fu < 1 - margin && fv > margin && fv < 1 - margin) return target_point(x, y);
+  }
+  // On or near a square's edge (or a grazing view): supersample the print.
+  Eigen::Vector3f sum = Eigen::Vector3f::Zero();
+  for (int j = 0; j < kTargetSub; ++j) {
+    for (int i = 0; i < kTargetSub; ++i) {
+      const double u = col + (i + 0.5) / kTargetSub - 0.5, v = row + (j + 0.5) / kTargetSub - 0.5;
+      double sx = 0, sy = 0;
+      sum += target_plane(ray_at(u, v), sx, sy) ? target_point(sx, sy) : white_f_;
+    }
+  }
+  return sum / static_cast<float>(kTargetSub * kTargetSub);
+}
+
 Eigen::Vector3f CameraRenderer::supersample(int col, int row) const noexcept {
   Eigen::Vector3f sum = Eigen::Vector3f::Zero();
   Hit hit, best;
@@ -689,7 +937,12 @@ Eigen::Vector3f CameraRenderer::supersample(int col, int row) const noexcept {
           nearest_prim = &p;
         }
       }
-      if (nearest_prim != nullptr) {
+      if (nearest_prim != nullptr && nearest_prim->kind == Kind::kTarget &&
+          best.face == kPrintedFace) {
+        double x = 0, y = 0;
+        const Eigen::Vector3f print = target_plane(r, x, y) ? target_point(x, y) : white_f_;
+        sum += print * static_cast<float>(lambert(*nearest_prim, best.normal));
+      } else if (nearest_prim != nullptr) {
         sum += shade(*nearest_prim, best.normal);
       } else if (t_board < kInf) {
         sum += board_point(centre_.x() + t_board * d.x(), centre_.y() + t_board * d.y());
@@ -702,7 +955,8 @@ Eigen::Vector3f CameraRenderer::supersample(int col, int row) const noexcept {
 }
 
 void CameraRenderer::render(std::span<const Block> blocks, std::span<const Solid> arm,
-                            std::uint64_t frame_index, Frame& out) {
+                            std::uint64_t frame_index, Frame& out, const Checkerboard* target) {
+  if (target != nullptr) validate(*target);
   const int w = config_.width, h = config_.height;
   const std::size_t n = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
   out.width = w, out.height = h;
@@ -720,6 +974,7 @@ void CameraRenderer::render(std::span<const Block> blocks, std::span<const Solid
   std::fill(zbuf_.begin(), zbuf_.end(), std::numeric_limits<float>::infinity());
   std::fill(ids_.begin(), ids_.end(), 0u);
   build_primitives(blocks, arm);
+  if (target != nullptr) add_target(*target);  // last: the objects' ids stay as without it
   Hit hit;
   const Eigen::Matrix3d& rwc = world_rot_cam_;
   for (std::size_t pi = 0; pi < prims_.size(); ++pi) {
@@ -809,8 +1064,15 @@ void CameraRenderer::render(std::span<const Block> blocks, std::span<const Solid
             rays_.empty() ? Eigen::Vector2d((col - k.cx) * inv_fx_, yn) : ray_at(col, row);
         c = board_pixel(col, row, r.x(), r.y(), zbuf_[i]);
         if (edge) c = supersample(col, row);
+      } else if (edge) {
+        c = supersample(col, row);
       } else {
-        c = edge ? supersample(col, row) : Eigen::Vector3f(prims_[(id - 1) / 8].paint * shade_[i]);
+        const Primitive& p = prims_[(id - 1) / 8];
+        if (p.kind == Kind::kTarget && static_cast<int>((id - 1) % 8) == kPrintedFace) {
+          c = target_pixel(col, row) * shade_[i];
+        } else {
+          c = p.paint * shade_[i];
+        }
       }
       const float du = static_cast<float>(col - k.cx);
       const float g = 1.0f - vignette * (du * du + dv * dv);

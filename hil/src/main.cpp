@@ -20,6 +20,7 @@
 #include "armlab/hil/camera_server.hpp"
 #include "armlab/hil/control_server.hpp"
 #include "armlab/hil/pty.hpp"
+#include "armlab/hil/recorder.hpp"
 #include "armlab/hil/serial_link.hpp"
 #include "armlab/hil/world.hpp"
 
@@ -37,6 +38,8 @@ int main(int argc, char** argv) {
       "and serves a control interface (ground truth, back-driving, fault injection) on TCP.\n"
       "It hosts the workspace twin: the board, blocks, gripper contact, and an RGB-D camera\n"
       "that streams rendered frames (--camera) or records them (--record).\n"
+      "With --render-checkerboards it only writes views of a checkerboard for intrinsic\n"
+      "calibration and exits.\n"
       "Prints 'armlab-hil: pty PATH', 'armlab-hil: control HOST:PORT' and, with --camera,\n"
       "'armlab-hil: camera HOST:PORT' on stdout when ready."};
   std::string config_path = armlab::default_config_path().string();
@@ -112,9 +115,35 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--fps", fps, "Camera frame rate (default: the camera description's)")
       ->check(CLI::Range(0.1, 120.0));
+  std::string checkerboard_dir;
+  std::size_t checkerboard_count = 15;
+  std::uint64_t checkerboard_seed = 1;
+  auto* checkerboards = app.add_option(
+      "--render-checkerboards", checkerboard_dir,
+      "Write views of a 9x6 checkerboard (25 mm squares) held at varied poses in front of the "
+      "camera (--camera-config) to this folder, in --record's layout with the board's pose in "
+      "the JSON, and exit");
+  app.add_option("--count", checkerboard_count, "With --render-checkerboards: how many views")
+      ->check(CLI::Range(1, 1000))
+      ->needs(checkerboards)
+      ->capture_default_str();
+  app.add_option("--seed", checkerboard_seed,
+                 "With --render-checkerboards: seed of the poses (the noise follows the camera "
+                 "description's seed)")
+      ->needs(checkerboards)
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 
   try {
+    if (!checkerboard_dir.empty()) {
+      const armlab::hil::CameraConfig cc = armlab::hil::load_camera_config(camera_config);
+      const auto poses = armlab::hil::record_checkerboard_views(
+          checkerboard_dir, cc, armlab::hil::load_board(board_path), armlab::hil::Checkerboard{},
+          checkerboard_count, checkerboard_seed);
+      std::cout << "armlab-hil: wrote " << poses.size() << " checkerboard views to "
+                << checkerboard_dir << std::endl;
+      return 0;
+    }
     const armlab::ArmConfig config = armlab::load_arm_config(config_path);
     armlab::hil::BusOptions options;
     options.pace = pace;

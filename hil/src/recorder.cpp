@@ -70,6 +70,24 @@ std::string truth_json(const CameraConfig& camera, std::uint64_t index, const Fr
   j["events"] = {{"grasps", truth.events.grasps},   {"releases", truth.events.releases},
                  {"misses", truth.events.misses},   {"knocks", truth.events.knocks},
                  {"topples", truth.events.topples}, {"off_board", truth.events.off_board}};
+  if (truth.checkerboard) {
+    const Checkerboard& t = *truth.checkerboard;
+    const Eigen::Isometry3d camera_from_board =
+        camera.world_from_camera.inverse() * t.world_from_board;
+    nlohmann::json corners = nlohmann::json::array();
+    for (const Eigen::Vector3d& c : t.inner_corners()) {
+      const auto px = project_point(camera, c);
+      if (px) corners.push_back({px->x(), px->y()});
+    }
+    j["checkerboard"] = {{"inner_cols", t.inner_cols},
+                         {"inner_rows", t.inner_rows},
+                         {"square_m", t.square},
+                         {"margin_m", t.margin},
+                         {"thickness_m", t.thickness},
+                         {"world_from_board", matrix(t.world_from_board.matrix())},
+                         {"camera_from_board", matrix(camera_from_board.matrix())},
+                         {"corners_px", corners}};
+  }
   return j.dump(1) + "\n";
 }
 
@@ -93,6 +111,30 @@ void record_frame(const std::filesystem::path& dir, const CameraConfig& camera, 
   std::ofstream out(json_path);
   out << truth_json(camera, frame.index, truth);
   if (!out) throw IoError("record: cannot write " + json_path.string());
+}
+
+std::vector<Eigen::Isometry3d> record_checkerboard_views(const std::filesystem::path& dir,
+                                                         const CameraConfig& camera,
+                                                         const Board& board,
+                                                         const Checkerboard& target,
+                                                         std::size_t count, std::uint64_t seed) {
+  const std::vector<Eigen::Isometry3d> poses = checkerboard_poses(camera, target, count, seed);
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec || !std::filesystem::is_directory(dir))
+    throw IoError("checkerboard views: cannot make the folder " + dir.string());
+  CameraRenderer renderer(camera, board);
+  Frame frame;
+  for (std::size_t k = 0; k < poses.size(); ++k) {
+    Checkerboard view = target;
+    view.world_from_board = poses[k];
+    renderer.render({}, {}, k, frame, &view);
+    FrameTruth truth;
+    truth.stamp = frame.timestamp;
+    truth.checkerboard = view;
+    record_frame(dir, camera, frame, truth);
+  }
+  return poses;
 }
 
 }  // namespace armlab::hil

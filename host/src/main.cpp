@@ -27,6 +27,7 @@
 #include "armlab/host/plot.hpp"
 #include "controller.pb.h"
 #include "hil.pb.h"
+#include "intrinsics_command.hpp"
 #include "vision_commands.hpp"
 
 namespace {
@@ -362,6 +363,27 @@ int main(int argc, char** argv) {
   calibrate->add_option("--out", vision_args.calibration, "Calibration YAML to write");
   birdseye->add_option("--calibration", vision_args.calibration, "Calibration YAML (calibrate)")
       ->required();
+  armlab::host::IntrinsicsArgs intrinsics_args;
+  auto* calibrate_intrinsics = app.add_subcommand(
+      "calibrate-intrinsics",
+      "Camera intrinsics (focal lengths, principal point, distortion) from checkerboard images, "
+      "saved as YAML");
+  calibrate_intrinsics
+      ->add_option("--folder", intrinsics_args.folder,
+                   "Checkerboard images: every *_colour.png (armlab-hil --render-checkerboards or "
+                   "--record), else every .png/.jpg, in name order")
+      ->required();
+  calibrate_intrinsics
+      ->add_option("--pattern", intrinsics_args.pattern,
+                   "Inner corners per row x per column, COLSxROWS (10 x 7 squares: 9x6)")
+      ->capture_default_str();
+  calibrate_intrinsics->add_option("--square", intrinsics_args.square, "Edge of one square [m]")
+      ->check(CLI::Range(1e-4, 1.0))
+      ->capture_default_str();
+  calibrate_intrinsics->add_option("--out", intrinsics_args.output, "Intrinsics YAML to write");
+  calibrate_intrinsics->add_flag("--k3", intrinsics_args.free_k3,
+                                 "Fit the radial term k3 too (wide-angle lenses; else k3 = 0)");
+  calibrate_intrinsics->add_flag("--json", intrinsics_args.json, "Print results as JSON");
   std::string hil_endpoint = "127.0.0.1:47700";
   auto* world = app.add_subcommand(
       "world", "Print the twin's ground truth from armlab-hil: blocks, levels and event counts");
@@ -414,6 +436,8 @@ int main(int argc, char** argv) {
     }
     vision_args.json = as_json;
     if (*calibrate) return armlab::host::run_calibrate(vision_args);
+    intrinsics_args.json = intrinsics_args.json || as_json;  // before or after the subcommand
+    if (*calibrate_intrinsics) return armlab::host::run_calibrate_intrinsics(intrinsics_args);
     if (*birdseye) return armlab::host::run_birdseye(vision_args);
     const armlab::ArmConfig config = armlab::load_arm_config(config_path);
     if (*fk) {

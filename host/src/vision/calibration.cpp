@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "armlab/common/error.hpp"
+#include "intrinsics_yaml.hpp"
 
 namespace armlab::host::vision {
 
@@ -270,16 +271,8 @@ void save_calibration(const std::filesystem::path& path, const Calibration& c) {
       "from the arm, +z up [m]; camera frame as OpenCV (x right, y down, z forward); pixel "
       "centres at integers.");
   e << YAML::BeginMap << YAML::Key << "calibration" << YAML::Value << YAML::BeginMap;
-  e << YAML::Key << "intrinsics" << YAML::Value << YAML::BeginMap;
-  e << YAML::Key << "width" << YAML::Value << c.intrinsics.width;
-  e << YAML::Key << "height" << YAML::Value << c.intrinsics.height;
-  e << YAML::Key << "fx" << YAML::Value << c.intrinsics.fx;
-  e << YAML::Key << "fy" << YAML::Value << c.intrinsics.fy;
-  e << YAML::Key << "cx" << YAML::Value << c.intrinsics.cx;
-  e << YAML::Key << "cy" << YAML::Value << c.intrinsics.cy;
-  e << YAML::Key << "distortion" << YAML::Value << YAML::Flow << YAML::BeginSeq;
-  for (const double d : c.intrinsics.distortion) e << d;
-  e << YAML::EndSeq << YAML::EndMap;
+  e << YAML::Key << "intrinsics" << YAML::Value;
+  detail::emit_intrinsics(e, c.intrinsics);
   e << YAML::Key << "world_from_camera" << YAML::Value << YAML::Flow << YAML::BeginSeq;
   const Eigen::Matrix4d m = c.world_from_camera.matrix();
   for (int r = 0; r < 4; ++r)
@@ -306,7 +299,6 @@ Calibration load_calibration(const std::filesystem::path& path) {
     const YAML::Node c = root["calibration"];
     if (!c || !c.IsMap()) throw ConfigError(path.string() + ": no 'calibration' map");
     Calibration out;
-    const YAML::Node k = c["intrinsics"];
     const auto number = [&](const YAML::Node& parent, const std::string& name,
                             const std::string& prefix) {
       field = prefix + name;
@@ -314,23 +306,7 @@ Calibration load_calibration(const std::filesystem::path& path) {
       if (!n) throw ConfigError(where + field + ": missing");
       return n.as<double>();
     };
-    if (!k || !k.IsMap()) throw ConfigError(where + "intrinsics: missing");
-    out.intrinsics.width = static_cast<int>(number(k, "width", "intrinsics."));
-    out.intrinsics.height = static_cast<int>(number(k, "height", "intrinsics."));
-    out.intrinsics.fx = number(k, "fx", "intrinsics.");
-    out.intrinsics.fy = number(k, "fy", "intrinsics.");
-    out.intrinsics.cx = number(k, "cx", "intrinsics.");
-    out.intrinsics.cy = number(k, "cy", "intrinsics.");
-    if (out.intrinsics.fx <= 0 || out.intrinsics.fy <= 0 || out.intrinsics.width <= 0 ||
-        out.intrinsics.height <= 0)
-      throw ConfigError(where + "intrinsics: width, height, fx and fy must be > 0");
-    field = "intrinsics.distortion";
-    const YAML::Node d = k["distortion"];
-    if (d) {
-      if (!d.IsSequence() || d.size() != 5)
-        throw ConfigError(where + field + ": expected 5 numbers (k1 k2 p1 p2 k3)");
-      for (std::size_t i = 0; i < 5; ++i) out.intrinsics.distortion[i] = d[i].as<double>();
-    }
+    out.intrinsics = detail::parse_intrinsics(c["intrinsics"], where + "intrinsics");
     field = "world_from_camera";
     const YAML::Node m = c["world_from_camera"];
     if (!m || !m.IsSequence() || m.size() != 16)

@@ -20,6 +20,9 @@
 // Blocks and arm solids are ray-cast analytically (boxes, cylinders, half-cylinders, arches)
 // inside their screen bounding rectangles into a z-buffer; pixels where the visible surface
 // changes (silhouettes and face edges) are then supersampled 4x4, so edges are anti-aliased.
+// A checkerboard calibration target (Checkerboard) is one more solid, a thin box cast like
+// the blocks, whose printed face is textured per pixel and supersampled where a square's
+// edge is within reach of the pixel's footprint, as the tags' cells are.
 // Faces are Lambert shaded: ambient + directional, normalised so that an upward face (the
 // board, a block's top) shows its paint colour exactly. No cast shadows.
 //
@@ -119,6 +122,11 @@ struct CameraConfig {
                                              const Eigen::Vector3d& look_at, double roll,
                                              const Eigen::Vector3d& up = Eigen::Vector3d::UnitY());
 
+// Pixel of a world point seen by `camera` (with distortion), as CameraRenderer::project;
+// nullopt when it is not in front of the camera.
+[[nodiscard]] std::optional<Eigen::Vector2d> project_point(const CameraConfig& camera,
+                                                           const Eigen::Vector3d& world);
+
 // A box in the world frame (the arm's links), centred on pose's origin.
 struct Solid {
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  // world_from_solid
@@ -135,6 +143,47 @@ struct Solid {
 inline constexpr std::size_t kArmSolids = 8;
 [[nodiscard]] std::vector<Solid> arm_solids(const kin::ArmKinematics& kinematics,
                                             const kin::JointAngles& q, double finger_offset);
+
+// A planar checkerboard calibration target, held in front of the camera (intrinsic
+// calibration: host/vision/intrinsics.hpp). (inner_cols + 1) x (inner_rows + 1) squares
+// alternate black and white, the top-left one black (OpenCV's pattern), printed on a white
+// plate with a white border of `margin` around the squares and `thickness` behind the print.
+//
+// Board frame, as OpenCV's object points have it: origin at the first inner corner, x along
+// a row of inner corners, y down a column, z into the plate (away from a viewer who sees the
+// board upright); inner corner (i, j) is at (i square, j square, 0) and the printed face is
+// the plane z = 0, facing -z. Square (a, b), a in 0..inner_cols, b in 0..inner_rows, spans
+// x in [(a - 1) square, a square], y in [(b - 1) square, b square]; black when a + b is even.
+struct Checkerboard {
+  int inner_cols = 9, inner_rows = 6;  // inner corners per row and per column, 2..64
+  double square = 0.025;               // [m] edge of one square, 0.002..0.5
+  double margin = 0.025;               // [m] white border around the squares, 0..1
+  double thickness = 0.005;            // [m] the plate behind the print, 0.0001..0.1
+  Eigen::Isometry3d world_from_board = Eigen::Isometry3d::Identity();
+
+  // World points of the inner corners in OpenCV's order: row by row (j), along each row (i).
+  [[nodiscard]] std::vector<Eigen::Vector3d> inner_corners() const;
+};
+
+// Throws ConfigError naming the field, its value and the range above.
+void validate(const Checkerboard& target);
+
+// `count` varied world_from_board poses of `target` (its own pose ignored) for `camera`, all
+// of them fully visible: the board's centre 0.35..0.8 m deep, tilted up to 40 deg about the
+// camera's x and y axes, its printed face seen at most 60 deg off the line of sight, the
+// whole checker (the squares, not just the inner corners) inside the image by 8 px with the
+// camera's distortion, and the plate above the world's board plane z = 0 and beyond the
+// camera's minimum depth. View n is aimed at cell n mod 9 of a 3 x 3 grid over the image and
+// slid sideways until it fits, so that corners reach the image's edges and corners, where
+// distortion shows. In the corner cells the board is 0.6..0.8 m deep, tilted at most 30 deg
+// and turned within 8 deg of square, so that its corner and small squares reach into the
+// image's corner; elsewhere it turns anywhere in plane. A pure function of (camera, target,
+// count, seed). Throws ConfigError on an invalid target, Error when no pose fits (the board
+// too large for the image at these distances).
+[[nodiscard]] std::vector<Eigen::Isometry3d> checkerboard_poses(const CameraConfig& camera,
+                                                                const Checkerboard& target,
+                                                                std::size_t count,
+                                                                std::uint64_t seed);
 
 struct Frame {
   int width = 0, height = 0;            // [px]
@@ -165,12 +214,17 @@ class CameraRenderer {
   // the tag's bottom-left, bottom-right, top-right, top-left as apriltag_to_image draws it).
   [[nodiscard]] std::array<Eigen::Vector3d, 4> tag_corners(std::size_t index) const;
 
-  // Renders frame `frame_index`. `out`'s buffers are reused when their size fits.
+  // Renders frame `frame_index`. `out`'s buffers are reused when their size fits. `target`,
+  // when given, is drawn as a solid plate like the blocks (z-buffered, shaded, with depth and
+  // noise), its squares' edges supersampled; it occludes what lies behind it. Throws
+  // ConfigError when `target` is invalid (validate()). Without a target the output does not
+  // depend on this option's existence: the same bits as before it.
   void render(std::span<const Block> blocks, std::span<const Solid> arm, std::uint64_t frame_index,
-              Frame& out);
+              Frame& out, const Checkerboard* target = nullptr);
 
  private:
-  enum class Kind : std::uint8_t { kBox, kCylinder, kSemicircle, kArch };
+  // kTarget: the checkerboard's plate, a box whose -z face (face 4) carries the print.
+  enum class Kind : std::uint8_t { kBox, kCylinder, kSemicircle, kArch, kTarget };
   // One block or arm solid, ready to ray-cast: rays come in camera coordinates.
   struct Primitive {
     Kind kind = Kind::kBox;
@@ -195,7 +249,30 @@ class CameraRenderer {
     int x0 = 0, y0 = 0, x1 = -1, y1 = -1;  // screen rectangle, inclusive [px]
   };
 
+  // The checkerboard of the frame being rendered, ready to texture.
+  struct Target {
+    Eigen::Matrix3d board_from_cam = Eigen::Matrix3d::Identity();  // rotation of rays
+    Eigen::Vector3d origin = Eigen::Vector3d::Zero();   // camera centre in the board frame
+    double square = 0;                                  // [m]
+    double x_min = 0, x_max = 0, y_min = 0, y_max = 0;  // [m] the squares, board frame
+  };
+  static constexpr int kPrintedFace = 4;  // the box's -z face: the board frame's z = 0
+
   void build_primitives(std::span<const Block> blocks, std::span<const Solid> arm);
+  // Appends a primitive centred on `pose` (world_from_body) unless it is off screen.
+  void add_primitive(Kind kind, const Eigen::Isometry3d& pose, const Eigen::Vector3d& half,
+                     const std::array<std::uint8_t, 3>& bgr);
+  void add_target(const Checkerboard& target);
+  // Board-frame point (x, y) where the ray with normalised coordinates `ray` meets the
+  // printed plane; false when it runs parallel to it or meets it behind the camera.
+  [[nodiscard]] bool target_plane(const Eigen::Vector2d& ray, double& x, double& y) const noexcept;
+  [[nodiscard]] Eigen::Vector3f target_point(double x, double y) const noexcept;
+  // The print's colour over pixel (col, row), unshaded: one sample inside a square, a
+  // supersampled footprint near a square's edge.
+  [[nodiscard]] Eigen::Vector3f target_pixel(int col, int row) const noexcept;
+  // Lambert factor of a primitive's surface with body-frame normal `normal_body`.
+  [[nodiscard]] double lambert(const Primitive& p,
+                               const Eigen::Vector3d& normal_body) const noexcept;
   // Normalised undistorted image coordinates (x, y) of the ray through pixel position (u, v).
   [[nodiscard]] Eigen::Vector2d ray_at(double u, double v) const noexcept;
   [[nodiscard]] bool cast(const Primitive& p, const Eigen::Vector3d& dir_cam,
@@ -232,6 +309,7 @@ class CameraRenderer {
   std::vector<float> zbuf_;         // [m] z-depth of the nearest surface
   std::vector<std::uint32_t> ids_;  // primitive * 8 + face + 1, 0 = board
   std::vector<float> shade_;        // Lambert factor of the object surface at the pixel
+  Target target_;                   // valid while a frame with a checkerboard renders
 };
 
 }  // namespace armlab::hil
