@@ -86,6 +86,7 @@ Rig& rig() {
 struct Worst {
   double centre_mm = 0, yaw_deg = 0, ms = 0, total_ms = 0;
   int frames = 0, blocks = 0, hidden = 0;
+  double outline_fit = 1, rms = 0;  // least share of a cube's outline on its sides, worst residual
 };
 
 // Share of a block's top face in the camera's view: a 9 x 9 grid of points on the face
@@ -217,6 +218,8 @@ Worst run_scenes(const hil::SceneSpec& spec, int scenes, std::uint64_t seed0, Li
       const double yaw_err = std::abs(fold_quarter(d.yaw - yaw_true)) * 180 / kPi;
       worst.centre_mm = std::max(worst.centre_mm, err_mm);
       worst.yaw_deg = std::max(worst.yaw_deg, yaw_err);
+      if (!d.occluded) worst.outline_fit = std::min(worst.outline_fit, d.outline_fit);
+      worst.rms = std::max(worst.rms, d.fit_rms_mm);
       const std::string what = where + ": block " + std::to_string(bt.block.id);
       EXPECT_FALSE(d.distractor) << what << " flagged as a distractor (edge " << d.edge_mm
                                  << " mm, fill " << d.fill << ", aspect " << d.aspect
@@ -243,7 +246,10 @@ Worst run_scenes(const hil::SceneSpec& spec, int scenes, std::uint64_t seed0, Li
         ADD_FAILURE() << where << ": false detection " << hil::to_string(found[i].colour) << " at ("
                       << found[i].top_centre.x() << ", " << found[i].top_centre.y() << ", "
                       << found[i].top_centre.z() << "), edge " << found[i].edge_mm << " mm, "
-                      << found[i].pixels << " px";
+                      << found[i].pixels << " px, outline on the sides " << found[i].outline_fit
+                      << ", side residual " << found[i].fit_rms_mm << " mm, "
+                      << (found[i].occluded ? "partly hidden" : "in full view")
+                      << (found[i].distractor ? ", a distractor" : "");
       note_failure(-1, found[i].top_centre, used[i] != 1);
     }
     if (const char* dir = std::getenv("ARMLAB_DETECTION_DUMP"); dir != nullptr && !failed.empty()) {
@@ -266,8 +272,10 @@ Worst run_scenes(const hil::SceneSpec& spec, int scenes, std::uint64_t seed0, Li
   r.renderer.set_lighting(default_light);
   std::printf(
       "[ detection ] %s: %d scenes, %d blocks (%d more less than half in view): worst top-centre "
-      "error %.2f mm, yaw %.2f deg; detection %.1f ms mean, %.1f ms worst\n",
-      name, worst.frames, worst.blocks, worst.hidden, worst.centre_mm, worst.yaw_deg,
+      "error %.2f mm, yaw %.2f deg, side residual %.2f mm, outline on the sides %.2f; detection "
+      "%.1f ms mean, %.1f ms worst\n",
+      name, worst.frames, worst.blocks, worst.hidden, worst.centre_mm, worst.yaw_deg, worst.rms,
+      worst.outline_fit,
       worst.total_ms / std::max(1, worst.frames), worst.ms);
   return worst;
 }

@@ -100,6 +100,7 @@ struct SideFit {
   std::array<int, 4> inliers{};    // points on each side that the lines were fitted to
   std::array<double, 4> span{};    // [mm] extent of those points along their side
   double rms = 0;                  // [mm] residual of the side points, corners and gate aside
+  double inlier_share = 0;         // of the visible non-corner points, those within the gate
 };
 
 // Starting from the min-area rectangle, assigns each visible point to its nearest side
@@ -118,6 +119,7 @@ SideFit fit_sides(const std::vector<cv::Point2f>& pts, const std::vector<std::ui
   for (int iter = 0; iter < 6; ++iter) {
     const double c = std::cos(f.theta), s = std::sin(f.theta);
     std::array<std::vector<cv::Point2d>, 4> side;
+    int candidates = 0;
     const double mid_u = (f.offset[0] + f.offset[2]) / 2, half_u = (f.offset[0] - f.offset[2]) / 2;
     const double mid_v = (f.offset[1] + f.offset[3]) / 2, half_v = (f.offset[1] - f.offset[3]) / 2;
     for (std::size_t i = 0; i < pts.size(); ++i) {
@@ -135,7 +137,9 @@ SideFit fit_sides(const std::vector<cv::Point2f>& pts, const std::vector<std::ui
       }
       const double along = k % 2 == 0 ? std::abs(v - mid_v) / std::max(half_v, 1e-6)
                                       : std::abs(u - mid_u) / std::max(half_u, 1e-6);
-      if (along > 0.75 || best > gate) continue;
+      if (along > 0.75) continue;
+      ++candidates;
+      if (best > gate) continue;
       side[k].emplace_back(u, v);
     }
     // Small rotation delta of the sides: u + delta v = d (sides 0, 2), v - delta u = d (1, 3).
@@ -179,6 +183,7 @@ SideFit fit_sides(const std::vector<cv::Point2f>& pts, const std::vector<std::ui
     }
     f.theta += delta;
     f.rms = n > 0 ? std::sqrt(sq / n) : 0;
+    f.inlier_share = candidates > 0 ? static_cast<double>(n) / candidates : 0;
     gate = std::max(3 * f.rms, 0.6);
   }
   return f;
@@ -423,6 +428,7 @@ std::optional<DetectedBlock> judge(const Outline& face, const std::optional<cv::
   blk.fill = fill;
   blk.aspect = aspect;
   blk.fit_rms_mm = fit.rms;
+  blk.outline_fit = fit.inlier_share;
   blk.occluded = partial;
   // Not a cube: a round or oblong top in full view, sides that do not fit straight lines, two
   // measured edges that disagree, or an edge that is neither cube's.
@@ -523,11 +529,15 @@ std::vector<DetectedBlock> split_touching(const Outline& face, const cv::Rect& r
         else
           std::fprintf(stderr, "split %d part %d: none\n", kk, part);
       }
-      if (!d || d->distractor) break;
+      if (!d) break;
       parts.push_back(*d);
       parts.back().confidence *= 0.8;
     }
-    if (static_cast<int>(parts.size()) != kk) continue;
+    // Every part a top, and at least one a cube (a block touching a distractor of its colour
+    // splits into the cube and the distractor, flagged as such).
+    if (static_cast<int>(parts.size()) != kk ||
+        std::none_of(parts.begin(), parts.end(), [](const DetectedBlock& d) { return !d.distractor; }))
+      continue;
     // Refine: each outline point to the part whose square's boundary it is nearest, and the
     // sides fitted again (the middles of k-means lean toward the seam).
     for (int round = 0; round < 2; ++round) {
@@ -562,7 +572,7 @@ std::vector<DetectedBlock> split_touching(const Outline& face, const cv::Rect& r
                         static_cast<float>(d.top_centre.y() * 1e3)),
             cv::Size2f(edge, edge), static_cast<float>(d.yaw * 180 / kPi));
         const auto r = judge(mine, start, colour_index, f);
-        if (!r || r->distractor) break;
+        if (!r || r->distractor != d.distractor) break;
         refined.push_back(*r);
         refined.back().confidence *= 0.8;
       }

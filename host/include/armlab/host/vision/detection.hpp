@@ -51,6 +51,7 @@ struct DetectedBlock {
   double fill = 0;          // top face's area over its min-area rectangle's
   double aspect = 0;        // long over short side of the rectangle
   double fit_rms_mm = 0;    // [mm] residual of the outline to the fitted sides
+  double outline_fit = 0;   // share of the visible outline (corners aside) on the sides
   bool occluded = false;    // part of the top is hidden behind something higher
 };
 
