@@ -59,6 +59,8 @@ World::World(const ArmConfig& config, Board board, FingerGeometry fingers)
     : config_(config), board_(std::move(board)), fingers_(fingers), fk_(config) {
   gripper_joint_ = config_.joint_index(config_.gripper.joint);
   finger_ = last_finger_ = config_.gripper.finger_max;
+  // Open, as finger_max has it, until the first step.
+  if (const JointConfig* g = config_.joint(config_.gripper.joint)) gripper_angle_ = g->upper;
   tool_ = fk_.fk_world(q_);
 }
 
@@ -254,6 +256,7 @@ void World::after_step(const std::vector<JointState>& joints, double /*time*/) {
 
 void World::step(const kin::JointAngles& q, double gripper_angle) {
   q_ = q;
+  gripper_angle_ = gripper_angle;
   tool_ = fk_.fk_world(q);
   last_finger_ = finger_;
   finger_ = config_.finger_offset(gripper_angle);
@@ -335,15 +338,25 @@ double World::support_under(std::size_t i, int& support) const {
   const double centre_z = b.pose.translation().z();
   double top = 0;
   support = -1;
+  // The highest top under the block's footprint; among blocks whose tops are level with it
+  // (within 1 mm: the block rests on all of them), the one whose face holds the block's
+  // centre of mass best, so that a block overlapping a neighbour's corner is not judged
+  // against that corner.
+  double best_outside = 1e9;  // [m] how far the centre lies outside the support's top face
+  const Eigen::Vector3d c = b.pose.translation();
   for (std::size_t j = 0; j < blocks_.size(); ++j) {
     if (j == i || off_board_[j] || static_cast<int>(j) == held_) continue;
     const Block& o = blocks_[j];
     const double o_top = o.pose.translation().z() + o.half_extents().z();
     if (o_top > centre_z) continue;  // not below it
     if (!footprints_overlap(b, o, 1e-4)) continue;
-    if (o_top > top) {
-      top = o_top;
+    const Eigen::Vector3d local = o.pose.inverse() * c;
+    const Eigen::Vector3d oh = o.half_extents();
+    const double outside = std::max(std::abs(local.x()) - oh.x(), std::abs(local.y()) - oh.y());
+    if (o_top > top + 1e-3 || (o_top > top - 1e-3 && outside < best_outside)) {
+      top = std::max(top, o_top);
       support = o.id;
+      best_outside = outside;
     }
   }
   return top;

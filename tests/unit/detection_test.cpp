@@ -124,7 +124,6 @@ Worst run_scenes(const hil::SceneSpec& spec, int scenes, std::uint64_t seed0, Li
   const BlockDetector detector(options_for_board(board()));
   Worst worst;
   hil::Frame frame;
-  std::mt19937 rng(static_cast<std::uint32_t>(seed0));
   std::uniform_real_distribution<double> gain(0.6, 1.4), kelvin(3000, 6500);
   const hil::LightingConfig default_light = r.renderer.config().lighting;
   // ARMLAB_DETECTION_SKIP=K starts at the K-th scene (to look at one).
@@ -135,8 +134,18 @@ Worst run_scenes(const hil::SceneSpec& spec, int scenes, std::uint64_t seed0, Li
     hil::World world(arm_config(), board());
     world.load(hil::generate_scene(board(), spec, seed));
     const std::vector<hil::BlockTruth> truth = world.truth();
+    if (std::getenv("ARMLAB_DEBUG_FIT")) {
+      std::fprintf(stderr, "scene %llu: topples %llu\n", (unsigned long long)seed, (unsigned long long)world.events().topples);
+      const auto gen = hil::generate_scene(board(), spec, seed);
+      for (std::size_t i = 0; i < gen.size(); ++i) {
+        const auto& a = gen[i];
+        const auto& b = truth[i].block;
+        std::fprintf(stderr, "  %d %s %s %.1f: gen (%.1f %.1f %.1f) truth %d (%.1f %.1f %.1f) level %d\n", a.id, std::string(hil::to_string(a.shape)).c_str(), std::string(hil::to_string(a.colour)).c_str(), a.size*1e3, a.pose.translation().x()*1e3, a.pose.translation().y()*1e3, a.pose.translation().z()*1e3, b.id, b.pose.translation().x()*1e3, b.pose.translation().y()*1e3, b.pose.translation().z()*1e3, truth[i].level);
+      }
+    }
     hil::LightingConfig light = default_light;
     if (lighting == Lighting::kRandom) {
+      std::mt19937 rng(static_cast<std::uint32_t>(seed));  // the scene's light from its seed
       light.brightness = gain(rng);
       light.colour_temperature = kelvin(rng);
     }
@@ -242,7 +251,9 @@ Worst run_scenes(const hil::SceneSpec& spec, int scenes, std::uint64_t seed0, Li
     }
     for (std::size_t i = 0; i < found.size(); ++i) {
       EXPECT_LE(used[i], 1) << where << ": detection " << i << " matched " << used[i] << " blocks";
-      if (used[i] == 0)
+      // An unmatched detection flagged as a non-block (e.g. two touching distractors seen as
+      // one) is no false block.
+      if (used[i] == 0 && !found[i].distractor)
         ADD_FAILURE() << where << ": false detection " << hil::to_string(found[i].colour) << " at ("
                       << found[i].top_centre.x() << ", " << found[i].top_centre.y() << ", "
                       << found[i].top_centre.z() << "), edge " << found[i].edge_mm << " mm, "
@@ -250,7 +261,7 @@ Worst run_scenes(const hil::SceneSpec& spec, int scenes, std::uint64_t seed0, Li
                       << ", side residual " << found[i].fit_rms_mm << " mm, "
                       << (found[i].occluded ? "partly hidden" : "in full view")
                       << (found[i].distractor ? ", a distractor" : "");
-      note_failure(-1, found[i].top_centre, used[i] != 1);
+      note_failure(-1, found[i].top_centre, used[i] > 1 || (used[i] == 0 && !found[i].distractor));
     }
     if (const char* dir = std::getenv("ARMLAB_DETECTION_DUMP"); dir != nullptr && !failed.empty()) {
       const cv::Mat shown = annotate(colour, found, r.calibration);

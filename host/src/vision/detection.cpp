@@ -401,20 +401,32 @@ std::optional<DetectedBlock> judge(const Outline& face, const std::optional<cv::
   const double cy = fit.centre.y + s0 * cu + c0 * cv_;
   const Eigen::Vector3d centre(cx * 1e-3, cy * 1e-3, face.z);
 
-  // Covered: the middle of the top is under something higher.
+  // Covered: the middle of the top is under something higher that stands over the top's own
+  // square (a block on it, the arm above it). Something higher in front of it, nearer the
+  // camera, is seen at points off the square: the top is only partly hidden and stays.
   if (const auto px = f.calibration.world_to_pixel(centre)) {
-    int higher = 0, total = 0;
+    int over = 0, total = 0;
     const int u0 = static_cast<int>(std::lround(px->x)), v0 = static_cast<int>(std::lround(px->y));
+    const Eigen::Matrix3d R = f.calibration.world_from_camera.linear();
+    const Eigen::Vector3d t = f.calibration.world_from_camera.translation();
+    const double reach = size_mm / 2 + 3.0;  // [mm]
     for (int dv = -2; dv <= 2; ++dv)
       for (int du = -2; du <= 2; ++du) {
         const int u = u0 + du, v = v0 + dv;
         if (u < 0 || v < 0 || u >= f.height.cols || v >= f.height.rows) continue;
         ++total;
-        if (f.height.at<float>(v, u) > face.z + o.layer_tolerance ||
-            f.arm_mask.at<std::uint8_t>(v, u) != 0)
-          ++higher;
+        if (f.arm_mask.at<std::uint8_t>(v, u) != 0) {
+          ++over;
+          continue;
+        }
+        const std::uint16_t d = f.near_depth.at<std::uint16_t>(v, u);
+        if (d == 0 || d == 65535) continue;
+        const Eigen::Vector3d w = R * (f.calibration.pixel_ray(cv::Point2d(u, v)) * (d * 1e-3)) + t;
+        if (w.z() <= face.z + o.layer_tolerance) continue;
+        const double dx = w.x() * 1e3 - cx, dy = w.y() * 1e3 - cy;
+        if (std::abs(c0 * dx + s0 * dy) < reach && std::abs(-s0 * dx + c0 * dy) < reach) ++over;
       }
-    if (total > 0 && 2 * higher > total) { if (std::getenv("ARMLAB_DEBUG_FIT")) std::fprintf(stderr, "judge none %d at z %.1f, %zu pts\n", 4, face.z * 1e3, face.world.size()); return std::nullopt; }
+    if (total > 0 && 2 * over > total) return std::nullopt;
   }
 
   DetectedBlock blk;
