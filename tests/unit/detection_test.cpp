@@ -134,15 +134,6 @@ Worst run_scenes(const hil::SceneSpec& spec, int scenes, std::uint64_t seed0, Li
     hil::World world(arm_config(), board());
     world.load(hil::generate_scene(board(), spec, seed));
     const std::vector<hil::BlockTruth> truth = world.truth();
-    if (std::getenv("ARMLAB_DEBUG_FIT")) {
-      std::fprintf(stderr, "scene %llu: topples %llu\n", (unsigned long long)seed, (unsigned long long)world.events().topples);
-      const auto gen = hil::generate_scene(board(), spec, seed);
-      for (std::size_t i = 0; i < gen.size(); ++i) {
-        const auto& a = gen[i];
-        const auto& b = truth[i].block;
-        std::fprintf(stderr, "  %d %s %s %.1f: gen (%.1f %.1f %.1f) truth %d (%.1f %.1f %.1f) level %d\n", a.id, std::string(hil::to_string(a.shape)).c_str(), std::string(hil::to_string(a.colour)).c_str(), a.size*1e3, a.pose.translation().x()*1e3, a.pose.translation().y()*1e3, a.pose.translation().z()*1e3, b.id, b.pose.translation().x()*1e3, b.pose.translation().y()*1e3, b.pose.translation().z()*1e3, truth[i].level);
-      }
-    }
     hil::LightingConfig light = default_light;
     if (lighting == Lighting::kRandom) {
       std::mt19937 rng(static_cast<std::uint32_t>(seed));  // the scene's light from its seed
@@ -241,9 +232,8 @@ Worst run_scenes(const hil::SceneSpec& spec, int scenes, std::uint64_t seed0, Li
       EXPECT_LT(err_mm, 3.0) << what;
       EXPECT_LT(yaw_err, 3.0) << what << " at (" << top.x() << ", " << top.y() << "): yaw "
                               << d.yaw * 180 / kPi << " deg, truth " << yaw_true * 180 / kPi
-                              << " deg (edge " << d.edge_mm << " mm, side residual "
-                              << d.fit_rms_mm << " mm, "
-                              << (d.occluded ? "partly hidden" : "in full view") << ")";
+                              << " deg (edge " << d.edge_mm << " mm, side residual " << d.fit_rms_mm
+                              << " mm, " << (d.occluded ? "partly hidden" : "in full view") << ")";
       note_failure(bt.block.id, top,
                    d.distractor || d.colour != bt.block.colour ||
                        d.size != (bt.block.size > 0.03 ? SizeClass::kLarge : SizeClass::kSmall) ||
@@ -286,8 +276,7 @@ Worst run_scenes(const hil::SceneSpec& spec, int scenes, std::uint64_t seed0, Li
       "error %.2f mm, yaw %.2f deg, side residual %.2f mm, outline on the sides %.2f; detection "
       "%.1f ms mean, %.1f ms worst\n",
       name, worst.frames, worst.blocks, worst.hidden, worst.centre_mm, worst.yaw_deg, worst.rms,
-      worst.outline_fit,
-      worst.total_ms / std::max(1, worst.frames), worst.ms);
+      worst.outline_fit, worst.total_ms / std::max(1, worst.frames), worst.ms);
   return worst;
 }
 
@@ -330,9 +319,9 @@ TEST(DetectionScenes, StacksUpToFour) {
   run_scenes(spec, scene_count(), 3000, Lighting::kDefault, "stacks up to 4");
 }
 
-// Not passing yet (left disabled; run with --gtest_also_run_disabled_tests): a small block
-// next to a taller one is partly hidden in perspective and flagged a distractor (seed 4005).
-TEST(DetectionScenes, DISABLED_TouchingBlocks) {
+// Blocks pushed against each other, of one colour or of two, of one height or of two: a
+// small block beside a taller one is partly hidden in perspective.
+TEST(DetectionScenes, TouchingBlocks) {
   hil::SceneSpec spec;
   spec.blocks = 8;
   spec.max_stack = 1;
@@ -349,16 +338,77 @@ TEST(DetectionScenes, Distractors) {
   run_scenes(spec, scene_count(), 5000, Lighting::kDefault, "distractors");
 }
 
-// Not passing yet (disabled): yaw 4.5 deg on one block (seed 6005), a touching block missed
-// (seed 6006).
-TEST(DetectionScenes, DISABLED_Mixed) {
+// The acceptance suite: 50 scenes (ARMLAB_DETECTION_SCENES sets it too) of everything at once:
+// touching blocks, stacks up to four, distractors, lighting 0.6..1.4 and 3000..6500 K.
+TEST(DetectionScenes, Mixed) {
   hil::SceneSpec spec;
   spec.blocks = 8;
   spec.max_stack = 4;
   spec.stack_share = 0.3;
   spec.touch_share = 0.3;
   spec.distractors = 2;
-  run_scenes(spec, scene_count(), 6000, Lighting::kRandom, "mixed");
+  run_scenes(spec, std::getenv("ARMLAB_DETECTION_SCENES") ? scene_count() : 50, 6000,
+             Lighting::kRandom, "mixed");
+}
+
+// A block held in the gripper above the board is the arm's, not the board's: with the arm's
+// FK solids projected as a mask it is not reported, while the board's blocks still are.
+// Without the mask the held block shows up as a block in the air (the mask is what hides it).
+TEST(DetectionArmMask, AHeldBlockIsMaskedAndTheBoardsBlocksAreFound) {
+  Rig& r = rig();
+  const kin::ArmKinematics kinematics(arm_config());
+  const kin::JointAngles q{0.35, 0.0, 0.0, 0.0, 0.0};
+  const Eigen::Isometry3d tool = kinematics.fk_world(q);
+  ASSERT_GT(tool.translation().z(), 0.06) << "the pose must hold the block clear of the board";
+  // The fingers at the block's faces: each pad half the block's edge from the tool's centre.
+  std::vector<hil::Block> blocks;
+  const std::array<Eigen::Vector2d, 4> at{Eigen::Vector2d(-0.25, 0.15), Eigen::Vector2d(0.15, 0.20),
+                                          Eigen::Vector2d(0.25, 0.40),
+                                          Eigen::Vector2d(-0.30, 0.30)};
+  for (std::size_t i = 0; i < at.size(); ++i) {
+    hil::Block b;
+    b.id = static_cast<int>(i) + 1;
+    b.colour = hil::kColours[i];
+    b.size = hil::kSmallBlock;
+    b.pose = Eigen::Translation3d(at[i].x(), at[i].y(), b.size / 2) *
+             Eigen::AngleAxisd(0.2 * static_cast<double>(i), Eigen::Vector3d::UnitZ());
+    blocks.push_back(b);
+  }
+  hil::Block held;
+  held.id = 9;
+  held.colour = hil::Colour::kYellow;
+  held.size = hil::kSmallBlock;
+  held.pose = tool;
+  blocks.push_back(held);
+  const std::vector<hil::Solid> solids = hil::arm_solids(kinematics, q, held.size / 2);
+  hil::Frame frame;
+  r.renderer.render(blocks, solids, 77, frame);
+  const cv::Mat colour = colour_of(frame), depth = depth_of(frame);
+  const BlockDetector detector(options_for_board(board()));
+  const auto near_tool = [&](const std::vector<DetectedBlock>& found) {
+    int n = 0;
+    for (const DetectedBlock& d : found)
+      if ((d.top_centre.head<2>() - tool.translation().head<2>()).norm() < 0.04) ++n;
+    return n;
+  };
+  const std::vector<DetectedBlock> bare = detector.detect(colour, depth, r.calibration);
+  EXPECT_GE(near_tool(bare), 1) << "without the mask the held block should show up";
+  const std::vector<DetectedBlock> masked =
+      detector.detect(colour, depth, r.calibration, ArmMask{&kinematics, q, held.size / 2});
+  EXPECT_EQ(near_tool(masked), 0) << "the held block at (" << tool.translation().x() << ", "
+                                  << tool.translation().y() << ", " << tool.translation().z()
+                                  << ") was reported with the arm masked";
+  for (std::size_t i = 0; i < at.size(); ++i) {
+    int found = 0;
+    for (const DetectedBlock& d : masked) {
+      if ((d.top_centre.head<2>() - at[i]).norm() < 0.003 && d.colour == blocks[i].colour &&
+          !d.distractor)
+        ++found;
+    }
+    EXPECT_EQ(found, 1) << "board block " << blocks[i].id << " at (" << at[i].x() << ", "
+                        << at[i].y() << ")";
+  }
+  EXPECT_EQ(masked.size(), at.size());
 }
 
 TEST(DetectionJson, ListsTheFields) {

@@ -191,6 +191,23 @@ TEST(World, AStackOfTenStandsAndReportsItsLevels) {
   EXPECT_EQ(w.events().topples, 0U);
 }
 
+// A block on a stack whose footprint also overlaps the corner of a neighbour of the same
+// height rests on the block under its centre (figures from generated scene 6074, where the
+// block used to topple off the neighbour's corner into its own support).
+TEST(World, ABlockOverANeighboursCornerRestsOnTheBlockUnderItsCentre) {
+  World w(config(), board());
+  w.load({cube(1, 0.03578, 0.21279, 0.0, 0.7341), cube(2, 0.01884, 0.23157, 0.0, 0.734),
+          cube(5, 0.01978, 0.22971, 0.025, 0.598)});
+  const auto t = w.truth();
+  const auto& top = truth_of(t, 5);
+  EXPECT_EQ(top.level, 1);
+  EXPECT_EQ(top.support, 2);
+  EXPECT_NEAR(top.block.pose.translation().x(), 0.01978, 1e-9);
+  EXPECT_NEAR(top.block.pose.translation().y(), 0.22971, 1e-9);
+  EXPECT_NEAR(top.block.pose.translation().z(), 0.0375, 1e-9);
+  EXPECT_EQ(w.events().topples, 0U);
+}
+
 TEST(World, AFingerPushedIntoABlockKnocksItAside) {
   World w(config(), board());
   w.load({cube(1, 0.15, 0.20, 0)});

@@ -6,7 +6,6 @@
 #include <cstdio>
 #include <nlohmann/json.hpp>
 #include <opencv2/calib3d.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <string>
 #include <utility>
@@ -193,9 +192,9 @@ constexpr double kSmallArea = hil::kSmallBlock * hil::kSmallBlock * 1e6;  // [mm
 
 // Frame-wide inputs of the per-face measurement.
 struct FrameMaps {
-  const cv::Mat& height;    // CV_32FC1 [m] world z of paint pixels, -1 elsewhere
-  const cv::Mat& arm_mask;  // CV_8UC1, non-zero on the arm
-  const cv::Mat& balanced;  // CV_8UC3 the white-balanced colour frame
+  const cv::Mat& height;      // CV_32FC1 [m] world z of paint pixels, -1 elsewhere
+  const cv::Mat& arm_mask;    // CV_8UC1, non-zero on the arm
+  const cv::Mat& balanced;    // CV_8UC3 the white-balanced colour frame
   const cv::Mat& near_depth;  // CV_16UC1 [mm] nearest depth in each 3 x 3, 65535 = none
   const Calibration& calibration;
   const DetectorOptions& options;
@@ -239,13 +238,6 @@ std::vector<Outline> outlines_of(cv::Mat face, const cv::Rect& roi, const FrameM
     const auto bm = bright.begin() + static_cast<std::ptrdiff_t>(bright.size() / 2);
     std::nth_element(bright.begin(), bm, bright.end());
     const double limit = o.side_shade * *bm;
-    if (std::getenv("ARMLAB_DEBUG_FIT")) {
-      std::array<int, 24> hist{};
-      for (const int v : bright) hist[std::min<std::size_t>(23, static_cast<std::size_t>(20.0 * v / *bm))]++;
-      std::fprintf(stderr, "shade median %d at (%d, %d):", *bm, roi.x, roi.y);
-      for (std::size_t i = 8; i < 24; ++i) std::fprintf(stderr, " %.2f:%d", double(i) * 0.05, hist[i]);
-      std::fprintf(stderr, "\n");
-    }
     for (int r = box.y; r < box.y + box.height; ++r)
       for (int c = box.x; c < box.x + box.width; ++c)
         if (face.at<std::uint8_t>(r, c)) {
@@ -254,21 +246,6 @@ std::vector<Outline> outlines_of(cv::Mat face, const cv::Rect& roi, const FrameM
         }
     cv::morphologyEx(face, face, cv::MORPH_CLOSE, kernel);
     cv::morphologyEx(face, face, cv::MORPH_OPEN, kernel);
-  }
-  if (std::getenv("ARMLAB_DEBUG_FIT")) {
-    cv::Mat big, both;
-    cv::Mat f3;
-    cv::cvtColor(face, f3, cv::COLOR_GRAY2BGR);
-    cv::hconcat(f3, cR, both);
-    cv::resize(both, big, cv::Size(), 8, 8, cv::INTER_NEAREST);
-    cv::imwrite("/tmp/face_" + std::to_string(roi.x) + "_" + std::to_string(roi.y) + ".png", big);
-    if (roi.x == 340 && roi.y == 143) {
-      for (int r = 4; r < 16; ++r) {
-        std::fprintf(stderr, "row %2d:", r);
-        for (int c = 2; c < 24; ++c) std::fprintf(stderr, " %5.1f", hR.at<float>(r, c) * 1e3);
-        std::fprintf(stderr, "\n");
-      }
-    }
   }
   std::vector<std::vector<cv::Point>> inner;
   cv::findContours(face, inner, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
@@ -355,11 +332,11 @@ std::optional<Outline> outline_along(const std::vector<cv::Point>& contour, cons
 std::optional<DetectedBlock> judge(const Outline& face, const std::optional<cv::RotatedRect>& start,
                                    std::size_t colour_index, const FrameMaps& f) {
   const DetectorOptions& o = f.options;
-  if (face.world.size() - static_cast<std::size_t>(face.hidden) < 8) { if (std::getenv("ARMLAB_DEBUG_FIT")) std::fprintf(stderr, "judge none %d at z %.1f, %zu pts\n", 1, face.z * 1e3, face.world.size()); return std::nullopt; }
+  if (face.world.size() - static_cast<std::size_t>(face.hidden) < 8) return std::nullopt;
   const cv::RotatedRect rect = start ? *start : cv::minAreaRect(face.world);
   const double a = std::max(rect.size.width, rect.size.height);
   const double b = std::min(rect.size.width, rect.size.height);
-  if (b < 12.0) { if (std::getenv("ARMLAB_DEBUG_FIT")) std::fprintf(stderr, "judge none %d at z %.1f, %zu pts\n", 2, face.z * 1e3, face.world.size()); return std::nullopt; }  // a sliver: a side face or a covered block's rim
+  if (b < 12.0) return std::nullopt;  // a sliver: a side face or a covered block's rim
   const double fill = face.area_mm2 / std::max(1e-9, a * b);
   const double aspect = a / std::max(1e-9, b);
   const bool partial =
@@ -383,7 +360,7 @@ std::optional<DetectedBlock> judge(const Outline& face, const std::optional<cv::
     edge = edge_v;
   else
     edge = a;  // no side pair seen whole: the visible extent, a lower bound
-  if (edge < 12.0) { if (std::getenv("ARMLAB_DEBUG_FIT")) std::fprintf(stderr, "judge none %d at z %.1f, %zu pts\n", 3, face.z * 1e3, face.world.size()); return std::nullopt; }  // sides that collapsed onto each other: no top
+  if (edge < 12.0) return std::nullopt;  // sides that collapsed onto each other: no top
   const double mid_size = (hil::kSmallBlock + hil::kLargeBlock) / 2 * 1e3;
   const SizeClass size =
       std::max(edge, partial ? a : 0.0) > mid_size ? SizeClass::kLarge : SizeClass::kSmall;
@@ -523,24 +500,6 @@ std::vector<DetectedBlock> split_touching(const Outline& face, const cv::Rect& r
           cv::Point2f(middle[static_cast<std::size_t>(part)]),
           cv::Size2f(static_cast<float>(side_guess), static_cast<float>(side_guess)), whole.angle);
       const auto d = judge(mine, start, colour_index, f);
-      if (std::getenv("ARMLAB_DEBUG_FIT")) {
-        const auto rr = cv::minAreaRect(own);
-        std::fprintf(stderr,
-                     "  union %zu pts, hidden %d, area %.0f; part %d own %zu, middle (%.1f, %.1f) "
-                     "rect %.1f x %.1f at (%.1f, %.1f)\n",
-                     face.world.size(), face.hidden, face.area_mm2, part, own.size(),
-                     middle[std::size_t(part)].x, middle[std::size_t(part)].y,
-                     double(rr.size.width), double(rr.size.height), double(rr.center.x),
-                     double(rr.center.y));
-        if (d)
-          std::fprintf(stderr,
-                       "split %d part %d: at (%.1f, %.1f) edge %.1f rms %.2f aspect %.2f fill %.2f "
-                       "partial %d distractor %d\n",
-                       kk, part, d->top_centre.x() * 1e3, d->top_centre.y() * 1e3, d->edge_mm,
-                       d->fit_rms_mm, d->aspect, d->fill, int(d->occluded), int(d->distractor));
-        else
-          std::fprintf(stderr, "split %d part %d: none\n", kk, part);
-      }
       if (!d) break;
       parts.push_back(*d);
       parts.back().confidence *= 0.8;
@@ -548,7 +507,8 @@ std::vector<DetectedBlock> split_touching(const Outline& face, const cv::Rect& r
     // Every part a top, and at least one a cube (a block touching a distractor of its colour
     // splits into the cube and the distractor, flagged as such).
     if (static_cast<int>(parts.size()) != kk ||
-        std::none_of(parts.begin(), parts.end(), [](const DetectedBlock& d) { return !d.distractor; }))
+        std::none_of(parts.begin(), parts.end(),
+                     [](const DetectedBlock& d) { return !d.distractor; }))
       continue;
     // Refine: each outline point to the part whose square's boundary it is nearest, and the
     // sides fitted again (the middles of k-means lean toward the seam).
@@ -560,8 +520,10 @@ std::vector<DetectedBlock> split_touching(const Outline& face, const cv::Rect& r
           const double dx = face.world[i].x - d.top_centre.x() * 1e3;
           const double dy = face.world[i].y - d.top_centre.y() * 1e3;
           const double c = std::cos(d.yaw), s = std::sin(d.yaw);
-          const double h = (d.size == SizeClass::kLarge ? hil::kLargeBlock : hil::kSmallBlock) * 5e2;
-          const double e = std::abs(std::max(std::abs(c * dx + s * dy), std::abs(-s * dx + c * dy)) - h);
+          const double h =
+              (d.size == SizeClass::kLarge ? hil::kLargeBlock : hil::kSmallBlock) * 5e2;
+          const double e =
+              std::abs(std::max(std::abs(c * dx + s * dy), std::abs(-s * dx + c * dy)) - h);
           if (e < best) {
             best = e;
             owner[i] = part;
@@ -579,10 +541,9 @@ std::vector<DetectedBlock> split_touching(const Outline& face, const cv::Rect& r
         }
         const float edge = static_cast<float>(
             (d.size == SizeClass::kLarge ? hil::kLargeBlock : hil::kSmallBlock) * 1e3);
-        const cv::RotatedRect start(
-            cv::Point2f(static_cast<float>(d.top_centre.x() * 1e3),
-                        static_cast<float>(d.top_centre.y() * 1e3)),
-            cv::Size2f(edge, edge), static_cast<float>(d.yaw * 180 / kPi));
+        const cv::RotatedRect start(cv::Point2f(static_cast<float>(d.top_centre.x() * 1e3),
+                                                static_cast<float>(d.top_centre.y() * 1e3)),
+                                    cv::Size2f(edge, edge), static_cast<float>(d.yaw * 180 / kPi));
         const auto r = judge(mine, start, colour_index, f);
         if (!r || r->distractor != d.distractor) break;
         refined.push_back(*r);
