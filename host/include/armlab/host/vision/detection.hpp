@@ -1,24 +1,32 @@
 // Block detection from an aligned colour + depth frame and an extrinsic calibration.
 //
 // Method
-//   1. Every pixel with depth is converted to world coordinates with the calibration; its
-//      height above the board plane (z = 0) is the world z. Pixels of the arm (its FK
+//   1. White balance: per-channel gains that bring the board's mat (a grey of known colour,
+//      options_for_board) to its reference, measured on pixels that depth puts on the board
+//      plane; the light's brightness and colour cast are taken out before colour is judged.
+//   2. Every paint pixel (hue / saturation / value against the six paints, calibrated to
+//      hil::paint_bgr; unsaturated board, tag and table pixels rejected) gets its height above
+//      the board plane (z = 0) from depth through the calibration. Pixels of the arm (its FK
 //      solids projected into the image, when joint angles are given) are masked out.
-//   2. Pixels above min_height whose colour is one of the six paints (hue / saturation /
-//      value, calibrated to hil::paint_bgr; low-saturation board and tag pixels rejected)
-//      form the foreground. The height map is quantised into layers (tops of cubes at
-//      25 / 38 mm multiples), and connected components are taken per layer and per colour,
-//      so stacked and touching blocks of different heights or colours separate.
-//   3. For each component, its pixels are projected onto the plane of its top face (the
-//      median world z of the component) and cv::minAreaRect in world x, y gives the top's
-//      centre, size and yaw without perspective distortion (side-face pixels, shaded darker
-//      than the top, are dropped first; the yaw is refined by the circular mean of the
-//      contour's tangents modulo 90 degrees, the centre and edge by line fits to the four
-//      sides). The convex hull's fill of the rectangle and its aspect flag non-cube
-//      distractors; a region with something higher inside its hull (the rim of a covered
-//      block) is dropped; a non-square region of two or more cubes' area (touching blocks
-//      of one colour and height) is split by k-means when every part then looks a cube.
-//   4. Size class from the top's edge (25 vs 38 mm); stack level from the top's height.
+//   3. Per colour, connected components; in each, top faces are peeled from the highest down:
+//      a layer is the pixels within layer_tolerance of a height taken at the 90th percentile
+//      and re-centred on their median (so the band sits evenly on the depth noise), closed
+//      against single-pixel holes. Side faces just under a top's edge, shaded darker than the
+//      top, are dropped; every remaining face is measured on its own.
+//   4. A face's outline is projected onto the face's own plane (world x, y at its height), so
+//      perspective does not distort it. Outline points whose outside is higher (a taller
+//      neighbour in front of it, the arm) lie on occluding edges and are not fitted. From the
+//      min-area rectangle, the four sides are fitted as two perpendicular pairs of parallel
+//      lines, sharing one orientation (least squares, iterated with a 3-sigma gate): yaw from
+//      that orientation, the edge from opposite sides, the centre from opposite sides or, when
+//      one side is hidden, from the other side and the size class's edge.
+//   5. Not a top: a sliver, or a face whose middle lies under something standing over its own
+//      square (a block on it, the arm). Not a cube (distractor): a round or oblong top in full
+//      view (fill of its rectangle, aspect), sides that do not fit straight lines, an edge
+//      that is neither cube's. A region of touching blocks of one colour and height is split:
+//      k-means (2..4) gives each part's middle, each outline point goes to the part whose
+//      square it is nearest, and each part's sides are fitted to its own points.
+//   6. Size class from the edge (25 vs 38 mm); stack level from the top's height.
 //
 // Conventions: world frame as calibration.hpp; yaw about +z [rad], folded into
 // [-pi/4, pi/4) for cubes (a cube's yaw is defined modulo a quarter turn).
