@@ -1,11 +1,29 @@
 // Milliseconds per 1280x720 twin frame (noise on), single-threaded: libapriltag's
-// tagStandard41h12 detection at full resolution, the PnP solve from four tags, and the whole
-// extrinsic calibration (detection + solve).
+// tagStandard41h12 detection at full resolution, the PnP solve from four tags, the whole
+// extrinsic calibration (detection + solve), and block detection on a seeded random scene of
+// 8 cubes with a stack and touching neighbours, without and with the arm mask (the arm in its
+// sleep pose, rendered and masked).
+//
+// Single-threaded means OpenCV's too: main() calls cv::setNumThreads(1) before any benchmark
+// runs, so that cvtColor, morphology, connected components and k-means inside the detector do
+// not spread over a thread pool and flatter the figure (libapriltag runs one thread as
+// TagDetector's default). The counter opencv_threads shows what OpenCV reports.
 #include <benchmark/benchmark.h>
 
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <opencv2/core.hpp>
+#include <stdexcept>
+#include <string>
+
+#include "armlab/common/arm_config.hpp"
 #include "armlab/hil/camera.hpp"
 #include "armlab/hil/scene.hpp"
+#include "armlab/hil/world.hpp"
 #include "armlab/host/vision/calibration.hpp"
+#include "armlab/host/vision/detection.hpp"
 #include "armlab/host/vision/frame_source.hpp"
 
 namespace {
@@ -61,6 +79,135 @@ void BM_Calibration(benchmark::State& state) {
 }
 BENCHMARK(BM_Calibration)->Unit(benchmark::kMillisecond);
 
+// ---- block detection ------------------------------------------------------------------------
+
+// Distance [m] between the footprints (squares in x, y) of two upright cubes: for convex
+// polygons the least distance is reached at a corner of one of them.
+double footprint_gap(const armlab::hil::Block& a, const armlab::hil::Block& b) {
+  const auto gap_from = [](const armlab::hil::Block& from, const armlab::hil::Block& to) {
+    const double h = from.size / 2, g = to.size / 2;
+    const Eigen::Isometry3d to_inv = to.pose.inverse();
+    double least = 1e9;
+    for (const auto& [sx, sy] : {std::pair{-1, -1}, {1, -1}, {1, 1}, {-1, 1}}) {
+      const Eigen::Vector3d corner = to_inv * (from.pose * Eigen::Vector3d(sx * h, sy * h, 0));
+      least = std::min(least, std::hypot(std::max(std::abs(corner.x()) - g, 0.0),
+                                         std::max(std::abs(corner.y()) - g, 0.0)));
+    }
+    return least;
+  };
+  return std::min(gap_from(a, b), gap_from(b, a));
+}
+
+// A settled random scene of 8 cubes (both sizes, all colours) with at least one stack and one
+// pair of touching board blocks (footprints within 1 mm): the first seed from 1 that has both.
+// The camera is calibrated once from the frame's tags.
+struct SceneFixture {
+  armlab::ArmConfig arm = armlab::load_arm_config(armlab::default_config_path());
+  armlab::hil::Board board = armlab::hil::load_board(armlab::hil::default_board_path());
+  armlab::hil::CameraConfig config =
+      armlab::hil::load_camera_config(armlab::hil::default_camera_config_path());
+  armlab::hil::World world{arm, board};
+  std::uint64_t seed = 0;
+  int stacked = 0, touching = 0;
+  cv::Mat colour, depth;          // the arm out of view
+  cv::Mat colour_arm, depth_arm;  // the arm in its sleep pose
+  armlab::host::vision::Calibration calibration;
+
+  SceneFixture() {
+    config.noise.enabled = true;
+    armlab::hil::SceneSpec spec;
+    spec.blocks = 8;
+    spec.max_stack = 2;
+    spec.stack_share = 0.3;
+    spec.touch_share = 0.3;
+    for (seed = 1; seed <= 200; ++seed) {
+      world.load(armlab::hil::generate_scene(board, spec, seed));
+      const auto truth = world.truth();
+      stacked = touching = 0;
+      for (std::size_t i = 0; i < truth.size(); ++i) {
+        if (truth[i].level > 0) ++stacked;
+        for (std::size_t k = i + 1; k < truth.size(); ++k) {
+          if (truth[i].level == 0 && truth[k].level == 0 &&
+              footprint_gap(truth[i].block, truth[k].block) < 1e-3)
+            ++touching;
+        }
+      }
+      if (truth.size() == 8 && stacked > 0 && touching > 0) break;
+    }
+    if (seed > 200) throw std::runtime_error("no seed in 1..200 gives a stack and a touching pair");
+    armlab::hil::CameraRenderer renderer(config, board);
+    armlab::hil::Frame f;
+    renderer.render(world.blocks(), {}, seed, f);
+    armlab::host::vision::FrameData data = armlab::host::vision::to_frame_data(f, config);
+    colour = data.colour;
+    depth = data.depth;
+    const TagDetector tags;
+    calibration = armlab::host::vision::calibrate_extrinsics(tags, colour, board, data.intrinsics);
+    armlab::kin::JointAngles sleep{};
+    std::copy_n(arm.sleep.begin(), std::min(sleep.size(), arm.sleep.size()), sleep.begin());
+    const armlab::JointConfig* gripper = arm.joint(arm.gripper.joint);
+    world.step(sleep, gripper != nullptr ? gripper->upper : 0.0);  // fingers open
+    renderer.render(world.blocks(),
+                    armlab::hil::arm_solids(world.kinematics(), sleep, finger_inner()), seed, f);
+    data = armlab::host::vision::to_frame_data(f, config);
+    colour_arm = data.colour;
+    depth_arm = data.depth;
+  }
+  // Each pad's inner face from the tool's centre [m], as the renderer and the mask take it.
+  [[nodiscard]] double finger_inner() const {
+    return world.finger_offset() - arm.gripper.pad_thickness;
+  }
+};
+
+SceneFixture& scene() {
+  static SceneFixture s;
+  return s;
+}
+
+void BM_BlockDetection(benchmark::State& state) {
+  const SceneFixture& s = scene();
+  const armlab::host::vision::BlockDetector detector(
+      armlab::host::vision::options_for_board(s.board));
+  std::size_t found = 0;
+  for (auto _ : state) {
+    const auto blocks = detector.detect(s.colour, s.depth, s.calibration);
+    found = blocks.size();
+    benchmark::DoNotOptimize(blocks.data());
+  }
+  state.counters["seed"] = static_cast<double>(s.seed);
+  state.counters["stacked"] = s.stacked;
+  state.counters["touching_pairs"] = s.touching;
+  state.counters["found"] = static_cast<double>(found);
+  state.counters["opencv_threads"] = cv::getNumThreads();
+}
+BENCHMARK(BM_BlockDetection)->Unit(benchmark::kMillisecond);
+
+void BM_BlockDetectionArmMasked(benchmark::State& state) {
+  const SceneFixture& s = scene();
+  const armlab::host::vision::BlockDetector detector(
+      armlab::host::vision::options_for_board(s.board));
+  armlab::host::vision::ArmMask mask;
+  mask.kinematics = &s.world.kinematics();
+  mask.q = s.world.arm_joints();
+  mask.finger_offset = s.finger_inner();
+  std::size_t found = 0;
+  for (auto _ : state) {
+    const auto blocks = detector.detect(s.colour_arm, s.depth_arm, s.calibration, mask);
+    found = blocks.size();
+    benchmark::DoNotOptimize(blocks.data());
+  }
+  state.counters["found"] = static_cast<double>(found);
+  state.counters["opencv_threads"] = cv::getNumThreads();
+}
+BENCHMARK(BM_BlockDetectionArmMasked)->Unit(benchmark::kMillisecond);
+
 }  // namespace
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  cv::setNumThreads(1);  // see the file's comment
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -182,6 +182,8 @@ struct CameraServer::Impl {
           truth.blocks = world.truth();
           truth.events = world.events();
           truth.tool = world.tool();
+          truth.joints = q;
+          truth.gripper = world.gripper_angle();
         }
       }
       {

@@ -67,6 +67,8 @@ std::string truth_json(const CameraConfig& camera, std::uint64_t index, const Fr
   j["blocks"] = blocks;
   j["tool"] = matrix(truth.tool.matrix());
   j["finger_offset"] = truth.finger_offset;
+  if (truth.joints) j["joints"] = *truth.joints;
+  if (truth.gripper) j["gripper"] = *truth.gripper;
   j["events"] = {{"grasps", truth.events.grasps},   {"releases", truth.events.releases},
                  {"misses", truth.events.misses},   {"knocks", truth.events.knocks},
                  {"topples", truth.events.topples}, {"off_board", truth.events.off_board}};

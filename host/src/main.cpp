@@ -355,7 +355,11 @@ int main(int argc, char** argv) {
   birdseye->add_option("--scale", vision_args.px_per_mm, "Pixels per millimetre")
       ->check(CLI::Range(0.05, 20.0))
       ->capture_default_str();
-  for (auto* c : {calibrate, birdseye}) {
+  auto* detect = app.add_subcommand(
+      "detect",
+      "Detect the blocks in one frame: colour, size class, top-face centre, yaw and stack level "
+      "in the world frame (a table in mm and degrees; --json: metres and radians)");
+  for (auto* c : {calibrate, birdseye, detect}) {
     c->add_option("--camera", vision_args.camera, "Frames from armlab-hil --camera HOST:PORT");
     c->add_option("--folder", vision_args.folder, "Frames from a folder recorded with --record");
     c->add_option("--board", vision_args.board, "Board description (YAML)")->capture_default_str();
@@ -363,6 +367,25 @@ int main(int argc, char** argv) {
   calibrate->add_option("--out", vision_args.calibration, "Calibration YAML to write");
   birdseye->add_option("--calibration", vision_args.calibration, "Calibration YAML (calibrate)")
       ->required();
+  detect->add_option("--calibration", vision_args.calibration,
+                     "Calibration YAML (calibrate --out) of the camera the frame comes from");
+  detect->add_option("--annotate", vision_args.annotate,
+                     "Write the frame with the detections and the tags drawn over it (PNG)");
+  std::uint64_t detect_frame = 0;
+  auto* detect_frame_opt = detect->add_option(
+      "--frame", detect_frame, "With --folder: the recorded frame's index (default: the first)");
+  detect->add_option(
+      "--controller", vision_args.controller,
+      "armlab-controller HOST:PORT to read the arm's joint angles and gripper from (as an "
+      "observer, right after the frame) for the arm mask: the image of the arm's links and "
+      "fingers (their boxes at those angles projected through the calibration, 1 cm margin) "
+      "is left out, so that the arm and a block it holds are not reported as blocks; a block "
+      "partly under the arm may then go unreported too. Keep the arm still. With --folder the "
+      "angles recorded with the frame are used instead; with neither, nothing is masked");
+  bool detect_json = false;
+  detect->add_flag("--json", detect_json,
+                   "Print {frame, blocks: [{x, y, z [m], yaw [rad], size, edge_mm, colour, level, "
+                   "confidence, distractor}], tags, arm_mask, ...} as JSON");
   armlab::host::IntrinsicsArgs intrinsics_args;
   auto* calibrate_intrinsics = app.add_subcommand(
       "calibrate-intrinsics",
@@ -439,6 +462,15 @@ int main(int argc, char** argv) {
     intrinsics_args.json = intrinsics_args.json || as_json;  // before or after the subcommand
     if (*calibrate_intrinsics) return armlab::host::run_calibrate_intrinsics(intrinsics_args);
     if (*birdseye) return armlab::host::run_birdseye(vision_args);
+    if (*detect) {
+      vision_args.json = vision_args.json || detect_json;  // before or after the subcommand
+      if (detect_frame_opt->count() > 0) vision_args.frame = detect_frame;
+      // The top-level --controller, when given, also names the arm's controller.
+      if (vision_args.controller.empty() && app.get_option("--controller")->count() > 0)
+        vision_args.controller = controller;
+      vision_args.arm_config = config_path;
+      return armlab::host::run_detect(vision_args);
+    }
     const armlab::ArmConfig config = armlab::load_arm_config(config_path);
     if (*fk) {
       const armlab::kin::ArmKinematics k(config);

@@ -15,6 +15,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <string>
 #include <thread>
@@ -379,6 +380,63 @@ TEST(FrameSource, FolderYieldsTheRecordedFramesInIndexOrder) {
     EXPECT_NE(std::string(e.what()).find("frame_000001_depth.png"), std::string::npos) << e.what();
   }
   EXPECT_THROW(FolderFrameSource(dir.path / "nowhere"), ConfigError);
+}
+
+TEST(FrameSource, FolderGivesTheArmRecordedWithAFrame) {
+  // Given a frame recorded with the arm's joints and gripper, one without (a checkerboard
+  // view: no arm), and one whose joints are malformed
+  const hil::CameraConfig c = noisy_config();
+  hil::CameraRenderer renderer(c, board());
+  TempDir dir;
+  hil::Frame frame;
+  renderer.render({}, {}, 0, frame);
+  hil::FrameTruth with_arm;
+  with_arm.joints = kin::JointAngles{0.1, -1.2, 1.3, 0.4, -0.5};
+  with_arm.gripper = 0.25;
+  with_arm.finger_offset = 0.021;
+  hil::record_frame(dir.path, c, frame, with_arm);
+  frame.index = 1;
+  hil::record_frame(dir.path, c, frame, hil::FrameTruth{});
+  frame.index = 2;
+  hil::record_frame(dir.path, c, frame, with_arm);
+  {
+    std::ifstream in(dir.path / "frame_000002.json");
+    nlohmann::json j = nlohmann::json::parse(in);
+    j["joints"] = {0.1, 0.2};
+    std::ofstream(dir.path / "frame_000002.json") << j.dump();
+  }
+  // When the folder is read
+  const FolderFrameSource source(dir.path);
+  const FrameData f0 = source.read(0);
+  const FrameData f1 = source.read(1);
+  // Then the first frame carries the arm, the second none, the third is refused by name
+  ASSERT_TRUE(f0.joints);
+  for (std::size_t j = 0; j < f0.joints->size(); ++j)
+    EXPECT_DOUBLE_EQ((*f0.joints)[j], (*with_arm.joints)[j]) << "joint " << j;
+  ASSERT_TRUE(f0.gripper);
+  EXPECT_DOUBLE_EQ(*f0.gripper, 0.25);
+  ASSERT_TRUE(f0.finger_offset);
+  EXPECT_DOUBLE_EQ(*f0.finger_offset, 0.021);
+  EXPECT_FALSE(f1.joints);
+  EXPECT_FALSE(f1.gripper);
+  try {
+    (void)source.read(2);
+    ADD_FAILURE() << "read joints of two angles";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("frame_000002.json: joints: expected 5 angles"),
+              std::string::npos)
+        << e.what();
+  }
+  // A frame that is not in the folder is named with the folder's range.
+  try {
+    (void)source.read(7);
+    ADD_FAILURE() << "read frame 7";
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("no frame 7 (frame_000007.json; 3 frames listed, "
+                                         "indices 0..2)"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 // A one-client stand-in for armlab-hil's camera port: sends a payload that is no CameraFrame,

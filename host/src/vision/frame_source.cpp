@@ -193,6 +193,11 @@ FrameData FolderFrameSource::read(std::uint64_t index) const {
   const std::filesystem::path depth_path = dir_ / (base + "_depth.png");
   FrameData out;
   std::ifstream in(json_path);
+  if (!in && !std::filesystem::exists(json_path))
+    throw IoError("recorded folder " + dir_.string() + ": no frame " + std::to_string(index) +
+                  " (" + base + ".json; " + std::to_string(indices_.size()) +
+                  " frames listed, indices " + std::to_string(indices_.front()) + ".." +
+                  std::to_string(indices_.back()) + ")");
   if (!in) throw IoError("recorded frame: cannot read " + json_path.string());
   try {
     const nlohmann::json j = nlohmann::json::parse(in);
@@ -211,6 +216,17 @@ FrameData FolderFrameSource::read(std::uint64_t index) const {
     }
     out.index = j.contains("index") ? j.at("index").get<std::uint64_t>() : index;
     out.stamp = j.contains("stamp_s") ? j.at("stamp_s").get<double>() : 0.0;
+    if (j.contains("joints")) {
+      const auto& q = j.at("joints");
+      if (!q.is_array() || q.size() != kin::kArmJoints)
+        throw ConfigError(json_path.string() + ": joints: expected " +
+                          std::to_string(kin::kArmJoints) + " angles [rad], got " + q.dump());
+      kin::JointAngles angles{};
+      for (std::size_t i = 0; i < angles.size(); ++i) angles[i] = q[i].get<double>();
+      out.joints = angles;
+    }
+    if (j.contains("gripper")) out.gripper = j.at("gripper").get<double>();
+    if (j.contains("finger_offset")) out.finger_offset = j.at("finger_offset").get<double>();
   } catch (const nlohmann::json::exception& e) {
     throw ConfigError(json_path.string() + ": " + e.what());
   }

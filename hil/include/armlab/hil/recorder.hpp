@@ -6,8 +6,12 @@
 //                                 fx, fy, cx, cy, distortion[5]}, world_from_camera (4x4
 //                                 row-major), blocks [{id, shape, colour, size, centre [m],
 //                                 top_centre [m], yaw, rotation (3x3 row-major), level,
-//                                 held, off_board, support}], tool (4x4), finger_offset, events,
-//                                 and in a checkerboard view (record_checkerboard_views):
+//                                 held, off_board, support}], tool (4x4), finger_offset [m]
+//                                 (each finger from the tool's centre, to the finger, not its
+//                                 pad), events, joints [5] (the arm joints in chain order [rad],
+//                                 when the arm is in the world), gripper [rad] (the gripper
+//                                 joint, when known), and in a checkerboard view
+//                                 (record_checkerboard_views):
 //                                 checkerboard {inner_cols, inner_rows, square_m, margin_m,
 //                                 thickness_m, world_from_board (4x4), camera_from_board (4x4),
 //                                 corners_px [[u, v], ...] (inner corners in OpenCV's order,
@@ -31,7 +35,9 @@ struct FrameTruth {
   std::vector<BlockTruth> blocks;
   WorldEvents events;
   Eigen::Isometry3d tool = Eigen::Isometry3d::Identity();
-  double finger_offset = 0;
+  double finger_offset = 0;                  // [m] ArmConfig::finger_offset's
+  std::optional<kin::JointAngles> joints;    // [rad] the arm joints; none: no arm in the world
+  std::optional<double> gripper;             // [rad] the gripper joint, when known
   std::optional<Checkerboard> checkerboard;  // the calibration target in view, if any
 };
 

@@ -79,6 +79,7 @@ class World : public JointContact {
   [[nodiscard]] const Eigen::Isometry3d& tool() const noexcept { return tool_; }
   [[nodiscard]] double finger_offset() const noexcept { return finger_; }
   [[nodiscard]] const kin::JointAngles& arm_joints() const noexcept { return q_; }
+  [[nodiscard]] double gripper_angle() const noexcept { return gripper_angle_; }  // [rad]
   [[nodiscard]] const kin::ArmKinematics& kinematics() const noexcept { return fk_; }
   [[nodiscard]] const ArmConfig& config() const noexcept { return config_; }
 
@@ -128,6 +129,7 @@ class World : public JointContact {
   bool miss_counted_ = false;
   Eigen::Isometry3d tool_ = Eigen::Isometry3d::Identity();
   kin::JointAngles q_{};
+  double gripper_angle_ = 0;  // [rad] the gripper joint at the last step
   double finger_ = 0;
   double last_finger_ = 0;
   WorldEvents events_;

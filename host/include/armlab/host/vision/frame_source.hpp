@@ -27,6 +27,7 @@
 #include <string>
 #include <vector>
 
+#include "armlab/common/kinematics.hpp"
 #include "armlab/hil/camera.hpp"
 
 namespace armlab::host::vision {
@@ -50,6 +51,12 @@ struct FrameData {
   Intrinsics intrinsics;
   std::uint64_t index = 0;  // frame number from the source
   double stamp = 0;         // [s] source time of the exposure
+  // The arm at the exposure, where the source knows it (a folder recorded by armlab-hil holds
+  // it; the live stream does not carry it): for the detector's arm mask.
+  std::optional<kin::JointAngles> joints;  // [rad] the arm joints in chain order
+  std::optional<double> gripper;           // [rad] the gripper joint
+  std::optional<double> finger_offset;     // [m] ArmConfig::finger_offset (to the finger, not
+                                           // its pad)
 };
 
 // The twin's renderer used in process (tests, benchmarks, tools): its camera as Intrinsics,
@@ -88,7 +95,8 @@ class TwinFrameSource final : public FrameSource {
   std::unique_ptr<Impl> impl_;
 };
 
-// Reads DIR/frame_NNNNNN_{colour,depth}.png and DIR/frame_NNNNNN.json in index order.
+// Reads DIR/frame_NNNNNN_{colour,depth}.png and DIR/frame_NNNNNN.json in index order, with
+// the JSON's joints, gripper and finger_offset when present (FrameData's arm fields).
 // The constructor lists the frames (ConfigError when the folder is missing or holds none);
 // next() throws IoError/ConfigError naming the file that is missing or bad.
 class FolderFrameSource final : public FrameSource {
@@ -97,7 +105,8 @@ class FolderFrameSource final : public FrameSource {
 
   [[nodiscard]] std::optional<FrameData> next() override;
   [[nodiscard]] const std::vector<std::uint64_t>& indices() const noexcept { return indices_; }
-  // Reads frame `index` regardless of the position.
+  // Reads frame `index` regardless of the position (also one recorded after the listing);
+  // IoError naming the index and the listed range when it is not in the folder.
   [[nodiscard]] FrameData read(std::uint64_t index) const;
 
  private:
