@@ -27,6 +27,7 @@
 #include "armlab/hil/scene.hpp"
 #include "armlab/host/vision/frame_source.hpp"
 #include "camera.pb.h"
+#include "support/process.hpp"
 #include "support/twin_frames.hpp"
 
 namespace armlab::host::vision {
@@ -66,22 +67,6 @@ double rotation_error_deg(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b
   const Eigen::AngleAxisd d(a.linear().transpose() * b.linear());
   return std::abs(d.angle()) * 180 / kPi;
 }
-
-struct TempDir {
-  TempDir() {
-    std::random_device rd;
-    path = std::filesystem::temp_directory_path() /
-           ("armlab_vision_" + std::to_string(rd()) + "_" + std::to_string(rd()));
-    std::filesystem::create_directories(path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  std::filesystem::path path;
-};
 
 // ---- calibration --------------------------------------------------------------------------
 
@@ -239,8 +224,9 @@ TEST(Calibration, YamlRoundTrip) {
   c.world_from_camera = hil::look_at_pose({0.02, 0.2, 0.98}, {0.01, 0.15, 0}, 0.03);
   c.reprojection_rms = 0.123456789;
   c.tags_used = {1, 2, 4};
-  TempDir dir;
-  const auto path = dir.path / "calibration.yaml";
+  const test::TempDir tmp;
+  const std::filesystem::path dir_path(tmp.path());
+  const auto path = dir_path / "calibration.yaml";
   save_calibration(path, c);
   const Calibration back = load_calibration(path);
   EXPECT_EQ(back.intrinsics.width, c.intrinsics.width);
@@ -253,16 +239,16 @@ TEST(Calibration, YamlRoundTrip) {
   EXPECT_DOUBLE_EQ(back.reprojection_rms, c.reprojection_rms);
   EXPECT_EQ(back.tags_used, c.tags_used);
   // A bad file names the field.
-  std::ofstream(dir.path / "bad.yaml") << "calibration:\n  intrinsics: {width: 1280, height: "
+  std::ofstream(dir_path / "bad.yaml") << "calibration:\n  intrinsics: {width: 1280, height: "
                                           "720, fx: 900, fy: 900, cx: 640, cy: 360}\n"
                                           "  world_from_camera: [1, 0, 0]\n";
   try {
-    (void)load_calibration(dir.path / "bad.yaml");
+    (void)load_calibration(dir_path / "bad.yaml");
     ADD_FAILURE() << "accepted a 3-number world_from_camera";
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("world_from_camera"), std::string::npos) << e.what();
   }
-  EXPECT_THROW((void)load_calibration(dir.path / "missing.yaml"), ConfigError);
+  EXPECT_THROW((void)load_calibration(dir_path / "missing.yaml"), ConfigError);
 }
 
 TEST(Calibration, MissingTagsAreNamed) {
@@ -347,15 +333,16 @@ TEST(FrameSource, FolderYieldsTheRecordedFramesInIndexOrder) {
   const hil::CameraConfig c = noisy_config();
   hil::CameraRenderer renderer(c, board());
   const std::vector<hil::Block> blocks{cube(1, hil::Colour::kRed, hil::kSmallBlock, 0.1, 0.2, 0)};
-  TempDir dir;
+  const test::TempDir tmp;
+  const std::filesystem::path dir_path(tmp.path());
   std::vector<hil::Frame> frames(3);
   for (const std::uint64_t k : {2U, 0U, 1U}) {  // written out of order
     renderer.render(blocks, {}, k, frames[k]);
     hil::FrameTruth truth;
     truth.stamp = static_cast<double>(k) / 30.0;
-    hil::record_frame(dir.path, c, frames[k], truth);
+    hil::record_frame(dir_path, c, frames[k], truth);
   }
-  FolderFrameSource source(dir.path);
+  FolderFrameSource source(dir_path);
   EXPECT_EQ(source.indices(), (std::vector<std::uint64_t>{0, 1, 2}));
   for (std::uint64_t k = 0; k < 3; ++k) {
     const auto f = source.next();
@@ -372,14 +359,14 @@ TEST(FrameSource, FolderYieldsTheRecordedFramesInIndexOrder) {
   }
   EXPECT_FALSE(source.next());
   // A missing file is named.
-  std::filesystem::remove(dir.path / "frame_000001_depth.png");
+  std::filesystem::remove(dir_path / "frame_000001_depth.png");
   try {
     (void)source.read(1);
     ADD_FAILURE() << "read a frame without its depth image";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("frame_000001_depth.png"), std::string::npos) << e.what();
   }
-  EXPECT_THROW(FolderFrameSource(dir.path / "nowhere"), ConfigError);
+  EXPECT_THROW(FolderFrameSource(dir_path / "nowhere"), ConfigError);
 }
 
 TEST(FrameSource, FolderGivesTheArmRecordedWithAFrame) {
@@ -387,26 +374,27 @@ TEST(FrameSource, FolderGivesTheArmRecordedWithAFrame) {
   // view: no arm), and one whose joints are malformed
   const hil::CameraConfig c = noisy_config();
   hil::CameraRenderer renderer(c, board());
-  TempDir dir;
+  const test::TempDir tmp;
+  const std::filesystem::path dir_path(tmp.path());
   hil::Frame frame;
   renderer.render({}, {}, 0, frame);
   hil::FrameTruth with_arm;
   with_arm.joints = kin::JointAngles{0.1, -1.2, 1.3, 0.4, -0.5};
   with_arm.gripper = 0.25;
   with_arm.finger_offset = 0.021;
-  hil::record_frame(dir.path, c, frame, with_arm);
+  hil::record_frame(dir_path, c, frame, with_arm);
   frame.index = 1;
-  hil::record_frame(dir.path, c, frame, hil::FrameTruth{});
+  hil::record_frame(dir_path, c, frame, hil::FrameTruth{});
   frame.index = 2;
-  hil::record_frame(dir.path, c, frame, with_arm);
+  hil::record_frame(dir_path, c, frame, with_arm);
   {
-    std::ifstream in(dir.path / "frame_000002.json");
+    std::ifstream in(dir_path / "frame_000002.json");
     nlohmann::json j = nlohmann::json::parse(in);
     j["joints"] = {0.1, 0.2};
-    std::ofstream(dir.path / "frame_000002.json") << j.dump();
+    std::ofstream(dir_path / "frame_000002.json") << j.dump();
   }
   // When the folder is read
-  const FolderFrameSource source(dir.path);
+  const FolderFrameSource source(dir_path);
   const FrameData f0 = source.read(0);
   const FrameData f1 = source.read(1);
   // Then the first frame carries the arm, the second none, the third is refused by name

@@ -35,6 +35,7 @@
 #include "armlab/hil/recorder.hpp"
 #include "armlab/host/vision/calibration.hpp"
 #include "armlab/host/vision/frame_source.hpp"
+#include "support/process.hpp"
 #include "support/twin_frames.hpp"
 
 namespace armlab::host::vision {
@@ -202,22 +203,6 @@ double worst_centre_error_mm(const Views& v, const IntrinsicsCalibration& c) {
   }
   return worst;
 }
-
-struct TempDir {
-  TempDir() {
-    std::random_device rd;
-    path = std::filesystem::temp_directory_path() /
-           ("armlab_intrinsics_" + std::to_string(rd()) + "_" + std::to_string(rd()));
-    std::filesystem::create_directories(path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  std::filesystem::path path;
-};
 
 std::string message_of(const std::function<void()>& f) {
   try {
@@ -513,10 +498,11 @@ TEST(IntrinsicCalibration, SavesAndLoadsAsYaml) {
   const Views& v = pinhole_views();
   const std::vector<CalibrationImage> five(v.images.begin(), v.images.begin() + 5);
   const IntrinsicsCalibration c = calibrate_intrinsics(five, {9, 6}, v.target.square);
-  TempDir dir;
+  const test::TempDir tmp;
+  const std::filesystem::path dir_path(tmp.path());
   // Given a saved calibration, when loading it, then the intrinsics come back to the bit
-  save_intrinsics(dir.path / "intrinsics.yaml", c);
-  const Intrinsics back = load_intrinsics(dir.path / "intrinsics.yaml");
+  save_intrinsics(dir_path / "intrinsics.yaml", c);
+  const Intrinsics back = load_intrinsics(dir_path / "intrinsics.yaml");
   EXPECT_EQ(back.width, c.intrinsics.width);
   EXPECT_EQ(back.height, c.intrinsics.height);
   EXPECT_EQ(back.fx, c.intrinsics.fx);
@@ -526,7 +512,7 @@ TEST(IntrinsicCalibration, SavesAndLoadsAsYaml) {
   EXPECT_EQ(back.distortion, c.intrinsics.distortion);
   // And the file records the views and their errors
   const std::string text = [&] {
-    std::ifstream in(dir.path / "intrinsics.yaml");
+    std::ifstream in(dir_path / "intrinsics.yaml");
     return std::string(std::istreambuf_iterator<char>(in), {});
   }();
   EXPECT_NE(text.find("image: view_04"), std::string::npos) << text;
@@ -534,29 +520,30 @@ TEST(IntrinsicCalibration, SavesAndLoadsAsYaml) {
   // And an extrinsic calibration file's intrinsics load too (the shared map)
   Calibration extrinsic;
   extrinsic.intrinsics = c.intrinsics;
-  save_calibration(dir.path / "calibration.yaml", extrinsic);
-  EXPECT_EQ(load_intrinsics(dir.path / "calibration.yaml").fx, c.intrinsics.fx);
-  EXPECT_EQ(load_calibration(dir.path / "calibration.yaml").intrinsics.cy, c.intrinsics.cy);
+  save_calibration(dir_path / "calibration.yaml", extrinsic);
+  EXPECT_EQ(load_intrinsics(dir_path / "calibration.yaml").fx, c.intrinsics.fx);
+  EXPECT_EQ(load_calibration(dir_path / "calibration.yaml").intrinsics.cy, c.intrinsics.cy);
   // And a bad field is named with the file
-  std::ofstream(dir.path / "bad.yaml") << "intrinsics: {width: 1280, height: 720, fx: 900, fy: "
+  std::ofstream(dir_path / "bad.yaml") << "intrinsics: {width: 1280, height: 720, fx: 900, fy: "
                                           "900, cx: 640, distortion: [0, 0, 0, 0, 0]}\n";
-  const std::string m = message_of([&] { (void)load_intrinsics(dir.path / "bad.yaml"); });
+  const std::string m = message_of([&] { (void)load_intrinsics(dir_path / "bad.yaml"); });
   EXPECT_NE(m.find("bad.yaml: intrinsics.cy: missing"), std::string::npos) << m;
-  std::ofstream(dir.path / "none.yaml") << "camera: {}\n";
-  EXPECT_THROW((void)load_intrinsics(dir.path / "none.yaml"), ConfigError);
-  EXPECT_THROW((void)load_intrinsics(dir.path / "missing.yaml"), ConfigError);
+  std::ofstream(dir_path / "none.yaml") << "camera: {}\n";
+  EXPECT_THROW((void)load_intrinsics(dir_path / "none.yaml"), ConfigError);
+  EXPECT_THROW((void)load_intrinsics(dir_path / "missing.yaml"), ConfigError);
 }
 
 TEST(IntrinsicCalibration, ReadsRecordedViewsFromAFolderInNameOrder) {
-  TempDir dir;
+  const test::TempDir tmp;
+  const std::filesystem::path dir_path(tmp.path());
   // Given three views recorded as armlab-hil --render-checkerboards writes them
   hil::Checkerboard target;
   const hil::CameraConfig camera = test::noisy_camera_config();
   const auto poses =
-      hil::record_checkerboard_views(dir.path / "views", camera, test::twin_board(), target, 3, 5);
+      hil::record_checkerboard_views(dir_path / "views", camera, test::twin_board(), target, 3, 5);
   ASSERT_EQ(poses.size(), 3u);
   // When reading the folder
-  const std::vector<CalibrationImage> images = load_calibration_images(dir.path / "views");
+  const std::vector<CalibrationImage> images = load_calibration_images(dir_path / "views");
   // Then it holds the colour frames only, in order, and each shows the whole pattern
   ASSERT_EQ(images.size(), 3u);
   for (std::size_t k = 0; k < 3; ++k) {
@@ -565,7 +552,7 @@ TEST(IntrinsicCalibration, ReadsRecordedViewsFromAFolderInNameOrder) {
     const auto corners = find_checkerboard(images[k].image, {9, 6});
     ASSERT_TRUE(corners.has_value()) << images[k].name;
     // And the truth JSON carries the pose and the corners' pixels the detector agrees with
-    std::ifstream in(dir.path / "views" / (hil::frame_basename(k) + ".json"));
+    std::ifstream in(dir_path / "views" / (hil::frame_basename(k) + ".json"));
     const nlohmann::json j = nlohmann::json::parse(in);
     const auto& px = j.at("checkerboard").at("corners_px");
     ASSERT_EQ(px.size(), 54u);
@@ -577,22 +564,22 @@ TEST(IntrinsicCalibration, ReadsRecordedViewsFromAFolderInNameOrder) {
     EXPECT_EQ(j.at("checkerboard").at("inner_cols").get<int>(), 9);
   }
   // And a folder of plain images is read in name order, decoding each
-  std::filesystem::create_directories(dir.path / "plain");
-  ASSERT_TRUE(cv::imwrite((dir.path / "plain" / "b.png").string(), images[1].image));
-  ASSERT_TRUE(cv::imwrite((dir.path / "plain" / "a.jpg").string(), images[0].image));
-  std::ofstream(dir.path / "plain" / "notes.txt") << "not an image\n";
-  const std::vector<CalibrationImage> plain = load_calibration_images(dir.path / "plain");
+  std::filesystem::create_directories(dir_path / "plain");
+  ASSERT_TRUE(cv::imwrite((dir_path / "plain" / "b.png").string(), images[1].image));
+  ASSERT_TRUE(cv::imwrite((dir_path / "plain" / "a.jpg").string(), images[0].image));
+  std::ofstream(dir_path / "plain" / "notes.txt") << "not an image\n";
+  const std::vector<CalibrationImage> plain = load_calibration_images(dir_path / "plain");
   ASSERT_EQ(plain.size(), 2u);
   EXPECT_EQ(plain[0].name, "a.jpg");
   EXPECT_EQ(plain[1].name, "b.png");
   // And a file that does not decode, an empty folder and a missing one are errors naming them
-  std::ofstream(dir.path / "plain" / "c.png") << "not a png\n";
-  EXPECT_NE(message_of([&] { (void)load_calibration_images(dir.path / "plain"); }).find("c.png"),
+  std::ofstream(dir_path / "plain" / "c.png") << "not a png\n";
+  EXPECT_NE(message_of([&] { (void)load_calibration_images(dir_path / "plain"); }).find("c.png"),
             std::string::npos);
-  std::filesystem::create_directories(dir.path / "empty");
-  EXPECT_THROW((void)load_calibration_images(dir.path / "empty"), ConfigError);
+  std::filesystem::create_directories(dir_path / "empty");
+  EXPECT_THROW((void)load_calibration_images(dir_path / "empty"), ConfigError);
   EXPECT_NE(message_of([&] {
-              (void)load_calibration_images(dir.path / "nowhere");
+              (void)load_calibration_images(dir_path / "nowhere");
             }).find("nowhere is not a folder"),
             std::string::npos);
 }
