@@ -74,7 +74,7 @@ struct DetectorOptions {
   double arm_margin = 0.01;          // [m] added to the arm solids' half extents for the mask
   double edge_push_px = 0.5;         // [px] contour pixel centres pushed out to the face's edge
   double side_shade = 0.85;          // pixels darker than this share of the top's median are sides
-  int occlusion_reach_px = 5;  // outline points with something higher this near are occluded
+  int occlusion_reach_px = 5;        // outline points with something higher this near are occluded
   double max_occluded_share = 0.05;  // of the outline on occluding edges, still a full view
   // Distractor tests: a cube's top is a square whose outline fits straight sides.
   double min_fill = 0.88;        // top area over its min-area rectangle's, in full view
