@@ -27,6 +27,7 @@
 #include "armlab/hil/scene.hpp"
 #include "armlab/host/vision/frame_source.hpp"
 #include "camera.pb.h"
+#include "support/blocks.hpp"
 #include "support/process.hpp"
 #include "support/twin_frames.hpp"
 
@@ -51,17 +52,7 @@ hil::CameraConfig noisy_config() {
 using test::colour_of;
 using test::depth_of;
 
-hil::Block cube(int id, hil::Colour colour, double size, double x, double y, double yaw,
-                double z = 0) {
-  hil::Block b;
-  b.id = id;
-  b.colour = colour;
-  b.size = size;
-  b.pose = Eigen::Isometry3d::Identity();
-  b.pose.translation() = Eigen::Vector3d(x, y, z + size / 2);
-  b.pose.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  return b;
-}
+using test::cube;
 
 double rotation_error_deg(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
   const Eigen::AngleAxisd d(a.linear().transpose() * b.linear());

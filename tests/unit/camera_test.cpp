@@ -21,6 +21,7 @@
 #include "armlab/common/arm_config.hpp"
 #include "armlab/common/error.hpp"
 #include "armlab/common/kinematics.hpp"
+#include "support/blocks.hpp"
 
 namespace armlab::hil {
 namespace {
@@ -56,16 +57,7 @@ void dump(const Frame& f, const std::string& name) {
     d.put(static_cast<char>(v >> 8)).put(static_cast<char>(v & 0xFF));
 }
 
-Block cube(int id, Colour colour, double size, double x, double y, double yaw, double z = 0) {
-  Block b;
-  b.id = id;
-  b.colour = colour;
-  b.size = size;
-  b.pose = Eigen::Isometry3d::Identity();
-  b.pose.translation() = Eigen::Vector3d(x, y, z + size / 2);
-  b.pose.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  return b;
-}
+using test::cube;
 
 double channel(const Frame& f, int col, int row, int ch) {
   return f.bgr[(static_cast<std::size_t>(row) * static_cast<std::size_t>(f.width) +

@@ -30,6 +30,7 @@
 #include "armlab/hil/scene.hpp"
 #include "armlab/hil/world.hpp"
 #include "armlab/host/vision/calibration.hpp"
+#include "support/blocks.hpp"
 #include "support/twin_frames.hpp"
 
 namespace armlab::host::vision {
@@ -365,15 +366,9 @@ TEST(DetectionArmMask, AHeldBlockIsMaskedAndTheBoardsBlocksAreFound) {
   const std::array<Eigen::Vector2d, 4> at{Eigen::Vector2d(-0.25, 0.15), Eigen::Vector2d(0.15, 0.20),
                                           Eigen::Vector2d(0.25, 0.40),
                                           Eigen::Vector2d(-0.30, 0.30)};
-  for (std::size_t i = 0; i < at.size(); ++i) {
-    hil::Block b;
-    b.id = static_cast<int>(i) + 1;
-    b.colour = hil::kColours[i];
-    b.size = hil::kSmallBlock;
-    b.pose = Eigen::Translation3d(at[i].x(), at[i].y(), b.size / 2) *
-             Eigen::AngleAxisd(0.2 * static_cast<double>(i), Eigen::Vector3d::UnitZ());
-    blocks.push_back(b);
-  }
+  for (std::size_t i = 0; i < at.size(); ++i)
+    blocks.push_back(test::cube(static_cast<int>(i) + 1, hil::kColours[i], hil::kSmallBlock,
+                                at[i].x(), at[i].y(), 0.2 * static_cast<double>(i)));
   hil::Block held;
   held.id = 9;
   held.colour = hil::Colour::kYellow;

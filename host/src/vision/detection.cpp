@@ -65,13 +65,11 @@ int level_of(double h, double size) {
 cv::Scalar board_gains(const cv::Mat& colour, const cv::Mat& depth_mm, const Calibration& cal,
                        const DetectorOptions& o) {
   std::array<std::vector<int>, 3> ch;
-  const Eigen::Matrix3d R = cal.world_from_camera.linear();
-  const Eigen::Vector3d t = cal.world_from_camera.translation();
   for (int r = 4; r < colour.rows; r += 8) {
     for (int c = 4; c < colour.cols; c += 8) {
       const std::uint16_t d = depth_mm.at<std::uint16_t>(r, c);
       if (d == 0) continue;
-      const Eigen::Vector3d w = R * (cal.pixel_ray(cv::Point2d(c, r)) * (d * 1e-3)) + t;
+      const Eigen::Vector3d w = cal.pixel_to_world(cv::Point2d(c, r), d * 1e-3);
       if (std::abs(w.z()) > 0.004 || w.x() < o.board_x_min || w.x() > o.board_x_max ||
           w.y() < o.board_y_min || w.y() > o.board_y_max)
         continue;
@@ -221,6 +219,14 @@ struct Outline {
 std::optional<Outline> outline_along(const std::vector<cv::Point>& contour, const cv::Mat& own,
                                      const cv::Rect& roi, const FrameMaps& f);
 
+// The pixels of `mask` inside `contour` (filled), as a new mask of the same size.
+cv::Mat filled_within(const std::vector<cv::Point>& contour, const cv::Mat& mask) {
+  cv::Mat inside(mask.size(), CV_8UC1, cv::Scalar(0));
+  cv::drawContours(inside, std::vector<std::vector<cv::Point>>{contour}, 0, cv::Scalar(255),
+                   cv::FILLED);
+  return inside & mask;
+}
+
 std::vector<Outline> outlines_of(cv::Mat face, const cv::Rect& roi, const FrameMaps& f) {
   const DetectorOptions& o = f.options;
   const cv::Mat cR = f.balanced(roi), hR = f.height(roi);
@@ -252,11 +258,8 @@ std::vector<Outline> outlines_of(cv::Mat face, const cv::Rect& roi, const FrameM
   std::vector<Outline> faces;
   for (const auto& contour : inner) {
     if (contour.size() < 20) continue;
-    cv::Mat own(face.size(), CV_8UC1, cv::Scalar(0));
-    cv::drawContours(own, std::vector<std::vector<cv::Point>>{contour}, 0, cv::Scalar(255),
-                     cv::FILLED);
-    own &= face;
-    if (auto one = outline_along(contour, own, roi, f)) faces.push_back(std::move(*one));
+    if (auto one = outline_along(contour, filled_within(contour, face), roi, f))
+      faces.push_back(std::move(*one));
   }
   return faces;
 }
@@ -304,12 +307,8 @@ std::optional<Outline> outline_along(const std::vector<cv::Point>& contour, cons
       if (!hidden) {
         // Something higher that is not paint (a block's dark side, unpainted things).
         const std::uint16_t d = f.near_depth.at<std::uint16_t>(q);
-        if (d != 0 && d != 65535) {
-          const Eigen::Vector3d ray = f.calibration.pixel_ray(cv::Point2d(q.x, q.y));
-          const double z = f.calibration.world_from_camera.linear().row(2).dot(ray) * d * 1e-3 +
-                           f.calibration.world_from_camera.translation().z();
-          hidden = z > above;
-        }
+        if (d != 0 && d != 65535)
+          hidden = f.calibration.pixel_to_world(cv::Point2d(q.x, q.y), d * 1e-3).z() > above;
       }
     }
     const auto w = f.calibration.pixel_to_plane(px + out_dir * o.edge_push_px, out.z);
@@ -384,8 +383,6 @@ std::optional<DetectedBlock> judge(const Outline& face, const std::optional<cv::
   if (const auto px = f.calibration.world_to_pixel(centre)) {
     int over = 0, total = 0;
     const int u0 = static_cast<int>(std::lround(px->x)), v0 = static_cast<int>(std::lround(px->y));
-    const Eigen::Matrix3d R = f.calibration.world_from_camera.linear();
-    const Eigen::Vector3d t = f.calibration.world_from_camera.translation();
     const double reach = size_mm / 2 + 3.0;  // [mm]
     for (int dv = -2; dv <= 2; ++dv)
       for (int du = -2; du <= 2; ++du) {
@@ -398,7 +395,7 @@ std::optional<DetectedBlock> judge(const Outline& face, const std::optional<cv::
         }
         const std::uint16_t d = f.near_depth.at<std::uint16_t>(v, u);
         if (d == 0 || d == 65535) continue;
-        const Eigen::Vector3d w = R * (f.calibration.pixel_ray(cv::Point2d(u, v)) * (d * 1e-3)) + t;
+        const Eigen::Vector3d w = f.calibration.pixel_to_world(cv::Point2d(u, v), d * 1e-3);
         if (w.z() <= face.z + o.layer_tolerance) continue;
         const double dx = w.x() * 1e3 - cx, dy = w.y() * 1e3 - cy;
         if (std::abs(c0 * dx + s0 * dy) < reach && std::abs(-s0 * dx + c0 * dy) < reach) ++over;
@@ -763,11 +760,7 @@ std::vector<DetectedBlock> BlockDetector::detect(const cv::Mat& colour, const cv
         cv::findContours(top, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
         for (const auto& outline : contours) {
           if (outline.size() < 20) continue;
-          cv::Mat region(roi.size(), CV_8UC1, cv::Scalar(0));
-          cv::drawContours(region, std::vector<std::vector<cv::Point>>{outline}, 0, cv::Scalar(255),
-                           cv::FILLED);
-          region &= top;
-          for (const Outline& face : outlines_of(region.clone(), roi, maps)) {
+          for (const Outline& face : outlines_of(filled_within(outline, top), roi, maps)) {
             const std::optional<DetectedBlock> one = judge(face, std::nullopt, ci, maps);
             if ((!one || one->distractor) && face.area_mm2 > 1.6 * kSmallArea) {
               std::vector<DetectedBlock> parts = split_touching(face, roi, ci, maps);
