@@ -38,12 +38,16 @@ find_package(Protobuf REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(spdlog CONFIG REQUIRED)
+# libapriltag (the twin draws its tags, the host detects them) ships no CMake package.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ARMLAB_APRILTAG REQUIRED IMPORTED_TARGET GLOBAL apriltag)
+find_library(ARMLAB_APRILTAG_UTILS apriltag-utils HINTS ${ARMLAB_APRILTAG_LIBRARY_DIRS} REQUIRED)
 
-add_subdirectory(proto)
-add_subdirectory(common)
-add_subdirectory(controller)
-add_subdirectory(hil)
-add_subdirectory(host)
+include(cmake/ArmlabLayout.cmake)
+foreach(folder proto common controller hil host)
+  add_subdirectory(${folder})
+  armlab_layout_folder(${CMAKE_CURRENT_SOURCE_DIR}/${folder})
+endforeach()
 
 if(ARMLAB_BUILD_TESTS)
   enable_testing()
@@ -52,3 +56,6 @@ endif()
 if(ARMLAB_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
+
+# The target graph for the folder-rule check (scripts/check-layout, the test folder_rules).
+armlab_write_link_map(${CMAKE_BINARY_DIR}/layout-links.txt)

@@ -51,3 +51,4 @@ target_link_libraries(render_bench PRIVATE armlab::hil armlab::kinematics benchm
 # Tag detection and extrinsic calibration per 1280x720 twin frame (bench/vision_bench.cpp).
 add_executable(vision_bench vision_bench.cpp)
 target_link_libraries(vision_bench PRIVATE armlab::host_vision armlab::hil benchmark::benchmark armlab::options)
+target_include_directories(vision_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)

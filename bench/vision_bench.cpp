@@ -25,6 +25,7 @@
 #include "armlab/host/vision/calibration.hpp"
 #include "armlab/host/vision/detection.hpp"
 #include "armlab/host/vision/frame_source.hpp"
+#include "support/twin_frames.hpp"
 
 namespace {
 
@@ -42,7 +43,7 @@ struct Fixture {
     armlab::hil::CameraRenderer renderer(config, board);
     armlab::hil::Frame f;
     renderer.render({}, {}, 0, f);
-    const armlab::host::vision::FrameData data = armlab::host::vision::to_frame_data(f, config);
+    const armlab::host::vision::FrameData data = armlab::test::to_frame_data(f, config);
     colour = data.colour;
     intrinsics = data.intrinsics;
   }
@@ -138,7 +139,7 @@ struct SceneFixture {
     armlab::hil::CameraRenderer renderer(config, board);
     armlab::hil::Frame f;
     renderer.render(world.blocks(), {}, seed, f);
-    armlab::host::vision::FrameData data = armlab::host::vision::to_frame_data(f, config);
+    armlab::host::vision::FrameData data = armlab::test::to_frame_data(f, config);
     colour = data.colour;
     depth = data.depth;
     const TagDetector tags;
@@ -149,7 +150,7 @@ struct SceneFixture {
     world.step(sleep, gripper != nullptr ? gripper->upper : 0.0);  // fingers open
     renderer.render(world.blocks(),
                     armlab::hil::arm_solids(world.kinematics(), sleep, finger_inner()), seed, f);
-    data = armlab::host::vision::to_frame_data(f, config);
+    data = armlab::test::to_frame_data(f, config);
     colour_arm = data.colour;
     depth_arm = data.depth;
   }

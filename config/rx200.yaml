@@ -65,6 +65,19 @@ kinematics:
   # Tool point at home in the base frame [m] (product-of-exponentials M).
   home_tool_position: [0.408575, 0.0, 0.30457]
 
+# The arm's links as boxes [m], for the twin's camera and the host's arm mask. Along a link
+# the box runs between its joints (joint_origins above), past each end by overhang; half_y
+# is across the arm, half_z in the arm's plane (at home). The fingers' inner faces sit at
+# the finger offset (gripper above).
+link_solids:
+  base:      {half_x: 0.050, half_y: 0.050, top_below_shoulder: 0.039}
+  shoulder:  {half_x: 0.028, half_y: 0.042, top_above_axis: 0.020}
+  upper_arm: {overhang: 0.015, half_y: 0.020, half_z: 0.016}
+  forearm:   {overhang: 0.012, half_y: 0.017, half_z: 0.016}
+  wrist:     {behind_axis: 0.020, past_axis: 0.065, half_y: 0.017, half_z: 0.019}
+  gripper:   {half_y: 0.030, half_z: 0.022}
+  finger:    {length: 0.044, thickness: 0.010, height: 0.024}
+
 # world = Rz(+90 deg) * base, origin at the arm's base: +x right, +y over the board, +z up.
 world_from_base:
   translation: [0.0, 0.0, 0.0]   # [m]

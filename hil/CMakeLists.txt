@@ -1,7 +1,6 @@
 # armlab::hil: the servo-bus emulator and the workspace twin (world physics, the camera
 # renderer, its stream and recorder). armlab-hil is its thin main.
 add_library(armlab_hil
-  src/arm_model.cpp
   src/bus.cpp
   src/camera.cpp
   src/camera_server.cpp
@@ -16,12 +15,9 @@ add_library(armlab_hil
 add_library(armlab::hil ALIAS armlab_hil)
 target_include_directories(armlab_hil PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_definitions(armlab_hil PRIVATE ARMLAB_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
-target_link_libraries(armlab_hil PUBLIC armlab::common armlab::kinematics PRIVATE armlab::options armlab::proto Threads::Threads)
+target_link_libraries(armlab_hil PUBLIC armlab::common armlab::workspace PRIVATE armlab::options armlab::proto Threads::Threads)
 # The camera renderer draws the AprilTags from libapriltag's family (apriltag_to_image;
-# image_u8_destroy lives in libapriltag-utils). No CMake package ships: pkg-config.
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(ARMLAB_APRILTAG REQUIRED IMPORTED_TARGET GLOBAL apriltag)
-find_library(ARMLAB_APRILTAG_UTILS apriltag-utils HINTS ${ARMLAB_APRILTAG_LIBRARY_DIRS} REQUIRED)
+# image_u8_destroy lives in libapriltag-utils; both found in the top-level CMakeLists.txt).
 target_link_libraries(armlab_hil PRIVATE PkgConfig::ARMLAB_APRILTAG ${ARMLAB_APRILTAG_UTILS})
 
 # Recorded frames (hil/src/recorder.cpp, the one translation unit with OpenCV): PNG files

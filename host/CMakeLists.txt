@@ -19,16 +19,16 @@ target_include_directories(armlab_host_plot SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS
 
 find_package(nlohmann_json REQUIRED)
 # Vision: camera frame sources (twin over TCP, recorded folder), the AprilTag + PnP
-# extrinsic calibration, the checkerboard intrinsic calibration (OpenCV, libapriltag; the
-# board description from armlab::hil).
+# extrinsic calibration, the checkerboard intrinsic calibration, block detection (OpenCV,
+# libapriltag; the board and camera model from armlab::workspace).
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
 add_library(armlab_host_vision src/vision/frame_source.cpp src/vision/calibration.cpp src/vision/detection.cpp
             src/vision/intrinsics.cpp)
 add_library(armlab::host_vision ALIAS armlab_host_vision)
 target_include_directories(armlab_host_vision PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_include_directories(armlab_host_vision SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(armlab_host_vision PUBLIC armlab::common armlab::hil ${OpenCV_LIBS}
-                      PRIVATE armlab::proto armlab::options PkgConfig::ARMLAB_APRILTAG nlohmann_json::nlohmann_json yaml-cpp Threads::Threads)
+target_link_libraries(armlab_host_vision PUBLIC armlab::common armlab::workspace ${OpenCV_LIBS}
+                      PRIVATE armlab::hil armlab::proto armlab::options PkgConfig::ARMLAB_APRILTAG nlohmann_json::nlohmann_json yaml-cpp Threads::Threads)
 
 add_executable(armlab-host src/main.cpp src/vision_commands.cpp src/intrinsics_command.cpp)
 target_link_libraries(armlab-host PRIVATE armlab::host armlab::host_plot armlab::host_vision armlab::kinematics armlab::proto armlab::options CLI11::CLI11

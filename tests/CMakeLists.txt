@@ -40,3 +40,8 @@ if(NOT ARMLAB_SANITIZE)
   target_compile_definitions(armlab_alloc_tests PRIVATE ARMLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(armlab_alloc_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 endif()
+
+# The architecture's folder rules (host/ never uses hil/, ...) on includes and target links.
+add_test(NAME folder_rules
+         COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-layout ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/layout-links.txt)
+set_tests_properties(folder_rules PROPERTIES LABELS unit)

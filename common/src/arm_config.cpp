@@ -91,16 +91,10 @@ int ArmConfig::joint_index(const std::string& joint_name) const noexcept {
   return -1;
 }
 
-ArmConfig parse_arm_config(const std::string& yaml_text, const std::string& source_name) {
-  Reader r(source_name);
-  const YAML::Node root = parse_yaml(yaml_text, source_name);
-  if (!root.IsMap()) r.fail("(top level)", "expected a mapping");
+namespace {
 
-  ArmConfig cfg;
-  cfg.source = source_name;
-  cfg.name = r.string(r.child(root, "", "arm"), "arm", "name");
-
-  // bus
+// bus: baud rate, return delay, velocity limit.
+void parse_bus(const Reader& r, const YAML::Node& root, ArmConfig& cfg) {
   const YAML::Node bus = r.child(root, "", "bus");
   const long long baud = r.integer(bus, "bus", "baud_rate", 1, 10000000);
   if (dxl::baud_register_from_rate(static_cast<std::uint32_t>(baud)) == 0xFF) {
@@ -113,8 +107,10 @@ ArmConfig parse_arm_config(const std::string& yaml_text, const std::string& sour
       static_cast<std::uint8_t>(r.integer(bus, "bus", "return_delay_time", 0, 254));
   cfg.bus.velocity_limit =
       static_cast<std::uint32_t>(r.integer(bus, "bus", "velocity_limit", 1, 1023));
+}
 
-  // joints
+// joints: limits, direction and offset per joint, in chain order.
+void parse_joints(const Reader& r, const YAML::Node& root, ArmConfig& cfg) {
   const YAML::Node joints = r.sequence(root, "", "joints");
   if (joints.size() == 0) r.fail("joints", "expected at least one joint");
   std::set<std::string> joint_names;
@@ -147,8 +143,10 @@ ArmConfig parse_arm_config(const std::string& yaml_text, const std::string& sour
     j.zero_offset = r.number(joints[i], p, "zero_offset");
     cfg.joints.push_back(std::move(j));
   }
+}
 
-  // servos
+// servos: ids, models, modes; each joint gets its servos (driver first).
+void parse_servos(const Reader& r, const YAML::Node& root, ArmConfig& cfg) {
   const YAML::Node servos = r.sequence(root, "", "servos");
   if (servos.size() == 0) r.fail("servos", "expected at least one servo");
   std::set<int> ids;
@@ -205,8 +203,10 @@ ArmConfig parse_arm_config(const std::string& yaml_text, const std::string& sour
       r.fail("joints[" + std::to_string(i) + "]", "'" + cfg.joints[i].name + "' has no servo");
     }
   }
+}
 
-  // gripper
+// gripper: the linkage and its PWM.
+void parse_gripper(const Reader& r, const YAML::Node& root, ArmConfig& cfg) {
   const YAML::Node g = r.child(root, "", "gripper");
   cfg.gripper.joint = r.string(g, "gripper", "joint");
   if (cfg.joint_index(cfg.gripper.joint) < 0) {
@@ -235,8 +235,10 @@ ArmConfig parse_arm_config(const std::string& yaml_text, const std::string& sour
   cfg.gripper.open_pwm = static_cast<std::int32_t>(r.integer(g, "gripper", "open_pwm", -885, 885));
   cfg.gripper.close_pwm =
       static_cast<std::int32_t>(r.integer(g, "gripper", "close_pwm", -885, 885));
+}
 
-  // poses over the arm joints (all but the gripper)
+// poses: home and sleep over the arm joints (all but the gripper), within limits.
+void parse_poses(const Reader& r, const YAML::Node& root, ArmConfig& cfg) {
   const std::size_t arm_joints = cfg.joints.size() - 1;
   const YAML::Node poses = r.child(root, "", "poses");
   for (const char* key : {"home", "sleep"}) {
@@ -255,8 +257,11 @@ ArmConfig parse_arm_config(const std::string& yaml_text, const std::string& sour
     }
     (std::string(key) == "home" ? cfg.home : cfg.sleep) = std::move(q);
   }
+}
 
-  // kinematics
+// kinematics: the model, joint origins and tool point; world_from_base.
+void parse_kinematics(const Reader& r, const YAML::Node& root, ArmConfig& cfg) {
+  const std::size_t arm_joints = cfg.joints.size() - 1;
   const YAML::Node k = r.child(root, "", "kinematics");
   cfg.kinematics.model = r.string(k, "kinematics", "model");
   if (cfg.kinematics.model != "poe" && cfg.kinematics.model != "dh") {
@@ -287,6 +292,10 @@ ArmConfig parse_arm_config(const std::string& yaml_text, const std::string& sour
   const YAML::Node w = r.child(root, "", "world_from_base");
   cfg.world_from_base.translation = r.vec3(w, "world_from_base", "translation");
   cfg.world_from_base.rpy = r.vec3(w, "world_from_base", "rpy");
+}
+
+// controller: loop rate, tolerances, watchdog, emergency stop, bus failure limits.
+void parse_controller(const Reader& r, const YAML::Node& root, ArmConfig& cfg) {
   const YAML::Node c = r.child(root, "", "controller");
   ControllerConfig& cc = cfg.controller;
   const auto positive = [&](const char* key, double lo, double hi) {
@@ -315,6 +324,58 @@ ArmConfig parse_arm_config(const std::string& yaml_text, const std::string& sour
   cc.read_failures_to_fault =
       static_cast<int>(r.integer(c, "controller", "read_failures_to_fault", 1, 100000));
   cc.gripper_effort = positive("gripper_effort", 0.01, 1.0);
+}
+
+// link_solids (optional: the RX200's dimensions when absent).
+void parse_solids(const Reader& r, const YAML::Node& root, ArmConfig& cfg) {
+  if (!Reader::has(root, "link_solids")) return;
+  const YAML::Node ls = r.child(root, "", "link_solids");
+  LinkSolidsConfig& c = cfg.link_solids;
+  const auto size = [&](const char* part, const char* key) {
+    const std::string path = std::string("link_solids.") + part;
+    return r.number_in(r.child(ls, "link_solids", part), path, key, 0.0, 0.5);
+  };
+  c.base_half_x = size("base", "half_x");
+  c.base_half_y = size("base", "half_y");
+  c.base_top_below_shoulder = size("base", "top_below_shoulder");
+  c.shoulder_half_x = size("shoulder", "half_x");
+  c.shoulder_half_y = size("shoulder", "half_y");
+  c.shoulder_top_above_axis = size("shoulder", "top_above_axis");
+  c.upper_arm_overhang = size("upper_arm", "overhang");
+  c.upper_arm_half_y = size("upper_arm", "half_y");
+  c.upper_arm_half_z = size("upper_arm", "half_z");
+  c.forearm_overhang = size("forearm", "overhang");
+  c.forearm_half_y = size("forearm", "half_y");
+  c.forearm_half_z = size("forearm", "half_z");
+  c.wrist_behind_axis = size("wrist", "behind_axis");
+  c.wrist_past_axis = size("wrist", "past_axis");
+  c.wrist_half_y = size("wrist", "half_y");
+  c.wrist_half_z = size("wrist", "half_z");
+  c.gripper_half_y = size("gripper", "half_y");
+  c.gripper_half_z = size("gripper", "half_z");
+  c.finger_length = size("finger", "length");
+  c.finger_thickness = size("finger", "thickness");
+  c.finger_height = size("finger", "height");
+}
+
+}  // namespace
+
+ArmConfig parse_arm_config(const std::string& yaml_text, const std::string& source_name) {
+  Reader r(source_name);
+  const YAML::Node root = parse_yaml(yaml_text, source_name);
+  if (!root.IsMap()) r.fail("(top level)", "expected a mapping");
+
+  ArmConfig cfg;
+  cfg.source = source_name;
+  cfg.name = r.string(r.child(root, "", "arm"), "arm", "name");
+  parse_bus(r, root, cfg);
+  parse_joints(r, root, cfg);
+  parse_servos(r, root, cfg);
+  parse_gripper(r, root, cfg);
+  parse_poses(r, root, cfg);
+  parse_kinematics(r, root, cfg);
+  parse_solids(r, root, cfg);
+  parse_controller(r, root, cfg);
   if (cfg.joints.back().name != cfg.gripper.joint) {
     r.fail("joints", "the gripper joint '" + cfg.gripper.joint + "' must be the last joint");
   }

@@ -75,7 +75,8 @@ Eigen::Matrix3d from_rpy(const RollPitchYaw& e) noexcept {
       .toRotationMatrix();
 }
 
-ArmKinematics::ArmKinematics(const ArmConfig& config) : model_(config.kinematics.model) {
+ArmKinematics::ArmKinematics(const ArmConfig& config)
+    : model_(config.kinematics.model), link_solids_(config.link_solids) {
   const auto& o = config.kinematics.joint_origins;
   if (o.size() != kArmJoints) {
     throw ConfigError("kinematics.joint_origins: expected " + std::to_string(kArmJoints) +
@@ -129,6 +130,15 @@ Eigen::Isometry3d ArmKinematics::fk_poe(const JointAngles& q) const noexcept {
   Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
   for (std::size_t i = 0; i < kArmJoints; ++i) t = t * screw_exp(screws_[i], q[i]);
   return t * m_;
+}
+
+std::array<Eigen::Isometry3d, kArmJoints + 1> ArmKinematics::link_frames(
+    const JointAngles& q) const noexcept {
+  std::array<Eigen::Isometry3d, kArmJoints + 1> frames;
+  frames[0] = Eigen::Isometry3d::Identity();
+  for (std::size_t i = 0; i < kArmJoints; ++i)
+    frames[i + 1] = frames[i] * screw_exp(screws_[i], q[i]);
+  return frames;
 }
 
 Eigen::Isometry3d ArmKinematics::fk_dh(const JointAngles& q) const noexcept {

@@ -198,43 +198,26 @@ inline double nearest(double q) noexcept {
   return static_cast<double>(static_cast<long>(q >= 0 ? q + 0.5 : q - 0.5));
 }
 
-Eigen::Vector3f to_float(const std::array<std::uint8_t, 3>& c) {
-  return {static_cast<float>(c[0]), static_cast<float>(c[1]), static_cast<float>(c[2])};
+// The arm's finishes (8-bit BGR).
+std::array<std::uint8_t, 3> part_bgr(Solid::Part part) noexcept {
+  switch (part) {
+    case Solid::Part::kServo:
+      return {30, 30, 32};  // servos, base
+    case Solid::Part::kLink:
+      return {44, 44, 48};  // black anodised frame
+    case Solid::Part::kFinger:
+      return {72, 70, 70};  // finger pads
+  }
+  return {44, 44, 48};
 }
 
-// Pixel of the normalised image point (x, y) = (X / Z, Y / Z), distorted as configured.
-Eigen::Vector2d to_pixel(const CameraIntrinsics& k, double x, double y) noexcept {
-  if (k.distorted()) {
-    const auto& d = k.distortion;
-    const double r2 = x * x + y * y;
-    const double radial = 1 + r2 * (d[0] + r2 * (d[1] + r2 * d[4]));
-    const double xd = x * radial + 2 * d[2] * x * y + d[3] * (r2 + 2 * x * x);
-    const double yd = y * radial + d[2] * (r2 + 2 * y * y) + 2 * d[3] * x * y;
-    x = xd, y = yd;
-  }
-  return {k.fx * x + k.cx, k.fy * y + k.cy};
+Eigen::Vector3f to_float(const std::array<std::uint8_t, 3>& c) {
+  return {static_cast<float>(c[0]), static_cast<float>(c[1]), static_cast<float>(c[2])};
 }
 
 }  // namespace
 
 // ---- configuration ------------------------------------------------------------------------
-
-Eigen::Isometry3d look_at_pose(const Eigen::Vector3d& position, const Eigen::Vector3d& look_at,
-                               double roll, const Eigen::Vector3d& up) {
-  const Eigen::Vector3d axis = look_at - position;
-  if (axis.norm() < 1e-9) throw ConfigError("camera pose: look_at equals position");
-  const Eigen::Vector3d z = axis.normalized();
-  const Eigen::Vector3d x_raw = z.cross(up);
-  if (x_raw.norm() < 1e-9) throw ConfigError("camera pose: the optical axis is parallel to up");
-  const Eigen::Vector3d x = x_raw.normalized();
-  const Eigen::Vector3d y = z.cross(x);
-  Eigen::Matrix3d r;
-  r.col(0) = x, r.col(1) = y, r.col(2) = z;
-  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-  t.linear() = r * Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  t.translation() = position;
-  return t;
-}
 
 CameraConfig parse_camera_config(const std::string& yaml_text, const std::string& source_name) {
   const YamlReader r(source_name);
@@ -243,14 +226,14 @@ CameraConfig parse_camera_config(const std::string& yaml_text, const std::string
   c.source = source_name;
 
   const YAML::Node cam = r.child(root, "", "camera");
-  c.width = static_cast<int>(r.integer(cam, "camera", "width", 16, 8192));
-  c.height = static_cast<int>(r.integer(cam, "camera", "height", 16, 8192));
+  c.intrinsics.width = static_cast<int>(r.integer(cam, "camera", "width", 16, 8192));
+  c.intrinsics.height = static_cast<int>(r.integer(cam, "camera", "height", 16, 8192));
   c.fps = r.number_in(cam, "camera", "fps", 1, 1000);
   const YAML::Node in = r.child(cam, "camera", "intrinsics");
   c.intrinsics.fx = r.number_in(in, "camera.intrinsics", "fx", 1, 1e5);
   c.intrinsics.fy = r.number_in(in, "camera.intrinsics", "fy", 1, 1e5);
-  c.intrinsics.cx = r.number_in(in, "camera.intrinsics", "cx", 0, c.width);
-  c.intrinsics.cy = r.number_in(in, "camera.intrinsics", "cy", 0, c.height);
+  c.intrinsics.cx = r.number_in(in, "camera.intrinsics", "cx", 0, c.intrinsics.width);
+  c.intrinsics.cy = r.number_in(in, "camera.intrinsics", "cy", 0, c.intrinsics.height);
   if (YamlReader::has(cam, "distortion")) {
     const std::vector<double> d = r.numbers(cam, "camera", "distortion");
     if (d.size() != 5) {
@@ -327,7 +310,7 @@ std::optional<Eigen::Vector2d> project_point(const CameraConfig& camera,
                                              const Eigen::Vector3d& world) {
   const Eigen::Vector3d p = camera.world_from_camera.inverse() * world;
   if (p.z() <= 1e-9) return std::nullopt;
-  return to_pixel(camera.intrinsics, p.x() / p.z(), p.y() / p.z());
+  return camera::to_pixel(camera.intrinsics, p.x() / p.z(), p.y() / p.z());
 }
 
 // ---- checkerboard target ------------------------------------------------------------------
@@ -373,7 +356,7 @@ std::vector<Eigen::Isometry3d> checkerboard_poses(const CameraConfig& camera,
   constexpr double kEdge = 8.0;              // [px] checker to the image border
   constexpr double kAbovePlane = 0.005;      // [m] plate above the world's z = 0
   constexpr std::uint64_t kAttempts = 1000;  // draws per pose before giving up
-  const CameraIntrinsics& k = camera.intrinsics;
+  const Intrinsics& k = camera.intrinsics;
   const double s = target.square;
   const double x0 = -s, x1 = target.inner_cols * s, y0 = -s, y1 = target.inner_rows * s;
   // The checker's outline, sampled along its edges: under distortion an edge's extreme
@@ -394,7 +377,7 @@ std::vector<Eigen::Isometry3d> checkerboard_poses(const CameraConfig& camera,
                 (i & 4) ? target.thickness : 0.0};
   }
   const Eigen::Vector3d centre_b((x0 + x1) / 2, (y0 + y1) / 2, 0.0);
-  const double w = camera.width, h = camera.height;
+  const double w = camera.intrinsics.width, h = camera.intrinsics.height;
   const double umin = kEdge, umax = w - 1 - kEdge, vmin = kEdge, vmax = h - 1 - kEdge;
 
   std::vector<Eigen::Isometry3d> out;
@@ -439,7 +422,7 @@ std::vector<Eigen::Isometry3d> checkerboard_poses(const CameraConfig& camera,
             in_front = false;
             break;
           }
-          const Eigen::Vector2d px = to_pixel(k, pc.x() / pc.z(), pc.y() / pc.z());
+          const Eigen::Vector2d px = camera::to_pixel(k, pc.x() / pc.z(), pc.y() / pc.z());
           lo_u = std::min(lo_u, px.x()), hi_u = std::max(hi_u, px.x());
           lo_v = std::min(lo_v, px.y()), hi_v = std::max(hi_v, px.y());
         }
@@ -472,8 +455,9 @@ std::vector<Eigen::Isometry3d> checkerboard_poses(const CameraConfig& camera,
     if (!found) {
       std::ostringstream m;
       m << "checkerboard poses: no pose of a " << x1 - x0 << " x " << y1 - y0
-        << " m checker fits the " << camera.width << "x" << camera.height << " image at " << kNear
-        << ".." << kFar << " m (view " << n << ", " << kAttempts << " draws)";
+        << " m checker fits the " << camera.intrinsics.width << "x" << camera.intrinsics.height
+        << " image at " << kNear << ".." << kFar << " m (view " << n << ", " << kAttempts
+        << " draws)";
       throw Error(m.str());
     }
   }
@@ -498,26 +482,17 @@ CameraRenderer::CameraRenderer(CameraConfig config, Board board)
   set_lighting(config_.lighting);
   (void)gaussian_table();
 
-  const int w = config_.width, h = config_.height;
-  const CameraIntrinsics& k = config_.intrinsics;
+  const int w = config_.intrinsics.width, h = config_.intrinsics.height;
+  const Intrinsics& k = config_.intrinsics;
   if (k.distorted()) {
     // Normalised, undistorted coordinates at every pixel centre, one pixel of margin.
     rays_.resize(static_cast<std::size_t>(w + 2) * static_cast<std::size_t>(h + 2));
-    const auto& d = k.distortion;
     for (int row = -1; row <= h; ++row) {
       for (int col = -1; col <= w; ++col) {
-        const double xd = (col - k.cx) / k.fx, yd = (row - k.cy) / k.fy;
-        double x = xd, y = yd;
-        for (int it = 0; it < 30; ++it) {  // fixed point, as cv::undistortPoints iterates
-          const double r2 = x * x + y * y;
-          const double radial = 1 + r2 * (d[0] + r2 * (d[1] + r2 * d[4]));
-          const double dx = 2 * d[2] * x * y + d[3] * (r2 + 2 * x * x);
-          const double dy = d[2] * (r2 + 2 * y * y) + 2 * d[3] * x * y;
-          x = (xd - dx) / radial;
-          y = (yd - dy) / radial;
-        }
+        const Eigen::Vector2d n = camera::to_normalised(k, col, row);
         rays_[static_cast<std::size_t>(row + 1) * static_cast<std::size_t>(w + 2) +
-              static_cast<std::size_t>(col + 1)] = {static_cast<float>(x), static_cast<float>(y)};
+              static_cast<std::size_t>(col + 1)] = {static_cast<float>(n.x()),
+                                                    static_cast<float>(n.y())};
       }
     }
   }
@@ -596,21 +571,11 @@ void CameraRenderer::set_lighting(const LightingConfig& lighting) {
 std::optional<Eigen::Vector2d> CameraRenderer::project(const Eigen::Vector3d& world) const {
   const Eigen::Vector3d p = camera_from_world_ * world;
   if (p.z() <= 1e-9) return std::nullopt;
-  return to_pixel(config_.intrinsics, p.x() / p.z(), p.y() / p.z());
+  return camera::to_pixel(config_.intrinsics, p.x() / p.z(), p.y() / p.z());
 }
 
 std::array<Eigen::Vector3d, 4> CameraRenderer::tag_corners(std::size_t index) const {
-  const BoardTag& bt = board_.tags.at(index);
-  const double c = std::cos(bt.yaw), s = std::sin(bt.yaw), h = board_.tag_size / 2;
-  // Tag image columns run along the tag's +x, rows down the image = the tag's -y.
-  const std::array<Eigen::Vector2d, 4> local{Eigen::Vector2d(-h, -h), Eigen::Vector2d(h, -h),
-                                             Eigen::Vector2d(h, h), Eigen::Vector2d(-h, h)};
-  std::array<Eigen::Vector3d, 4> out;
-  for (std::size_t i = 0; i < 4; ++i) {
-    out[i] = {bt.centre.x() + c * local[i].x() - s * local[i].y(),
-              bt.centre.y() + s * local[i].x() + c * local[i].y(), 0.0};
-  }
-  return out;
+  return workspace::tag_corners(board_, board_.tags.at(index));
 }
 
 void CameraRenderer::screen_rect(std::span<const Eigen::Vector3d> world_points, int& x0, int& y0,
@@ -627,7 +592,7 @@ void CameraRenderer::screen_rect(std::span<const Eigen::Vector3d> world_points, 
     umin = std::min(umin, px->x()), umax = std::max(umax, px->x());
     vmin = std::min(vmin, px->y()), vmax = std::max(vmax, px->y());
   }
-  const int w = config_.width, h = config_.height;
+  const int w = config_.intrinsics.width, h = config_.intrinsics.height;
   if (!all_in_front) {
     x0 = 0, y0 = 0, x1 = w - 1, y1 = h - 1;
     return;
@@ -643,15 +608,15 @@ void CameraRenderer::screen_rect(std::span<const Eigen::Vector3d> world_points, 
 }
 
 Eigen::Vector2d CameraRenderer::ray_at(double u, double v) const noexcept {
-  const CameraIntrinsics& k = config_.intrinsics;
+  const Intrinsics& k = config_.intrinsics;
   if (rays_.empty()) return {(u - k.cx) * inv_fx_, (v - k.cy) * inv_fy_};
   // Bilinear between the table's pixel centres (u, v within [-1, width] x [-1, height]).
-  const double fu = std::clamp(u + 1.0, 0.0, config_.width + 0.999);
-  const double fv = std::clamp(v + 1.0, 0.0, config_.height + 0.999);
-  const int iu = std::min(static_cast<int>(fu), config_.width);
-  const int iv = std::min(static_cast<int>(fv), config_.height);
+  const double fu = std::clamp(u + 1.0, 0.0, config_.intrinsics.width + 0.999);
+  const double fv = std::clamp(v + 1.0, 0.0, config_.intrinsics.height + 0.999);
+  const int iu = std::min(static_cast<int>(fu), config_.intrinsics.width);
+  const int iv = std::min(static_cast<int>(fv), config_.intrinsics.height);
   const float au = static_cast<float>(fu - iu), av = static_cast<float>(fv - iv);
-  const std::size_t stride = static_cast<std::size_t>(config_.width + 2);
+  const std::size_t stride = static_cast<std::size_t>(config_.intrinsics.width + 2);
   const std::size_t i = static_cast<std::size_t>(iv) * stride + static_cast<std::size_t>(iu);
   const Eigen::Vector2f top = (1 - au) * rays_[i] + au * rays_[i + 1];
   const Eigen::Vector2f bottom = (1 - au) * rays_[i + stride] + au * rays_[i + stride + 1];
@@ -703,7 +668,7 @@ void CameraRenderer::build_primitives(std::span<const Block> blocks, std::span<c
     }
     add(kind, b.pose, b.half_extents(), paint_bgr(b.colour));
   }
-  for (const Solid& s : arm) add(Kind::kBox, s.pose, s.half_extents, s.bgr);
+  for (const Solid& s : arm) add(Kind::kBox, s.pose, s.half_extents, part_bgr(s.part));
 }
 
 bool CameraRenderer::cast(const Primitive& p, const Eigen::Vector3d& dir_cam,
@@ -957,7 +922,7 @@ Eigen::Vector3f CameraRenderer::supersample(int col, int row) const noexcept {
 void CameraRenderer::render(std::span<const Block> blocks, std::span<const Solid> arm,
                             std::uint64_t frame_index, Frame& out, const Checkerboard* target) {
   if (target != nullptr) validate(*target);
-  const int w = config_.width, h = config_.height;
+  const int w = config_.intrinsics.width, h = config_.intrinsics.height;
   const std::size_t n = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
   out.width = w, out.height = h;
   out.index = frame_index;
@@ -1004,7 +969,7 @@ void CameraRenderer::render(std::span<const Block> blocks, std::span<const Solid
   const bool noisy = nc.enabled;
   const std::uint64_t key = mix64(mix64(nc.seed) ^ (frame_index * 0xD1B54A32D192ED03ULL));
   const std::array<float, 4096>& gauss = gaussian_table();
-  const CameraIntrinsics& k = config_.intrinsics;
+  const Intrinsics& k = config_.intrinsics;
   const double rmax2 = std::max({k.cx * k.cx, (w - 1 - k.cx) * (w - 1 - k.cx)}) +
                        std::max({k.cy * k.cy, (h - 1 - k.cy) * (h - 1 - k.cy)});
   const float vignette = static_cast<float>(config_.lighting.vignette / rmax2);

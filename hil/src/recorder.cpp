@@ -32,9 +32,9 @@ std::string truth_json(const CameraConfig& camera, std::uint64_t index, const Fr
   nlohmann::json j;
   j["index"] = index;
   j["stamp_s"] = truth.stamp;
-  const CameraIntrinsics& in = camera.intrinsics;
-  j["intrinsics"] = {{"width", camera.width},
-                     {"height", camera.height},
+  const Intrinsics& in = camera.intrinsics;
+  j["intrinsics"] = {{"width", in.width},
+                     {"height", in.height},
                      {"fx", in.fx},
                      {"fy", in.fy},
                      {"cx", in.cx},

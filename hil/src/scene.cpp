@@ -1,107 +1,6 @@
 #include "armlab/hil/scene.hpp"
 
-#include <algorithm>
-#include <fstream>
-#include <set>
-#include <sstream>
-
-#include "armlab/common/error.hpp"
-#include "armlab/common/yaml_reader.hpp"
-
-#ifndef ARMLAB_CONFIG_DIR
-#define ARMLAB_CONFIG_DIR "config"
-#endif
-
 namespace armlab::hil {
-
-namespace {
-
-std::array<std::uint8_t, 3> bgr(const YamlReader& r, const YAML::Node& node,
-                                const std::string& path, const std::string& key) {
-  const std::vector<double> v = r.numbers(node, path, key);
-  if (v.size() != 3) r.fail(YamlReader::join(path, key), "expected [b, g, r]");
-  std::array<std::uint8_t, 3> out{};
-  for (std::size_t i = 0; i < 3; ++i) {
-    if (v[i] < 0 || v[i] > 255 || v[i] != static_cast<double>(static_cast<int>(v[i])))
-      r.fail(YamlReader::join(path, key), "channel " + std::to_string(v[i]) + " is not 0..255");
-    out[i] = static_cast<std::uint8_t>(v[i]);
-  }
-  return out;
-}
-
-}  // namespace
-
-Board parse_board(const std::string& yaml_text, const std::string& source_name) {
-  const YamlReader r(source_name);
-  const YAML::Node root = parse_yaml(yaml_text, source_name);
-  Board b;
-  const YAML::Node board = r.child(root, "", "board");
-  const auto x = r.interval(board, "board", "x");
-  const auto y = r.interval(board, "board", "y");
-  b.x_min = x[0], b.x_max = x[1], b.y_min = y[0], b.y_max = y[1];
-  b.grid = r.number_in(board, "board", "grid", 0.005, 1.0);
-  b.grid_line_width = r.number_in(board, "board", "grid_line_width", 0.0, b.grid / 2);
-  b.surface_bgr = bgr(r, board, "board", "surface_bgr");
-  b.grid_bgr = bgr(r, board, "board", "grid_bgr");
-  const YAML::Node plate = r.child(board, "board", "base_plate");
-  const auto px = r.interval(plate, "board.base_plate", "x");
-  const auto py = r.interval(plate, "board.base_plate", "y");
-  b.base_x_min = px[0], b.base_x_max = px[1], b.base_y_min = py[0], b.base_y_max = py[1];
-
-  const YAML::Node tags = r.child(root, "", "tags");
-  b.tag_family = r.string(tags, "tags", "family");
-  if (b.tag_family != "tagStandard41h12")
-    r.fail("tags.family", "'" + b.tag_family + "' is not supported (tagStandard41h12)");
-  b.tag_size = r.number_in(tags, "tags", "size", 0.005, 0.5);
-  const YAML::Node list = r.sequence(tags, "tags", "list");
-  std::set<int> ids;
-  for (std::size_t i = 0; i < list.size(); ++i) {
-    const std::string at = "tags.list[" + std::to_string(i) + "]";
-    BoardTag t;
-    t.id = static_cast<int>(r.integer(list[i], at, "id", 0, 2114));  // the family's 2115 codes
-    t.centre = {r.number(list[i], at, "x"), r.number(list[i], at, "y")};
-    t.yaw = r.number_or(list[i], at, "yaw", 0.0);
-    if (!ids.insert(t.id).second) r.fail(at + ".id", std::to_string(t.id) + " appears twice");
-    if (!b.on_board(t.centre.x(), t.centre.y()))
-      r.fail(at, "tag " + std::to_string(t.id) + " lies off the board");
-    b.tags.push_back(t);
-  }
-  if (b.tags.size() < 4) r.fail("tags.list", "the board needs at least 4 tags");
-  return b;
-}
-
-Board load_board(const std::filesystem::path& path) {
-  return parse_board(read_config_file(path, "board description"), path.string());
-}
-
-std::filesystem::path default_board_path() {
-  return std::filesystem::path(ARMLAB_CONFIG_DIR) / "board.yaml";
-}
-
-std::string_view to_string(Colour c) noexcept {
-  switch (c) {
-    case Colour::kRed:
-      return "red";
-    case Colour::kOrange:
-      return "orange";
-    case Colour::kYellow:
-      return "yellow";
-    case Colour::kGreen:
-      return "green";
-    case Colour::kBlue:
-      return "blue";
-    case Colour::kViolet:
-      return "violet";
-  }
-  return "?";
-}
-
-std::optional<Colour> colour_from_string(std::string_view s) noexcept {
-  for (const Colour c : kColours) {
-    if (to_string(c) == s) return c;
-  }
-  return std::nullopt;
-}
 
 std::array<std::uint8_t, 3> paint_bgr(Colour c) noexcept {
   // Matte acrylic paints as a colour camera sees them under ~5000 K light.
@@ -122,37 +21,8 @@ std::array<std::uint8_t, 3> paint_bgr(Colour c) noexcept {
   return {128, 128, 128};
 }
 
-std::string_view to_string(Shape s) noexcept {
-  switch (s) {
-    case Shape::kCube:
-      return "cube";
-    case Shape::kCylinder:
-      return "cylinder";
-    case Shape::kSemicircle:
-      return "semicircle";
-    case Shape::kArch:
-      return "arch";
-  }
-  return "?";
-}
-
-std::optional<Shape> shape_from_string(std::string_view s) noexcept {
-  for (const Shape v : {Shape::kCube, Shape::kCylinder, Shape::kSemicircle, Shape::kArch}) {
-    if (to_string(v) == s) return v;
-  }
-  return std::nullopt;
-}
-
 Eigen::Vector3d Block::half_extents() const noexcept {
-  switch (shape) {
-    case Shape::kCube:
-    case Shape::kCylinder:
-      return Eigen::Vector3d::Constant(size / 2);
-    case Shape::kSemicircle:
-    case Shape::kArch:
-      return {size / 2, size / 4, size / 2};
-  }
-  return Eigen::Vector3d::Constant(size / 2);
+  return workspace::half_extents(shape, size);
 }
 
 }  // namespace armlab::hil

@@ -18,7 +18,7 @@
 #include "armlab/common/endpoint.hpp"
 #include "armlab/common/error.hpp"
 #include "armlab/common/kinematics.hpp"
-#include "armlab/hil/scene.hpp"
+#include "armlab/common/workspace.hpp"
 #include "armlab/host/controller_client.hpp"
 #include "armlab/host/hil_client.hpp"
 #include "armlab/host/ik.hpp"
@@ -345,7 +345,7 @@ int main(int argc, char** argv) {
       ->required()
       ->expected(3);
   armlab::host::VisionArgs vision_args;
-  vision_args.board = armlab::hil::default_board_path().string();
+  vision_args.board = armlab::workspace::default_board_path().string();
   auto* calibrate = app.add_subcommand(
       "calibrate",
       "Camera extrinsics from the board's AprilTags (PnP on all tag corners), saved as YAML");

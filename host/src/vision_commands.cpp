@@ -13,7 +13,7 @@
 #include "armlab/common/endpoint.hpp"
 #include "armlab/common/error.hpp"
 #include "armlab/common/kinematics.hpp"
-#include "armlab/hil/scene.hpp"
+#include "armlab/common/workspace.hpp"
 #include "armlab/host/controller_client.hpp"
 #include "armlab/host/vision/calibration.hpp"
 #include "armlab/host/vision/detection.hpp"
@@ -97,15 +97,15 @@ std::optional<ArmPose> arm_from_frame(const vision::FrameData& f, const ArmConfi
 
 // RMS distance [px] of the board tags' corners found in the frame from where the calibration
 // projects them: a camera that moved since it was calibrated shows here.
-double tag_rms_px(const std::vector<vision::TagDetection>& tags, const hil::Board& board,
+double tag_rms_px(const std::vector<vision::TagDetection>& tags, const workspace::Board& board,
                   const vision::Calibration& cal, int& used) {
   double sum = 0;
   int corners = 0;
   used = 0;
   for (const vision::TagDetection& t : tags) {
-    for (const hil::BoardTag& bt : board.tags) {
+    for (const workspace::BoardTag& bt : board.tags) {
       if (bt.id != t.id) continue;
-      const auto world = vision::tag_world_corners(board, bt);
+      const auto world = workspace::tag_corners(board, bt);
       for (std::size_t k = 0; k < world.size(); ++k) {
         const auto px = cal.world_to_pixel(world[k]);
         if (!px) continue;
@@ -122,7 +122,7 @@ double tag_rms_px(const std::vector<vision::TagDetection>& tags, const hil::Boar
 }  // namespace
 
 int run_calibrate(const VisionArgs& a) {
-  const hil::Board board = hil::load_board(a.board);
+  const workspace::Board board = workspace::load_board(a.board);
   const vision::FrameData frame = one_frame(a);
   const vision::Calibration cal =
       vision::calibrate_extrinsics(frame.colour, board, frame.intrinsics);
@@ -151,7 +151,7 @@ int run_calibrate(const VisionArgs& a) {
 }
 
 int run_birdseye(const VisionArgs& a) {
-  const hil::Board board = hil::load_board(a.board);
+  const workspace::Board board = workspace::load_board(a.board);
   if (a.calibration.empty()) throw Error("birdseye: give --calibration FILE (from calibrate)");
   const vision::Calibration cal = vision::load_calibration(a.calibration);
   const vision::FrameData frame = one_frame(a);
@@ -187,7 +187,7 @@ int run_detect(const VisionArgs& a) {
     throw Error("detect: --controller " + a.controller +
                 " reads the arm's present joint angles, which belong to a live frame: with "
                 "--folder the angles recorded with the frame are used");
-  const hil::Board board = hil::load_board(a.board);
+  const workspace::Board board = workspace::load_board(a.board);
   const vision::Calibration cal = vision::load_calibration(a.calibration);
   const ArmConfig config = load_arm_config(a.arm_config);
   const vision::FrameData frame = one_frame(a);
@@ -273,11 +273,11 @@ int run_detect(const VisionArgs& a) {
       const vision::DetectedBlock& b = blocks[i];
       const Eigen::Vector3d& p = b.top_centre;
       std::cout << std::right << std::setw(3) << i << "  " << std::left << std::setw(6)
-                << hil::to_string(b.colour) << "  " << std::setw(5) << vision::to_string(b.size)
-                << std::right << std::fixed << std::setprecision(1) << std::setw(11) << b.edge_mm
-                << std::setw(9) << p.x() * 1e3 << std::setw(9) << p.y() * 1e3 << std::setw(9)
-                << p.z() * 1e3 << std::setw(11) << b.yaw * deg << std::setw(7) << b.level
-                << std::setprecision(2) << std::setw(12) << b.confidence
+                << workspace::to_string(b.colour) << "  " << std::setw(5)
+                << vision::to_string(b.size) << std::right << std::fixed << std::setprecision(1)
+                << std::setw(11) << b.edge_mm << std::setw(9) << p.x() * 1e3 << std::setw(9)
+                << p.y() * 1e3 << std::setw(9) << p.z() * 1e3 << std::setw(11) << b.yaw * deg
+                << std::setw(7) << b.level << std::setprecision(2) << std::setw(12) << b.confidence
                 << (b.distractor ? "  distractor (not a cube)" : "") << "\n";
     }
   }

@@ -141,11 +141,13 @@ TEST(TwinCamera, FramesStreamAndRecordWithTheirGroundTruth) {
   CameraClient client(static_cast<std::uint16_t>(std::stoi(line->substr(line->rfind(':') + 1))));
   const camera::v1::CameraFrame f = client.next();
   const hil::CameraConfig cc = hil::load_camera_config(hil::default_camera_config_path());
-  ASSERT_EQ(f.intrinsics().width(), static_cast<std::uint32_t>(cc.width));
-  ASSERT_EQ(f.intrinsics().height(), static_cast<std::uint32_t>(cc.height));
+  ASSERT_EQ(f.intrinsics().width(), static_cast<std::uint32_t>(cc.intrinsics.width));
+  ASSERT_EQ(f.intrinsics().height(), static_cast<std::uint32_t>(cc.intrinsics.height));
   EXPECT_DOUBLE_EQ(f.intrinsics().fx(), cc.intrinsics.fx);
-  ASSERT_EQ(f.colour_bgr().size(), static_cast<std::size_t>(cc.width * cc.height * 3));
-  ASSERT_EQ(f.depth_mm().size(), static_cast<std::size_t>(cc.width * cc.height * 2));
+  ASSERT_EQ(f.colour_bgr().size(),
+            static_cast<std::size_t>(cc.intrinsics.width * cc.intrinsics.height * 3));
+  ASSERT_EQ(f.depth_mm().size(),
+            static_cast<std::size_t>(cc.intrinsics.width * cc.intrinsics.height * 2));
   const camera::v1::CameraFrame g = client.next();
   EXPECT_GT(g.index(), f.index());
   EXPECT_GT(g.stamp_ns(), f.stamp_ns());
@@ -157,8 +159,9 @@ TEST(TwinCamera, FramesStreamAndRecordWithTheirGroundTruth) {
   const double expected_mm = (renderer.camera_from_world() * top).z() * 1e3;
   std::vector<int> around;
   const auto depth_at = [&](int u, int v) {
-    const std::size_t i = 2 * (static_cast<std::size_t>(v) * static_cast<std::size_t>(cc.width) +
-                               static_cast<std::size_t>(u));
+    const std::size_t i =
+        2 * (static_cast<std::size_t>(v) * static_cast<std::size_t>(cc.intrinsics.width) +
+             static_cast<std::size_t>(u));
     return static_cast<int>(static_cast<unsigned char>(g.depth_mm()[i])) |
            (static_cast<int>(static_cast<unsigned char>(g.depth_mm()[i + 1])) << 8);
   };
@@ -190,7 +193,7 @@ TEST(TwinCamera, FramesStreamAndRecordWithTheirGroundTruth) {
   ASSERT_EQ(truth["blocks"].size(), 2U);
   EXPECT_EQ(truth["blocks"][0]["colour"], "red");
   EXPECT_NEAR(truth["blocks"][0]["top_centre"][2].get<double>(), 0.025, 1e-9);
-  EXPECT_EQ(truth["intrinsics"]["width"], cc.width);
+  EXPECT_EQ(truth["intrinsics"]["width"], cc.intrinsics.width);
 }
 
 }  // namespace
@@ -417,8 +420,9 @@ TEST(TwinCamera, DetectOnTheLiveCameraAndOnItsRecordingFindsTheBlocks) {
   EXPECT_LT(got["tag_rms_px"].get<double>(), 0.5);
   // and the annotated frame has the camera's size
   const hil::CameraConfig cc = hil::load_camera_config(hil::default_camera_config_path());
-  EXPECT_EQ(png_size(png), (std::pair<unsigned, unsigned>(static_cast<unsigned>(cc.width),
-                                                          static_cast<unsigned>(cc.height))));
+  EXPECT_EQ(png_size(png),
+            (std::pair<unsigned, unsigned>(static_cast<unsigned>(cc.intrinsics.width),
+                                           static_cast<unsigned>(cc.intrinsics.height))));
 
   // When the same frame is detected from the recording
   ChildProcess same(ARMLAB_HOST_EXE, {"detect", "--folder", record, "--frame", std::to_string(k),

@@ -1,6 +1,7 @@
-// Frames of the twin's camera rendered in process, for the vision tests: the board, the
-// camera description with its noise model on, and a rendered frame's pixels as OpenCV
-// images (copied), as a frame source would give them.
+// Frames of the twin's camera rendered in process, for the vision tests and benchmarks:
+// the board, the camera description with its noise model on, and a rendered frame's pixels
+// as OpenCV images (copied), as a frame source would give them. Test-only: the host's
+// vision sees the twin only through its camera stream or a recorded folder.
 #pragma once
 
 #include <opencv2/core.hpp>
@@ -11,8 +12,8 @@
 
 namespace armlab::test {
 
-inline const hil::Board& twin_board() {
-  static const hil::Board b = hil::load_board(hil::default_board_path());
+inline const workspace::Board& twin_board() {
+  static const workspace::Board b = workspace::load_board(workspace::default_board_path());
   return b;
 }
 
@@ -22,11 +23,28 @@ inline hil::CameraConfig noisy_camera_config() {
   return c;
 }
 
+// A rendered frame as a frame source gives it (the pixels copied), with the camera's
+// intrinsics.
+inline host::vision::FrameData to_frame_data(const hil::Frame& frame,
+                                             const hil::CameraConfig& camera) {
+  host::vision::FrameData out;
+  out.colour =
+      cv::Mat(frame.height, frame.width, CV_8UC3, const_cast<std::uint8_t*>(frame.bgr.data()))
+          .clone();
+  out.depth = cv::Mat(frame.height, frame.width, CV_16UC1,
+                      const_cast<std::uint16_t*>(frame.depth_mm.data()))
+                  .clone();
+  out.intrinsics = camera.intrinsics;
+  out.index = frame.index;
+  out.stamp = frame.timestamp;
+  return out;
+}
+
 inline cv::Mat colour_of(const hil::Frame& f) {
-  return host::vision::to_frame_data(f, hil::CameraConfig{}).colour;
+  return to_frame_data(f, hil::CameraConfig{}).colour;
 }
 inline cv::Mat depth_of(const hil::Frame& f) {
-  return host::vision::to_frame_data(f, hil::CameraConfig{}).depth;
+  return to_frame_data(f, hil::CameraConfig{}).depth;
 }
 
 }  // namespace armlab::test

@@ -36,7 +36,7 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-const hil::Board& board() {
+const workspace::Board& board() {
   return test::twin_board();
 }
 
@@ -81,7 +81,7 @@ TEST(Calibration, RecoversTheMountOverSeededPoses) {
     renderer.render({}, {}, static_cast<std::uint64_t>(i), frame);
     // When calibrating from the four tags of a noisy frame
     const Calibration cal =
-        calibrate_extrinsics(detector().detect(colour_of(frame)), board(), intrinsics_of(c));
+        calibrate_extrinsics(detector().detect(colour_of(frame)), board(), c.intrinsics);
     // Then the pose is the renderer's within 2 mm and 0.2 deg
     const double dt =
         (cal.world_from_camera.translation() - c.world_from_camera.translation()).norm() * 1e3;
@@ -112,8 +112,7 @@ TEST(Calibration, PixelToWorldOverTheBoardAndBlockTops) {
       cube(5, hil::Colour::kViolet, hil::kSmallBlock, -0.35, 0.00, 0.9)};
   hil::Frame frame;
   renderer.render(blocks, {}, 7, frame);
-  const Calibration cal =
-      calibrate_extrinsics(detector(), colour_of(frame), board(), intrinsics_of(c));
+  const Calibration cal = calibrate_extrinsics(detector(), colour_of(frame), board(), c.intrinsics);
   const cv::Mat depth = depth_of(frame);
   // When converting the true pixels of known world points back with the rendered depth
   std::vector<Eigen::Vector3d> points;
@@ -180,8 +179,7 @@ TEST(Calibration, HandlesLensDistortion) {
   hil::Frame frame;
   renderer.render({}, {}, 11, frame);
   // When calibrating with the known distortion
-  const Calibration cal =
-      calibrate_extrinsics(detector(), colour_of(frame), board(), intrinsics_of(c));
+  const Calibration cal = calibrate_extrinsics(detector(), colour_of(frame), board(), c.intrinsics);
   // Then the pose and the conversions hold as without it
   const double dt =
       (cal.world_from_camera.translation() - c.world_from_camera.translation()).norm() * 1e3;
@@ -210,7 +208,7 @@ TEST(Calibration, HandlesLensDistortion) {
 
 TEST(Calibration, YamlRoundTrip) {
   Calibration c;
-  c.intrinsics = intrinsics_of(noisy_config());
+  c.intrinsics = noisy_config().intrinsics;
   c.intrinsics.distortion = {0.1, -0.05, 0.001, -0.002, 0.01};
   c.world_from_camera = hil::look_at_pose({0.02, 0.2, 0.98}, {0.01, 0.15, 0}, 0.03);
   c.reprojection_rms = 0.123456789;
@@ -248,13 +246,13 @@ TEST(Calibration, MissingTagsAreNamed) {
   // Given tag 2 covered by a large block
   {
     hil::CameraRenderer renderer(c, board());
-    const hil::BoardTag& t2 = board().tags.at(1);
+    const workspace::BoardTag& t2 = board().tags.at(1);
     ASSERT_EQ(t2.id, 2);
     const std::vector<hil::Block> blocks{
         cube(1, hil::Colour::kOrange, 0.09, t2.centre.x(), t2.centre.y(), 0)};
     renderer.render(blocks, {}, 3, frame);
     try {
-      (void)calibrate_extrinsics(detector(), colour_of(frame), board(), intrinsics_of(c));
+      (void)calibrate_extrinsics(detector(), colour_of(frame), board(), c.intrinsics);
       ADD_FAILURE() << "calibrated with tag 2 covered";
     } catch (const Error& e) {
       const std::string m = e.what();
@@ -266,19 +264,19 @@ TEST(Calibration, MissingTagsAreNamed) {
     three.required_tags = {1, 3, 4};
     three.min_tags = 3;
     const Calibration cal =
-        calibrate_extrinsics(detector(), colour_of(frame), board(), intrinsics_of(c), three);
+        calibrate_extrinsics(detector(), colour_of(frame), board(), c.intrinsics, three);
     EXPECT_EQ(cal.tags_used, (std::vector<int>{1, 3, 4}));
     EXPECT_LT((cal.world_from_camera.translation() - c.world_from_camera.translation()).norm(),
               0.005);
   }
   // Given a board printed without tags 3 and 4
   {
-    hil::Board printed = board();
+    workspace::Board printed = board();
     printed.tags.erase(printed.tags.begin() + 2, printed.tags.end());
     hil::CameraRenderer renderer(c, printed);
     renderer.render({}, {}, 4, frame);
     try {
-      (void)calibrate_extrinsics(detector(), colour_of(frame), board(), intrinsics_of(c));
+      (void)calibrate_extrinsics(detector(), colour_of(frame), board(), c.intrinsics);
       ADD_FAILURE() << "calibrated without tags 3 and 4";
     } catch (const Error& e) {
       EXPECT_NE(std::string(e.what()).find("missing tag ids: 3, 4"), std::string::npos) << e.what();
@@ -291,8 +289,7 @@ TEST(Calibration, BirdsEyeMapsBoardPointsToTheirScale) {
   hil::CameraRenderer renderer(c, board());
   hil::Frame frame;
   renderer.render({}, {}, 0, frame);
-  const Calibration cal =
-      calibrate_extrinsics(detector(), colour_of(frame), board(), intrinsics_of(c));
+  const Calibration cal = calibrate_extrinsics(detector(), colour_of(frame), board(), c.intrinsics);
   const BirdsEye view = birdseye(cal, board(), 1.0);
   EXPECT_EQ(view.size, cv::Size(1000, 650));
   // A board point's camera pixel maps to its bird's-eye pixel at 1 px/mm.
@@ -340,7 +337,7 @@ TEST(FrameSource, FolderYieldsTheRecordedFramesInIndexOrder) {
     ASSERT_TRUE(f);
     EXPECT_EQ(f->index, k);
     EXPECT_DOUBLE_EQ(f->stamp, static_cast<double>(k) / 30.0);
-    EXPECT_EQ(f->intrinsics.width, c.width);
+    EXPECT_EQ(f->intrinsics.width, c.intrinsics.width);
     EXPECT_DOUBLE_EQ(f->intrinsics.fx, c.intrinsics.fx);
     EXPECT_DOUBLE_EQ(f->intrinsics.cy, c.intrinsics.cy);
     ASSERT_EQ(f->colour.type(), CV_8UC3);

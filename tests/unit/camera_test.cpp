@@ -137,8 +137,8 @@ double check_tags(const CameraRenderer& r, const std::vector<Detection>& found,
 
 TEST(CameraConfig, LoadsTheShippedFile) {
   const CameraConfig c = load_camera_config(default_camera_config_path());
-  EXPECT_EQ(c.width, 1280);
-  EXPECT_EQ(c.height, 720);
+  EXPECT_EQ(c.intrinsics.width, 1280);
+  EXPECT_EQ(c.intrinsics.height, 720);
   EXPECT_DOUBLE_EQ(c.intrinsics.fx, 904.571);
   EXPECT_DOUBLE_EQ(c.intrinsics.cy, 353.06);
   EXPECT_DOUBLE_EQ(c.fps, 30);

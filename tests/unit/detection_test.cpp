@@ -38,7 +38,7 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-const hil::Board& board() {
+const workspace::Board& board() {
   return test::twin_board();
 }
 
@@ -73,7 +73,7 @@ struct Rig {
     renderer.render({}, {}, 0, frame);
     const TagDetector tags;
     calibration =
-        calibrate_extrinsics(tags, colour_of(frame), board(), intrinsics_of(renderer.config()));
+        calibrate_extrinsics(tags, colour_of(frame), board(), renderer.config().intrinsics);
   }
   hil::CameraRenderer renderer;
   Calibration calibration;
@@ -375,7 +375,7 @@ TEST(DetectionArmMask, AHeldBlockIsMaskedAndTheBoardsBlocksAreFound) {
   held.size = hil::kSmallBlock;
   held.pose = tool;
   blocks.push_back(held);
-  const std::vector<hil::Solid> solids = hil::arm_solids(kinematics, q, held.size / 2);
+  const std::vector<kin::Solid> solids = kin::arm_solids(kinematics, q, held.size / 2);
   hil::Frame frame;
   r.renderer.render(blocks, solids, 77, frame);
   const cv::Mat colour = colour_of(frame), depth = depth_of(frame);

@@ -109,7 +109,7 @@ const Views& distorted_views() {
 cv::Point2d model_pixel(const Intrinsics& k, const cv::Point2d& xy) {
   std::vector<cv::Point2d> out;
   cv::projectPoints(std::vector<cv::Point3d>{{xy.x, xy.y, 1.0}}, cv::Vec3d(0, 0, 0),
-                    cv::Vec3d(0, 0, 0), cv::Mat(k.camera_matrix()), k.distortion_mat(), out);
+                    cv::Vec3d(0, 0, 0), cv::Mat(camera_matrix(k)), distortion_mat(k), out);
   return out[0];
 }
 
@@ -122,7 +122,7 @@ std::vector<std::pair<cv::Point2d, cv::Point2d>> grid_rays(const Intrinsics& tru
       pixels.emplace_back((truth.width - 1) * i / 32.0, (truth.height - 1) * j / 18.0);
   }
   cv::undistortPoints(
-      pixels, rays, cv::Mat(truth.camera_matrix()), truth.distortion_mat(), cv::noArray(),
+      pixels, rays, cv::Mat(camera_matrix(truth)), distortion_mat(truth), cv::noArray(),
       cv::noArray(), cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 100, 1e-14));
   std::vector<std::pair<cv::Point2d, cv::Point2d>> out;
   for (std::size_t i = 0; i < pixels.size(); ++i) out.emplace_back(pixels[i], rays[i]);
@@ -228,7 +228,7 @@ TEST(IntrinsicCheckerboard, PosesAreVariedFullyVisibleAndReachTheImageCorners) {
   // Nearest corner to each image corner: top-left, top-right, bottom-left, bottom-right;
   // and to each image edge: left, top, right, bottom.
   std::array<double, 4> reach{1e9, 1e9, 1e9, 1e9}, edge{1e9, 1e9, 1e9, 1e9};
-  const double w = camera.width - 1.0, h = camera.height - 1.0;
+  const double w = camera.intrinsics.width - 1.0, h = camera.intrinsics.height - 1.0;
   for (const Eigen::Isometry3d& pose : poses) {
     hil::Checkerboard t = target;
     t.world_from_board = pose;
@@ -338,7 +338,7 @@ TEST(IntrinsicCheckerboard, RendersPrintAndDepthAndOccludesWhatIsBehind) {
 TEST(IntrinsicCalibration, RecoversTheTwinsPinholeCamera) {
   // Given noisy views of the target at seeded poses, through the default (pinhole) camera
   const Views& v = pinhole_views();
-  const Intrinsics truth = intrinsics_of(v.camera);
+  const Intrinsics truth = v.camera.intrinsics;
   // When calibrating
   const auto t0 = std::chrono::steady_clock::now();
   const IntrinsicsCalibration c = calibrate_intrinsics(v.images, {9, 6}, v.target.square);
@@ -383,7 +383,7 @@ TEST(IntrinsicCalibration, RecoversTheTwinsPinholeCamera) {
 TEST(IntrinsicCalibration, RecoversARealSenseLikeLensDistortion) {
   // Given noisy views through the camera with k1 0.1, k2 -0.05 and a little decentring
   const Views& v = distorted_views();
-  const Intrinsics truth = intrinsics_of(v.camera);
+  const Intrinsics truth = v.camera.intrinsics;
   // When calibrating (k3 fixed at 0, as by default)
   const auto t0 = std::chrono::steady_clock::now();
   const IntrinsicsCalibration c = calibrate_intrinsics(v.images, {9, 6}, v.target.square);

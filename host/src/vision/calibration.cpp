@@ -73,19 +73,6 @@ std::vector<TagDetection> TagDetector::detect(const cv::Mat& image, int max_hamm
   return out;
 }
 
-std::array<Eigen::Vector3d, 4> tag_world_corners(const hil::Board& board,
-                                                 const hil::BoardTag& tag) {
-  const double c = std::cos(tag.yaw), s = std::sin(tag.yaw), h = board.tag_size / 2;
-  const std::array<Eigen::Vector2d, 4> local{Eigen::Vector2d(-h, -h), Eigen::Vector2d(h, -h),
-                                             Eigen::Vector2d(h, h), Eigen::Vector2d(-h, h)};
-  std::array<Eigen::Vector3d, 4> out;
-  for (std::size_t i = 0; i < 4; ++i) {
-    out[i] = {tag.centre.x() + c * local[i].x() - s * local[i].y(),
-              tag.centre.y() + s * local[i].x() + c * local[i].y(), 0.0};
-  }
-  return out;
-}
-
 // ---- conversions ----------------------------------------------------------------------------
 
 namespace {
@@ -126,7 +113,7 @@ Eigen::Vector3d Calibration::pixel_ray(const cv::Point2d& pixel) const {
     const std::vector<cv::Point2d> in{pixel};
     std::vector<cv::Point2d> out;
     cv::undistortPoints(
-        in, out, cv::Mat(intrinsics.camera_matrix()), intrinsics.distortion_mat(), cv::noArray(),
+        in, out, cv::Mat(camera_matrix(intrinsics)), distortion_mat(intrinsics), cv::noArray(),
         cv::noArray(),
         cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 50, 1e-12));
     x = out[0].x;
@@ -175,27 +162,27 @@ std::optional<double> sample_depth(const cv::Mat& depth_mm, const cv::Point2d& p
 // ---- calibration ----------------------------------------------------------------------------
 
 Calibration calibrate_extrinsics(const std::vector<TagDetection>& detections,
-                                 const hil::Board& board, const Intrinsics& intrinsics,
+                                 const workspace::Board& board, const Intrinsics& intrinsics,
                                  const CalibrationOptions& options) {
   // The best detection of each board tag.
   std::map<int, const TagDetection*> seen;
   for (const TagDetection& d : detections) {
     const bool on_board = std::any_of(board.tags.begin(), board.tags.end(),
-                                      [&](const hil::BoardTag& t) { return t.id == d.id; });
+                                      [&](const workspace::BoardTag& t) { return t.id == d.id; });
     if (!on_board) continue;
     auto [it, inserted] = seen.emplace(d.id, &d);
     if (!inserted && d.decision_margin > it->second->decision_margin) it->second = &d;
   }
   std::vector<int> missing, required;
   if (options.required_tags.empty()) {
-    for (const hil::BoardTag& t : board.tags) required.push_back(t.id);
+    for (const workspace::BoardTag& t : board.tags) required.push_back(t.id);
   } else {
     required = options.required_tags;
   }
   for (const int id : required)
     if (seen.count(id) == 0) missing.push_back(id);
   std::vector<int> all_missing;
-  for (const hil::BoardTag& t : board.tags)
+  for (const workspace::BoardTag& t : board.tags)
     if (seen.count(t.id) == 0) all_missing.push_back(t.id);
   const std::size_t need = std::max<std::size_t>(options.min_tags, 1);
   if (!missing.empty() || seen.size() < need) {
@@ -210,10 +197,10 @@ Calibration calibrate_extrinsics(const std::vector<TagDetection>& detections,
   std::vector<cv::Point2d> image;
   Calibration out;
   out.intrinsics = intrinsics;
-  for (const hil::BoardTag& t : board.tags) {
+  for (const workspace::BoardTag& t : board.tags) {
     const auto it = seen.find(t.id);
     if (it == seen.end()) continue;
-    const auto world = tag_world_corners(board, t);
+    const auto world = workspace::tag_corners(board, t);
     for (std::size_t k = 0; k < 4; ++k) {
       object.emplace_back(world[k].x(), world[k].y(), world[k].z());
       image.push_back(it->second->corners[k]);
@@ -221,8 +208,8 @@ Calibration calibrate_extrinsics(const std::vector<TagDetection>& detections,
     out.tags_used.push_back(t.id);
   }
   std::sort(out.tags_used.begin(), out.tags_used.end());
-  const cv::Mat k(intrinsics.camera_matrix());
-  const cv::Mat dist = intrinsics.distortion_mat();
+  const cv::Mat k(camera_matrix(intrinsics));
+  const cv::Mat dist = distortion_mat(intrinsics);
   cv::Mat rvec, tvec;
   if (!cv::solvePnP(object, image, k, dist, rvec, tvec, false, cv::SOLVEPNP_IPPE))
     throw Error("calibration: solvePnP (IPPE) found no pose from " + std::to_string(object.size()) +
@@ -249,14 +236,14 @@ Calibration calibrate_extrinsics(const std::vector<TagDetection>& detections,
   return out;
 }
 
-Calibration calibrate_extrinsics(const cv::Mat& colour, const hil::Board& board,
+Calibration calibrate_extrinsics(const cv::Mat& colour, const workspace::Board& board,
                                  const Intrinsics& intrinsics, const CalibrationOptions& options) {
   const TagDetector detector;
   return calibrate_extrinsics(detector, colour, board, intrinsics, options);
 }
 
 Calibration calibrate_extrinsics(const TagDetector& detector, const cv::Mat& colour,
-                                 const hil::Board& board, const Intrinsics& intrinsics,
+                                 const workspace::Board& board, const Intrinsics& intrinsics,
                                  const CalibrationOptions& options) {
   return calibrate_extrinsics(detector.detect(colour), board, intrinsics, options);
 }
@@ -346,7 +333,7 @@ cv::Point2d BirdsEye::to_pixel(const Eigen::Vector2d& world) const {
   return {(world.x() - x_min) * s - 0.5, (y_max - world.y()) * s - 0.5};
 }
 
-BirdsEye birdseye(const Calibration& calibration, const hil::Board& board, double px_per_mm) {
+BirdsEye birdseye(const Calibration& calibration, const workspace::Board& board, double px_per_mm) {
   if (!(px_per_mm > 0 && px_per_mm <= 20))
     throw Error("birdseye: scale " + std::to_string(px_per_mm) + " px/mm is outside (0, 20]");
   BirdsEye v;

@@ -46,7 +46,7 @@ int level_of(double h, double size) {
   for (int n = 1; n <= 6; ++n) {
     const int k_min = size > 0.03 ? n : 0;  // a large top: only large below
     for (int k = k_min; k <= n; ++k) {
-      const double s = (n - k) * hil::kSmallBlock + k * hil::kLargeBlock;
+      const double s = (n - k) * workspace::kSmallBlock + k * workspace::kLargeBlock;
       const double e = std::abs(below - s);
       if (e < best_err - 1e-4) {
         best_err = e;
@@ -186,7 +186,7 @@ SideFit fit_sides(const std::vector<cv::Point2f>& pts, const std::vector<std::ui
   return f;
 }
 
-constexpr double kSmallArea = hil::kSmallBlock * hil::kSmallBlock * 1e6;  // [mm^2]
+constexpr double kSmallArea = workspace::kSmallBlock * workspace::kSmallBlock * 1e6;  // [mm^2]
 
 // Frame-wide inputs of the per-face measurement.
 struct FrameMaps {
@@ -346,7 +346,7 @@ std::optional<DetectedBlock> judge(const Outline& face, const std::optional<cv::
   const SideFit fit = fit_sides(face.world, face.occluded, rect);
   std::array<bool, 4> seen{};
   for (std::size_t sd = 0; sd < 4; ++sd)
-    seen[sd] = fit.inliers[sd] >= 5 && fit.span[sd] >= hil::kSmallBlock * 1e3 / 3;
+    seen[sd] = fit.inliers[sd] >= 5 && fit.span[sd] >= workspace::kSmallBlock * 1e3 / 3;
   const bool u_pair = seen[0] && seen[2], v_pair = seen[1] && seen[3];
   const double edge_u = fit.offset[0] - fit.offset[2];
   const double edge_v = fit.offset[1] - fit.offset[3];
@@ -360,10 +360,11 @@ std::optional<DetectedBlock> judge(const Outline& face, const std::optional<cv::
   else
     edge = a;  // no side pair seen whole: the visible extent, a lower bound
   if (edge < 12.0) return std::nullopt;  // sides that collapsed onto each other: no top
-  const double mid_size = (hil::kSmallBlock + hil::kLargeBlock) / 2 * 1e3;
+  const double mid_size = (workspace::kSmallBlock + workspace::kLargeBlock) / 2 * 1e3;
   const SizeClass size =
       std::max(edge, partial ? a : 0.0) > mid_size ? SizeClass::kLarge : SizeClass::kSmall;
-  const double size_mm = (size == SizeClass::kLarge ? hil::kLargeBlock : hil::kSmallBlock) * 1e3;
+  const double size_mm =
+      (size == SizeClass::kLarge ? workspace::kLargeBlock : workspace::kSmallBlock) * 1e3;
   // Centre from opposite sides; from one side and the class's edge when the other is hidden.
   const auto centre_of = [&](std::size_t pos, std::size_t neg, bool pair) {
     if (pair) return (fit.offset[pos] + fit.offset[neg]) / 2;
@@ -408,7 +409,7 @@ std::optional<DetectedBlock> judge(const Outline& face, const std::optional<cv::
   blk.yaw = fold_quarter(fit.theta);
   blk.edge_mm = edge;
   blk.size = size;
-  blk.colour = hil::kColours[colour_index];
+  blk.colour = workspace::kColours[colour_index];
   blk.level = level_of(face.z, size_mm * 1e-3);
   blk.pixels = face.pixels;
   blk.fill = fill;
@@ -475,8 +476,8 @@ std::vector<DetectedBlock> split_touching(const Outline& face, const cv::Rect& r
       }
     }
     const cv::RotatedRect whole = cv::minAreaRect(face.world);
-    const double side_guess =
-        std::clamp(std::sqrt(face.area_mm2 / kk), hil::kSmallBlock * 1e3, hil::kLargeBlock * 1e3);
+    const double side_guess = std::clamp(
+        std::sqrt(face.area_mm2 / kk), workspace::kSmallBlock * 1e3, workspace::kLargeBlock * 1e3);
     std::vector<DetectedBlock> parts;
     for (int part = 0; part < kk; ++part) {
       Outline mine = face;
@@ -518,7 +519,7 @@ std::vector<DetectedBlock> split_touching(const Outline& face, const cv::Rect& r
           const double dy = face.world[i].y - d.top_centre.y() * 1e3;
           const double c = std::cos(d.yaw), s = std::sin(d.yaw);
           const double h =
-              (d.size == SizeClass::kLarge ? hil::kLargeBlock : hil::kSmallBlock) * 5e2;
+              (d.size == SizeClass::kLarge ? workspace::kLargeBlock : workspace::kSmallBlock) * 5e2;
           const double e =
               std::abs(std::max(std::abs(c * dx + s * dy), std::abs(-s * dx + c * dy)) - h);
           if (e < best) {
@@ -537,7 +538,7 @@ std::vector<DetectedBlock> split_touching(const Outline& face, const cv::Rect& r
           mine.hidden += mine.occluded[i] != 0 ? 1 : 0;
         }
         const float edge = static_cast<float>(
-            (d.size == SizeClass::kLarge ? hil::kLargeBlock : hil::kSmallBlock) * 1e3);
+            (d.size == SizeClass::kLarge ? workspace::kLargeBlock : workspace::kSmallBlock) * 1e3);
         const cv::RotatedRect start(cv::Point2f(static_cast<float>(d.top_centre.x() * 1e3),
                                                 static_cast<float>(d.top_centre.y() * 1e3)),
                                     cv::Size2f(edge, edge), static_cast<float>(d.yaw * 180 / kPi));
@@ -556,7 +557,7 @@ std::vector<DetectedBlock> split_touching(const Outline& face, const cv::Rect& r
 
 }  // namespace
 
-DetectorOptions options_for_board(const hil::Board& board, DetectorOptions options) {
+DetectorOptions options_for_board(const workspace::Board& board, DetectorOptions options) {
   for (std::size_t k = 0; k < 3; ++k) options.board_bgr[k] = board.surface_bgr[k];
   options.board_x_min = board.x_min;
   options.board_x_max = board.x_max;
@@ -570,13 +571,13 @@ std::string_view to_string(SizeClass s) noexcept {
 }
 
 BlockDetector::BlockDetector(DetectorOptions options) : options_(options) {
-  for (std::size_t i = 0; i < hil::kColours.size(); ++i) {
-    const auto p = hil::paint_bgr(hil::kColours[i]);
+  for (std::size_t i = 0; i < workspace::kColours.size(); ++i) {
+    const auto p = hil::paint_bgr(workspace::kColours[i]);
     paint_hue_[i] = hue_of(cv::Vec3b(p[0], p[1], p[2]));
   }
 }
 
-std::optional<hil::Colour> BlockDetector::classify(const cv::Vec3b& bgr) const {
+std::optional<workspace::Colour> BlockDetector::classify(const cv::Vec3b& bgr) const {
   cv::Mat px(1, 1, CV_8UC3, cv::Scalar(bgr[0], bgr[1], bgr[2]));
   cv::Mat hsv;
   cv::cvtColor(px, hsv, cv::COLOR_BGR2HSV);
@@ -592,7 +593,7 @@ std::optional<hil::Colour> BlockDetector::classify(const cv::Vec3b& bgr) const {
     }
   }
   if (best_d > options_.max_hue_distance) return std::nullopt;
-  return hil::kColours[best];
+  return workspace::kColours[best];
 }
 
 std::vector<DetectedBlock> BlockDetector::detect(const cv::Mat& colour, const cv::Mat& depth_mm,
@@ -677,7 +678,7 @@ std::vector<DetectedBlock> BlockDetector::detect(const cv::Mat& colour, const cv
   for (const double d : in.distortion) distorted = distorted || d != 0.0;
   if (distorted && !where.empty()) {
     std::vector<cv::Point2d> src(where.begin(), where.end());
-    cv::undistortPoints(src, rays, cv::Mat(in.camera_matrix()), in.distortion_mat());
+    cv::undistortPoints(src, rays, cv::Mat(camera_matrix(in)), distortion_mat(in));
   } else {
     for (std::size_t i = 0; i < where.size(); ++i)
       rays[i] = {(where[i].x - in.cx) / in.fx, (where[i].y - in.cy) / in.fy};
@@ -705,7 +706,7 @@ std::vector<DetectedBlock> BlockDetector::detect(const cv::Mat& colour, const cv
   const FrameMaps maps{height, arm_mask, balanced, dmin, calibration, options_};
   std::vector<DetectedBlock> out;
   const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3));
-  for (std::size_t ci = 0; ci < hil::kColours.size(); ++ci) {
+  for (std::size_t ci = 0; ci < workspace::kColours.size(); ++ci) {
     cv::Mat mask = label == static_cast<int>(ci + 1);
     if (cv::countNonZero(mask) < options_.min_pixels) continue;
     cv::Mat comps;
@@ -787,7 +788,7 @@ std::string to_json(const std::vector<DetectedBlock>& blocks) {
                    {"yaw", b.yaw},
                    {"size", std::string(to_string(b.size))},
                    {"edge_mm", b.edge_mm},
-                   {"colour", std::string(hil::to_string(b.colour))},
+                   {"colour", std::string(workspace::to_string(b.colour))},
                    {"level", b.level},
                    {"confidence", b.confidence},
                    {"distractor", b.distractor}});
@@ -838,8 +839,9 @@ cv::Mat annotate(const cv::Mat& colour, const std::vector<DetectedBlock>& blocks
     cv::drawMarker(out, cp, ink, cv::MARKER_CROSS, 8, 1, cv::LINE_AA);
     char conf[16];
     std::snprintf(conf, sizeof conf, "%.2f", b.confidence);
-    const std::string label = std::to_string(n) + " " + std::string(hil::to_string(b.colour)) +
-                              " " + std::string(b.distractor ? "other" : to_string(b.size)) + " L" +
+    const std::string label = std::to_string(n) + " " +
+                              std::string(workspace::to_string(b.colour)) + " " +
+                              std::string(b.distractor ? "other" : to_string(b.size)) + " L" +
                               std::to_string(b.level) + " " + conf;
     const cv::Point at = cp + cv::Point(18, -18);
     cv::putText(out, label, at, cv::FONT_HERSHEY_SIMPLEX, 0.45, shadow, 3, cv::LINE_AA);

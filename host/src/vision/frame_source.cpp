@@ -17,9 +17,13 @@ namespace armlab::host::vision {
 
 namespace pb = armlab::camera::v1;
 
-cv::Mat Intrinsics::distortion_mat() const {
+cv::Matx33d camera_matrix(const Intrinsics& k) noexcept {
+  return {k.fx, 0, k.cx, 0, k.fy, k.cy, 0, 0, 1};
+}
+
+cv::Mat distortion_mat(const Intrinsics& k) {
   cv::Mat d(1, 5, CV_64F);
-  for (int i = 0; i < 5; ++i) d.at<double>(0, i) = distortion[static_cast<std::size_t>(i)];
+  for (int i = 0; i < 5; ++i) d.at<double>(0, i) = k.distortion[static_cast<std::size_t>(i)];
   return d;
 }
 
@@ -248,32 +252,6 @@ FrameData FolderFrameSource::read(std::uint64_t index) const {
         std::to_string(out.colour.rows) + " (colour), " + std::to_string(out.depth.cols) + "x" +
         std::to_string(out.depth.rows) + " (depth) disagree with the JSON's " +
         std::to_string(out.intrinsics.width) + "x" + std::to_string(out.intrinsics.height));
-  return out;
-}
-
-Intrinsics intrinsics_of(const hil::CameraConfig& camera) {
-  Intrinsics in;
-  in.width = camera.width;
-  in.height = camera.height;
-  in.fx = camera.intrinsics.fx;
-  in.fy = camera.intrinsics.fy;
-  in.cx = camera.intrinsics.cx;
-  in.cy = camera.intrinsics.cy;
-  in.distortion = camera.intrinsics.distortion;
-  return in;
-}
-
-FrameData to_frame_data(const hil::Frame& frame, const hil::CameraConfig& camera) {
-  FrameData out;
-  out.colour =
-      cv::Mat(frame.height, frame.width, CV_8UC3, const_cast<std::uint8_t*>(frame.bgr.data()))
-          .clone();
-  out.depth = cv::Mat(frame.height, frame.width, CV_16UC1,
-                      const_cast<std::uint16_t*>(frame.depth_mm.data()))
-                  .clone();
-  out.intrinsics = intrinsics_of(camera);
-  out.index = frame.index;
-  out.stamp = frame.timestamp;
   return out;
 }
 

@@ -89,6 +89,24 @@ struct Transform {
   std::array<double, 3> rpy{};          // [rad]
 };
 
+// The arm's links as boxes (armlab/common/arm_solids.hpp) [m]. Along a link the box runs
+// between its joints (kinematics.joint_origins), past each end by an overhang; half_y is
+// across the arm, half_z in the arm's plane (both at home). The fingers' boxes have their
+// inner faces at the finger offset (GripperConfig). Defaults: the RX200's dimensions.
+struct LinkSolidsConfig {
+  double base_half_x = 0.05, base_half_y = 0.05;
+  double base_top_below_shoulder = 0.039;  // the waist bearing's top under the shoulder axis
+  double shoulder_half_x = 0.028, shoulder_half_y = 0.042;
+  double shoulder_top_above_axis = 0.02;  // the shoulder bracket's top over its axis
+  double upper_arm_overhang = 0.015, upper_arm_half_y = 0.02, upper_arm_half_z = 0.016;
+  double forearm_overhang = 0.012, forearm_half_y = 0.017, forearm_half_z = 0.016;
+  // The wrist_angle and wrist_rotate servos, along the forearm's axis around the wrist axis.
+  double wrist_behind_axis = 0.02, wrist_past_axis = 0.065;
+  double wrist_half_y = 0.017, wrist_half_z = 0.019;
+  double gripper_half_y = 0.03, gripper_half_z = 0.022;  // the gripper body, up to the fingers
+  double finger_length = 0.044, finger_thickness = 0.01, finger_height = 0.024;
+};
+
 enum class EmergencyStopMode : std::uint8_t { kHold, kTorqueOff };
 
 struct ControllerConfig {
@@ -114,6 +132,7 @@ struct ArmConfig {
   std::vector<double> sleep;        // [rad]
   GripperConfig gripper;
   KinematicsConfig kinematics;
+  LinkSolidsConfig link_solids;
   Transform world_from_base;
   ControllerConfig controller;
 

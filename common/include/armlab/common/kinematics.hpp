@@ -63,6 +63,14 @@ class ArmKinematics {
   [[nodiscard]] Eigen::Isometry3d fk(const JointAngles& q) const noexcept;
   [[nodiscard]] Eigen::Isometry3d fk_world(const JointAngles& q) const noexcept;
 
+  // The moving frames of the chain in the base frame: frames[0] = identity (the base),
+  // frames[i] = exp([S1] q1) ... exp([Si] qi), which carries link i's home placement to its
+  // place at q (link i turns with joint i).
+  [[nodiscard]] std::array<Eigen::Isometry3d, kArmJoints + 1> link_frames(
+      const JointAngles& q) const noexcept;
+  // The links' box sizes from the description (arm_solids.hpp).
+  [[nodiscard]] const LinkSolidsConfig& link_solids() const noexcept { return link_solids_; }
+
   [[nodiscard]] const Eigen::Isometry3d& world_from_base() const noexcept {
     return world_from_base_;
   }
@@ -87,6 +95,7 @@ class ArmKinematics {
   Eigen::Isometry3d dh_tool_ = Eigen::Isometry3d::Identity();  // DH end frame -> tool frame
   Eigen::Isometry3d world_from_base_ = Eigen::Isometry3d::Identity();
   Geometry geometry_{};
+  LinkSolidsConfig link_solids_{};
 };
 
 }  // namespace armlab::kin

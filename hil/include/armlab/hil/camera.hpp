@@ -49,24 +49,16 @@
 #include <string>
 #include <vector>
 
+#include "armlab/common/arm_solids.hpp"
+#include "armlab/common/camera_model.hpp"
 #include "armlab/common/kinematics.hpp"
 #include "armlab/hil/scene.hpp"
 
 namespace armlab::hil {
 
-struct CameraIntrinsics {
-  double fx = 904.571, fy = 905.295;  // [px]
-  double cx = 635.981, cy = 353.06;   // [px]
-  // Brown-Conrady, OpenCV's order and model: k1, k2, p1, p2, k3. All zero = pinhole.
-  std::array<double, 5> distortion{};
-
-  [[nodiscard]] bool distorted() const noexcept {
-    for (const double d : distortion) {
-      if (d != 0.0) return true;
-    }
-    return false;
-  }
-};
+// The camera model (intrinsics, distortion, projection, the pose convention) is common's.
+using camera::Intrinsics;
+using camera::look_at_pose;
 
 struct LightingConfig {
   double brightness = 1.0;             // gain on every channel, 0.2..3 (tests: 0.6..1.4)
@@ -93,10 +85,11 @@ struct NoiseConfig {
 };
 
 struct CameraConfig {
-  std::filesystem::path source;    // file it was loaded from
-  int width = 1280, height = 720;  // [px]
-  double fps = 30.0;               // [Hz]
-  CameraIntrinsics intrinsics;
+  std::filesystem::path source;  // file it was loaded from
+  double fps = 30.0;             // [Hz]
+  // Image size, focal lengths, principal point and distortion (camera.yaml's width, height,
+  // intrinsics and distortion).
+  Intrinsics intrinsics = camera::factory_intrinsics();
   double depth_min = 0.25, depth_max = 9.0;  // [m] z-depth range with data
   // The mount, as read from pose: position, look_at, roll (see camera.yaml).
   Eigen::Isometry3d world_from_camera = Eigen::Isometry3d::Identity();
@@ -114,35 +107,15 @@ struct CameraConfig {
                                                const std::string& source_name = "<string>");
 [[nodiscard]] std::filesystem::path default_camera_config_path();  // config/camera.yaml
 
-// world_from_camera of a camera at `position` whose optical axis (+z) passes through
-// `look_at`, with the image's top (-y) toward `up` as far as the axis allows, then rotated
-// by `roll` [rad] about its own +z (right-handed). Throws ConfigError when the axis is
-// parallel to `up` or position == look_at.
-[[nodiscard]] Eigen::Isometry3d look_at_pose(const Eigen::Vector3d& position,
-                                             const Eigen::Vector3d& look_at, double roll,
-                                             const Eigen::Vector3d& up = Eigen::Vector3d::UnitY());
-
 // Pixel of a world point seen by `camera` (with distortion), as CameraRenderer::project;
 // nullopt when it is not in front of the camera.
 [[nodiscard]] std::optional<Eigen::Vector2d> project_point(const CameraConfig& camera,
                                                            const Eigen::Vector3d& world);
 
-// A box in the world frame (the arm's links), centred on pose's origin.
-struct Solid {
-  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  // world_from_solid
-  Eigen::Vector3d half_extents = Eigen::Vector3d::Zero();  // [m] along the solid's axes
-  std::array<std::uint8_t, 3> bgr{40, 40, 40};
-};
-
-// The arm's links as boxes in the world frame, roughly the RX200's dimensions: base, shoulder
-// bracket, upper arm, forearm, wrist, gripper body and the two fingers (in this order; the
-// fingers last, the one toward the tool's +y first). Link frames are the partial products
-// of exponentials of the screws, exp([S1] q1) ... exp([Si] qi), applied to each link's home
-// placement. `finger_offset` [m]: each finger's inner (pad) face from the tool's centre plane
-// (the gripper section's finger_min..finger_max).
-inline constexpr std::size_t kArmSolids = 8;
-[[nodiscard]] std::vector<Solid> arm_solids(const kin::ArmKinematics& kinematics,
-                                            const kin::JointAngles& q, double finger_offset);
+// The arm's links as boxes (armlab/common/arm_solids.hpp); the renderer paints them by part.
+using kin::arm_solids;
+using kin::kArmSolids;
+using kin::Solid;
 
 // A planar checkerboard calibration target, held in front of the camera (intrinsic
 // calibration: host/vision/intrinsics.hpp). (inner_cols + 1) x (inner_rows + 1) squares

@@ -3,7 +3,8 @@
 //
 // Conventions
 //   - World frame: origin at the arm's base, +x right, +y away from the arm over the board,
-//     +z up, metres; the board's top surface is z = 0 (hil/scene.hpp, config/board.yaml).
+//     +z up, metres; the board's top surface is z = 0 (armlab/common/workspace.hpp,
+//     config/board.yaml).
 //   - Camera frame as OpenCV has it: x right, y down, z forward along the optical axis.
 //     world_from_camera maps camera coordinates to world coordinates.
 //   - Pixel coordinates as OpenCV has them: the centre of pixel (col, row) is at (col, row).
@@ -22,7 +23,7 @@
 #include <optional>
 #include <vector>
 
-#include "armlab/hil/scene.hpp"
+#include "armlab/common/workspace.hpp"
 #include "armlab/host/vision/frame_source.hpp"
 
 namespace armlab::host::vision {
@@ -54,10 +55,6 @@ class TagDetector {
   std::unique_ptr<Impl> impl_;
 };
 
-// World corners of one board tag, libapriltag's order, z = 0.
-[[nodiscard]] std::array<Eigen::Vector3d, 4> tag_world_corners(const hil::Board& board,
-                                                               const hil::BoardTag& tag);
-
 struct Calibration {
   Intrinsics intrinsics;
   Eigen::Isometry3d world_from_camera = Eigen::Isometry3d::Identity();
@@ -87,16 +84,16 @@ struct CalibrationOptions {
 // Throws armlab::Error naming the board tag ids that are missing when a required tag or too
 // few tags are seen.
 [[nodiscard]] Calibration calibrate_extrinsics(const std::vector<TagDetection>& detections,
-                                               const hil::Board& board,
+                                               const workspace::Board& board,
                                                const Intrinsics& intrinsics,
                                                const CalibrationOptions& options = {});
 // Detects the tags in `colour` with `detector` and calibrates.
 [[nodiscard]] Calibration calibrate_extrinsics(const TagDetector& detector, const cv::Mat& colour,
-                                               const hil::Board& board,
+                                               const workspace::Board& board,
                                                const Intrinsics& intrinsics,
                                                const CalibrationOptions& options = {});
 // The same with a detector made for the call (slower: see TagDetector).
-[[nodiscard]] Calibration calibrate_extrinsics(const cv::Mat& colour, const hil::Board& board,
+[[nodiscard]] Calibration calibrate_extrinsics(const cv::Mat& colour, const workspace::Board& board,
                                                const Intrinsics& intrinsics,
                                                const CalibrationOptions& options = {});
 
@@ -127,7 +124,7 @@ struct BirdsEye {
 
 // Throws armlab::Error when px_per_mm is not in (0, 20] or the board is not in front of the
 // camera. Lens distortion is ignored by the homography (warp an undistorted image if needed).
-[[nodiscard]] BirdsEye birdseye(const Calibration& calibration, const hil::Board& board,
+[[nodiscard]] BirdsEye birdseye(const Calibration& calibration, const workspace::Board& board,
                                 double px_per_mm);
 [[nodiscard]] cv::Mat warp_birdseye(const cv::Mat& colour, const BirdsEye& view);
 

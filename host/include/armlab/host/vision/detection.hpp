@@ -39,7 +39,7 @@
 #include <vector>
 
 #include "armlab/common/kinematics.hpp"
-#include "armlab/hil/scene.hpp"
+#include "armlab/common/workspace.hpp"
 #include "armlab/host/vision/calibration.hpp"
 
 namespace armlab::host::vision {
@@ -51,7 +51,7 @@ struct DetectedBlock {
   double yaw = 0;                                        // [rad] in [-pi/4, pi/4)
   SizeClass size = SizeClass::kSmall;
   double edge_mm = 0;  // [mm] mean edge of the top face's min-area rectangle
-  hil::Colour colour = hil::Colour::kRed;
+  workspace::Colour colour = workspace::Colour::kRed;
   int level = 0;            // 0 on the board, 1 on one block, ...
   double confidence = 0;    // 0..1
   bool distractor = false;  // top face not a cube's square
@@ -81,14 +81,14 @@ struct DetectorOptions {
   double max_aspect = 1.3;       // long over short side
   double max_side_rms = 0.9;     // [mm] outline residual to the fitted sides
   double max_edge_error = 0.15;  // measured edge off the size class's, relative
-  // White balance against the board's mat (hil::Board::surface_bgr) within its extent [m].
+  // White balance against the board's mat (workspace::Board::surface_bgr) within its extent [m].
   bool white_balance = true;
   std::array<double, 3> board_bgr{70, 72, 74};
   double board_x_min = -0.5, board_x_max = 0.5, board_y_min = -0.175, board_y_max = 0.475;
 };
 
 // The options with the board's mat colour and extent as the white reference.
-[[nodiscard]] DetectorOptions options_for_board(const hil::Board& board,
+[[nodiscard]] DetectorOptions options_for_board(const workspace::Board& board,
                                                 DetectorOptions options = {});
 
 // Arm state for the mask: joint angles and each finger's offset from the tool centre [m].
@@ -113,7 +113,7 @@ class BlockDetector {
   }
 
   // The paint a BGR pixel matches, nullopt for none (board, tags, table, shadows).
-  [[nodiscard]] std::optional<hil::Colour> classify(const cv::Vec3b& bgr) const;
+  [[nodiscard]] std::optional<workspace::Colour> classify(const cv::Vec3b& bgr) const;
 
   [[nodiscard]] const DetectorOptions& options() const noexcept { return options_; }
 

@@ -27,23 +27,15 @@
 #include <string>
 #include <vector>
 
+#include "armlab/common/camera_model.hpp"
 #include "armlab/common/kinematics.hpp"
-#include "armlab/hil/camera.hpp"
 
 namespace armlab::host::vision {
 
-struct Intrinsics {
-  int width = 0, height = 0;  // [px]
-  double fx = 0, fy = 0;      // [px]
-  double cx = 0, cy = 0;      // [px] principal point, pixel centres at integers
-  // Brown-Conrady, OpenCV's order and model: k1, k2, p1, p2, k3. All zero = pinhole.
-  std::array<double, 5> distortion{};
-
-  [[nodiscard]] cv::Matx33d camera_matrix() const noexcept {
-    return {fx, 0, cx, 0, fy, cy, 0, 0, 1};
-  }
-  [[nodiscard]] cv::Mat distortion_mat() const;  // 1x5 CV_64F
-};
+// The camera model is common's (armlab/common/camera_model.hpp); OpenCV's forms of it:
+using camera::Intrinsics;
+[[nodiscard]] cv::Matx33d camera_matrix(const Intrinsics& k) noexcept;  // [fx 0 cx; 0 fy cy; 0 0 1]
+[[nodiscard]] cv::Mat distortion_mat(const Intrinsics& k);              // 1x5 CV_64F
 
 struct FrameData {
   cv::Mat colour;  // CV_8UC3 BGR
@@ -58,11 +50,6 @@ struct FrameData {
   std::optional<double> finger_offset;     // [m] ArmConfig::finger_offset (to the finger, not
                                            // its pad)
 };
-
-// The twin's renderer used in process (tests, benchmarks, tools): its camera as Intrinsics,
-// and a rendered frame as FrameData (the pixels copied).
-[[nodiscard]] Intrinsics intrinsics_of(const hil::CameraConfig& camera);
-[[nodiscard]] FrameData to_frame_data(const hil::Frame& frame, const hil::CameraConfig& camera);
 
 class FrameSource {
  public:
