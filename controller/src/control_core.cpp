@@ -184,130 +184,13 @@ std::int16_t ControlCore::gripper_pwm() noexcept {
 
 void ControlCore::cycle(Clock::time_point now) noexcept {
   read(now);
-  // Voltage and temperature change slowly: one servo every tenth of a second.
-  const auto health_every =
-      static_cast<std::uint64_t>(std::max(1.0, config_.controller.rate / 10.0));
-  if (++cycles_ % health_every == 0 && state_.lifecycle != Lifecycle::kFault) {
-    std::uint16_t volts = 0;
-    std::uint8_t temp = 0;
-    if (bus_.read_health(health_next_, volts, temp)) {
-      state_.voltage[health_next_] = volts;
-      state_.temperature[health_next_] = temp;
-    }
-    health_next_ = (health_next_ + 1) % state_.servos;
-  }
+  read_health();
   if (state_.lifecycle == Lifecycle::kTorqueOff) {
     // The arm is free: the setpoint follows it so that torque on holds it there.
     hold_here();
   } else if (state_.lifecycle == Lifecycle::kActive) {
-    if (motion_ != Motion::kHold &&
-        (!commander_present_ || seconds(now, last_client_) > config_.controller.watchdog_timeout) &&
-        !(motion_ == Motion::kStopping)) {
-      begin_stop(now, TrajectoryEvent::Reason::kWatchdog);
-    }
-    Setpoint next = setpoint_;
-    if (motion_ == Motion::kTrajectory) {
-      const TrajectoryExecutor& ex = executors_[active_executor_];
-      const Trajectory& t = ex.trajectory();
-      const double elapsed = seconds(now, trajectory_start_);
-      ex.sample(elapsed, next);
-      const double path_tol =
-          t.path_tolerance > 0 ? t.path_tolerance : config_.controller.path_tolerance;
-      bool broke = false;
-      std::size_t broke_joint = 0;
-      for (std::size_t j = 0; j < arm_joints_; ++j) {
-        if (!t.active[j] || !readings_[bus_.joint_servo(j)].fresh) continue;
-        // Compare with the goal sent last cycle: the servo is tracking that one now.
-        const double err = std::abs(setpoint_.position[j] - state_.position[j]);
-        max_tracking_error_ = std::max(max_tracking_error_, err);
-        if (err > path_tol && !broke) {
-          broke = true;
-          broke_joint = j;
-        }
-      }
-      if (broke && trajectory_running_) {
-        TrajectoryEvent e;
-        e.id = t.id;
-        e.state = TrajectoryEvent::State::kAborted;
-        e.reason = TrajectoryEvent::Reason::kPathTolerance;
-        e.joint = broke_joint;
-        e.max_tracking_error = max_tracking_error_;
-        push_event(e);
-        trajectory_running_ = false;
-        begin_stop(now, TrajectoryEvent::Reason::kPathTolerance);
-      } else if (elapsed >= ex.duration()) {
-        const double goal_tol =
-            t.goal_tolerance > 0 ? t.goal_tolerance : config_.controller.goal_tolerance;
-        const double goal_time = t.goal_time_tolerance > 0 ? t.goal_time_tolerance
-                                                           : config_.controller.goal_time_tolerance;
-        double worst = 0;
-        for (std::size_t j = 0; j < arm_joints_; ++j) {
-          if (t.active[j])
-            worst =
-                std::max(worst, std::abs(t.points[t.size - 1].position[j] - state_.position[j]));
-        }
-        if (worst <= goal_tol || elapsed > ex.duration() + goal_time) {
-          TrajectoryEvent e;
-          e.id = t.id;
-          e.state = worst <= goal_tol ? TrajectoryEvent::State::kSucceeded
-                                      : TrajectoryEvent::State::kAborted;
-          e.reason = worst <= goal_tol ? TrajectoryEvent::Reason::kNone
-                                       : TrajectoryEvent::Reason::kGoalTolerance;
-          e.max_tracking_error = max_tracking_error_;
-          e.final_error = worst;
-          push_event(e);
-          trajectory_running_ = false;
-          motion_ = Motion::kHold;
-        }
-      }
-    }
-    if (motion_ == Motion::kStopping) {
-      const double elapsed = seconds(now, stop_start_);
-      bool resting = true;
-      for (std::size_t j = 0; j < arm_joints_; ++j) {
-        const SegmentSample s =
-            brake(stop_from_.position[j], stop_from_.velocity[j], limits_.acceleration[j], elapsed);
-        next.position[j] = s.p;
-        next.velocity[j] = s.v;
-        next.acceleration[j] = s.a;
-        resting = resting && s.v == 0;
-      }
-      if (resting) motion_ = Motion::kHold;
-    } else if (motion_ == Motion::kHold) {
-      for (std::size_t j = 0; j < arm_joints_; ++j) {
-        next.velocity[j] = 0;
-        next.acceleration[j] = 0;
-      }
-    }
-    // Safety: a finite setpoint inside the limits that never steps faster than the velocity
-    // limit over the time since the last cycle.
-    const double interval = last_cycle_ == Clock::time_point{}
-                                ? dt_
-                                : std::clamp(seconds(now, last_cycle_), 0.0, 2 * dt_);
-    bool finite = true;
-    for (std::size_t j = 0; j < arm_joints_; ++j) {
-      finite = finite && std::isfinite(next.position[j]) && std::isfinite(next.velocity[j]) &&
-               std::isfinite(next.acceleration[j]);
-    }
-    if (!finite) {
-      // Cannot happen for a validated trajectory; if it does, hold the last good setpoint.
-      if (trajectory_running_)
-        end_trajectory(TrajectoryEvent::State::kAborted, TrajectoryEvent::Reason::kHeld);
-      next = setpoint_;
-      for (std::size_t j = 0; j < arm_joints_; ++j) next.velocity[j] = next.acceleration[j] = 0;
-      motion_ = Motion::kHold;
-    }
-    std::array<std::int32_t, kMaxJoints> goals{};
-    for (std::size_t j = 0; j < arm_joints_; ++j) {
-      const double max_step = limits_.velocity[j] * interval;
-      double p = std::clamp(next.position[j], limits_.lower[j], limits_.upper[j]);
-      p = std::clamp(p, setpoint_.position[j] - max_step, setpoint_.position[j] + max_step);
-      next.position[j] = p;
-      const double counts = config_.joints[j].to_counts(p);
-      goals[j] = static_cast<std::int32_t>(std::clamp(std::lround(counts), 0L, 4095L));
-    }
-    setpoint_ = next;
-    (void)bus_.write_goals(std::span<const std::int32_t>(goals.data(), arm_joints_), gripper_pwm());
+    Setpoint next = update(now);
+    write(now, next);
   }
   for (std::size_t j = 0; j < arm_joints_; ++j) state_.commanded[j] = setpoint_.position[j];
   state_.commanded[arm_joints_] = gripper_target_;
@@ -317,156 +200,319 @@ void ControlCore::cycle(Clock::time_point now) noexcept {
   state_.max_tracking_error = max_tracking_error_;
 }
 
+void ControlCore::read_health() noexcept {
+  // Voltage and temperature change slowly: one servo every tenth of a second.
+  const auto health_every =
+      static_cast<std::uint64_t>(std::max(1.0, config_.controller.rate / 10.0));
+  if (++cycles_ % health_every != 0 || state_.lifecycle == Lifecycle::kFault) return;
+  std::uint16_t volts = 0;
+  std::uint8_t temp = 0;
+  if (bus_.read_health(health_next_, volts, temp)) {
+    state_.voltage[health_next_] = volts;
+    state_.temperature[health_next_] = temp;
+  }
+  health_next_ = (health_next_ + 1) % state_.servos;
+}
+
+Setpoint ControlCore::update(Clock::time_point now) noexcept {
+  if (motion_ != Motion::kHold && motion_ != Motion::kStopping &&
+      (!commander_present_ || seconds(now, last_client_) > config_.controller.watchdog_timeout)) {
+    begin_stop(now, TrajectoryEvent::Reason::kWatchdog);
+  }
+  Setpoint next = setpoint_;
+  if (motion_ == Motion::kTrajectory) follow_trajectory(now, next);
+  if (motion_ == Motion::kStopping) {
+    const double elapsed = seconds(now, stop_start_);
+    bool resting = true;
+    for (std::size_t j = 0; j < arm_joints_; ++j) {
+      const SegmentSample s =
+          brake(stop_from_.position[j], stop_from_.velocity[j], limits_.acceleration[j], elapsed);
+      next.position[j] = s.p;
+      next.velocity[j] = s.v;
+      next.acceleration[j] = s.a;
+      resting = resting && s.v == 0;
+    }
+    if (resting) motion_ = Motion::kHold;
+  } else if (motion_ == Motion::kHold) {
+    for (std::size_t j = 0; j < arm_joints_; ++j) {
+      next.velocity[j] = 0;
+      next.acceleration[j] = 0;
+    }
+  }
+  return next;
+}
+
+void ControlCore::follow_trajectory(Clock::time_point now, Setpoint& next) noexcept {
+  const TrajectoryExecutor& ex = executors_[active_executor_];
+  const Trajectory& t = ex.trajectory();
+  const double elapsed = seconds(now, trajectory_start_);
+  ex.sample(elapsed, next);
+  const double path_tol =
+      t.path_tolerance > 0 ? t.path_tolerance : config_.controller.path_tolerance;
+  bool broke = false;
+  std::size_t broke_joint = 0;
+  for (std::size_t j = 0; j < arm_joints_; ++j) {
+    if (!t.active[j] || !readings_[bus_.joint_servo(j)].fresh) continue;
+    // Compare with the goal sent last cycle: the servo is tracking that one now.
+    const double err = std::abs(setpoint_.position[j] - state_.position[j]);
+    max_tracking_error_ = std::max(max_tracking_error_, err);
+    if (err > path_tol && !broke) {
+      broke = true;
+      broke_joint = j;
+    }
+  }
+  if (broke && trajectory_running_) {
+    TrajectoryEvent e;
+    e.id = t.id;
+    e.state = TrajectoryEvent::State::kAborted;
+    e.reason = TrajectoryEvent::Reason::kPathTolerance;
+    e.joint = broke_joint;
+    e.max_tracking_error = max_tracking_error_;
+    push_event(e);
+    trajectory_running_ = false;
+    begin_stop(now, TrajectoryEvent::Reason::kPathTolerance);
+  } else if (elapsed >= ex.duration()) {
+    finish_if_at_goal(elapsed);
+  }
+}
+
+void ControlCore::finish_if_at_goal(double elapsed) noexcept {
+  const TrajectoryExecutor& ex = executors_[active_executor_];
+  const Trajectory& t = ex.trajectory();
+  const double goal_tol =
+      t.goal_tolerance > 0 ? t.goal_tolerance : config_.controller.goal_tolerance;
+  const double goal_time =
+      t.goal_time_tolerance > 0 ? t.goal_time_tolerance : config_.controller.goal_time_tolerance;
+  double worst = 0;
+  for (std::size_t j = 0; j < arm_joints_; ++j) {
+    if (t.active[j])
+      worst = std::max(worst, std::abs(t.points[t.size - 1].position[j] - state_.position[j]));
+  }
+  if (worst > goal_tol && elapsed <= ex.duration() + goal_time) return;
+  TrajectoryEvent e;
+  e.id = t.id;
+  e.state =
+      worst <= goal_tol ? TrajectoryEvent::State::kSucceeded : TrajectoryEvent::State::kAborted;
+  e.reason =
+      worst <= goal_tol ? TrajectoryEvent::Reason::kNone : TrajectoryEvent::Reason::kGoalTolerance;
+  e.max_tracking_error = max_tracking_error_;
+  e.final_error = worst;
+  push_event(e);
+  trajectory_running_ = false;
+  motion_ = Motion::kHold;
+}
+
+void ControlCore::write(Clock::time_point now, Setpoint& next) noexcept {
+  // Safety: a finite setpoint inside the limits that never steps faster than the velocity
+  // limit over the time since the last cycle.
+  const double interval = last_cycle_ == Clock::time_point{}
+                              ? dt_
+                              : std::clamp(seconds(now, last_cycle_), 0.0, 2 * dt_);
+  bool finite = true;
+  for (std::size_t j = 0; j < arm_joints_; ++j) {
+    finite = finite && std::isfinite(next.position[j]) && std::isfinite(next.velocity[j]) &&
+             std::isfinite(next.acceleration[j]);
+  }
+  if (!finite) {
+    // Cannot happen for a validated trajectory; if it does, hold the last good setpoint.
+    if (trajectory_running_)
+      end_trajectory(TrajectoryEvent::State::kAborted, TrajectoryEvent::Reason::kHeld);
+    next = setpoint_;
+    for (std::size_t j = 0; j < arm_joints_; ++j) next.velocity[j] = next.acceleration[j] = 0;
+    motion_ = Motion::kHold;
+  }
+  std::array<std::int32_t, kMaxJoints> goals{};
+  for (std::size_t j = 0; j < arm_joints_; ++j) {
+    const double max_step = limits_.velocity[j] * interval;
+    double p = std::clamp(next.position[j], limits_.lower[j], limits_.upper[j]);
+    p = std::clamp(p, setpoint_.position[j] - max_step, setpoint_.position[j] + max_step);
+    next.position[j] = p;
+    goals[j] = goal_counts(j, p);
+  }
+  setpoint_ = next;
+  (void)bus_.write_goals(std::span<const std::int32_t>(goals.data(), arm_joints_), gripper_pwm());
+}
+
+std::int32_t ControlCore::goal_counts(std::size_t joint, double position) const noexcept {
+  const double counts = config_.joints[joint].to_counts(position);
+  return static_cast<std::int32_t>(std::clamp(std::lround(counts), 0L, 4095L));
+}
+
 CommandResult ControlCore::command(const Command& c, const Trajectory* trajectory,
                                    Clock::time_point now) noexcept {
   CommandResult r;
   r.sequence = c.sequence;
   r.session = c.session;
-  const auto refuse = [&](CommandResult::Code code, CommandResult::Why why) {
-    r.code = code;
-    r.why = why;
-    r.lifecycle = state_.lifecycle;
-    return r;
-  };
   const bool active = state_.lifecycle == Lifecycle::kActive;
   const bool fault = state_.lifecycle == Lifecycle::kFault;
+  const CommandResult::Why not_active =
+      fault ? CommandResult::Why::kInFault : CommandResult::Why::kNotActive;
   using K = Command::Kind;
+  using Code = CommandResult::Code;
+  Refusal refusal;
   switch (c.kind) {
-    case K::kTrajectory: {
+    case K::kTrajectory:
       if (!active || trajectory == nullptr) {
-        return refuse(CommandResult::Code::kNotAllowed,
-                      fault ? CommandResult::Why::kInFault : CommandResult::Why::kNotActive);
+        refusal = {Code::kNotAllowed, not_active};
+        break;
       }
-      for (std::size_t i = 0; i < state_.servos; ++i) {
-        if (known_hw_error_[i] != 0) {
-          r.servo_id = state_.servo_id[i];
-          r.hardware_bits = known_hw_error_[i];
-          return refuse(CommandResult::Code::kNotAllowed, CommandResult::Why::kHardwareError);
-        }
-      }
-      const std::size_t spare = 1 - active_executor_;
-      const Rejection rej = executors_[spare].start(*trajectory, setpoint_, limits_, dt_);
-      if (!rej.ok()) {
-        r.rejection = rej;
-        return refuse(CommandResult::Code::kInvalid, CommandResult::Why::kTrajectoryRejected);
-      }
-      if (trajectory_running_)
-        end_trajectory(TrajectoryEvent::State::kPreempted, TrajectoryEvent::Reason::kReplaced);
-      active_executor_ = spare;
-      // The setpoint it starts from belongs to the last cycle: time runs from there, so the
-      // next cycle continues the motion instead of repeating that setpoint.
-      trajectory_start_ = last_cycle_ == Clock::time_point{} ? now : std::min(now, last_cycle_);
-      motion_ = Motion::kTrajectory;
-      trajectory_running_ = true;
-      max_tracking_error_ = 0;
-      TrajectoryEvent e;
-      e.id = trajectory->id;
-      e.state = TrajectoryEvent::State::kAccepted;
-      push_event(e);
-      e.state = TrajectoryEvent::State::kExecuting;
-      push_event(e);
+      refusal = start_trajectory(*trajectory, now, r);
       break;
-    }
     case K::kHold:
-      if (!active)
-        return refuse(CommandResult::Code::kNotAllowed,
-                      fault ? CommandResult::Why::kInFault : CommandResult::Why::kNotActive);
+      if (!active) {
+        refusal = {Code::kNotAllowed, not_active};
+        break;
+      }
       if (trajectory_running_)
         end_trajectory(TrajectoryEvent::State::kPreempted, TrajectoryEvent::Reason::kHeld);
       motion_ = Motion::kHold;
       break;
     case K::kStop:
-      if (!active)
-        return refuse(CommandResult::Code::kNotAllowed,
-                      fault ? CommandResult::Why::kInFault : CommandResult::Why::kNotActive);
+      if (!active) {
+        refusal = {Code::kNotAllowed, not_active};
+        break;
+      }
       if (trajectory_running_)
         end_trajectory(TrajectoryEvent::State::kPreempted, TrajectoryEvent::Reason::kStopped);
       begin_stop(now, TrajectoryEvent::Reason::kStopped);
       break;
     case K::kEmergencyStop:
-      if (trajectory_running_)
-        end_trajectory(TrajectoryEvent::State::kAborted, TrajectoryEvent::Reason::kStopped);
-      motion_ = Motion::kHold;
-      gripper_mode_ = GripperMode::kIdle;
-      if (config_.controller.emergency_stop == EmergencyStopMode::kTorqueOff) {
-        if (!bus_.set_torque(false))
-          return refuse(CommandResult::Code::kBusError, CommandResult::Why::kNoAnswer);
-        torque_on_ = false;
-        if (!fault) state_.lifecycle = Lifecycle::kTorqueOff;
-      }
+      refusal = emergency_stop();
       break;
-    case K::kTorqueOn: {
-      if (fault) return refuse(CommandResult::Code::kNotAllowed, CommandResult::Why::kInFault);
-      if (trajectory_running_)
-        end_trajectory(TrajectoryEvent::State::kAborted, TrajectoryEvent::Reason::kHeld);
-      hold_here();
-      std::array<std::int32_t, kMaxJoints> goals{};
-      for (std::size_t j = 0; j < arm_joints_; ++j) {
-        goals[j] = static_cast<std::int32_t>(
-            std::clamp(std::lround(config_.joints[j].to_counts(setpoint_.position[j])), 0L, 4095L));
-      }
-      gripper_mode_ = GripperMode::kIdle;
-      if (!bus_.write_goals(std::span<const std::int32_t>(goals.data(), arm_joints_), 0) ||
-          !bus_.set_torque(true)) {
-        return refuse(CommandResult::Code::kBusError, CommandResult::Why::kNoAnswer);
-      }
-      torque_on_ = true;
-      state_.lifecycle = Lifecycle::kActive;
+    case K::kTorqueOn:
+      refusal = fault ? Refusal{Code::kNotAllowed, CommandResult::Why::kInFault} : torque_on();
       break;
-    }
     case K::kTorqueOff:
-      if (fault) return refuse(CommandResult::Code::kNotAllowed, CommandResult::Why::kInFault);
-      // The arm would drop mid-motion: stop it first.
-      if (motion_ != Motion::kHold)
-        return refuse(CommandResult::Code::kNotAllowed, CommandResult::Why::kTorqueOffNotStopped);
-      if (trajectory_running_)
-        end_trajectory(TrajectoryEvent::State::kAborted, TrajectoryEvent::Reason::kTorqueOff);
-      if (!bus_.set_torque(false))
-        return refuse(CommandResult::Code::kBusError, CommandResult::Why::kNoAnswer);
-      torque_on_ = false;
-      motion_ = Motion::kHold;
-      gripper_mode_ = GripperMode::kIdle;
-      state_.lifecycle = Lifecycle::kTorqueOff;
+      refusal = fault ? Refusal{Code::kNotAllowed, CommandResult::Why::kInFault} : torque_off();
       break;
     case K::kGripperOpen:
     case K::kGripperClose:
     case K::kGripperPosition:
-      if (!active)
-        return refuse(CommandResult::Code::kNotAllowed,
-                      fault ? CommandResult::Why::kInFault : CommandResult::Why::kNotActive);
+      if (!active) {
+        refusal = {Code::kNotAllowed, not_active};
+        break;
+      }
       gripper_effort_ = c.effort > 0 ? std::min(c.effort, 1.0) : config_.controller.gripper_effort;
       gripper_mode_ = c.kind == K::kGripperOpen    ? GripperMode::kOpen
                       : c.kind == K::kGripperClose ? GripperMode::kClose
                                                    : GripperMode::kPosition;
       gripper_target_ = c.position;
       break;
-    case K::kRebootServo: {
-      bool known = false;
-      for (std::size_t i = 0; i < state_.servos; ++i)
-        known = known || state_.servo_id[i] == c.servo_id;
-      if (!known) return refuse(CommandResult::Code::kInvalid, CommandResult::Why::kUnknownServo);
-      // A rebooting servo comes back with torque off and misses reads while it boots.
-      if (active)
-        return refuse(CommandResult::Code::kNotAllowed, CommandResult::Why::kRebootNeedsTorqueOff);
-      if (!bus_.reboot(c.servo_id))
-        return refuse(CommandResult::Code::kBusError, CommandResult::Why::kNoAnswer);
+    case K::kRebootServo:
+      refusal = reboot_servo(c.servo_id);
       break;
-    }
-    case K::kClearFault: {
-      if (!fault) break;
-      consecutive_failures_ = 0;
-      read(now);
-      if (consecutive_failures_ != 0)
-        return refuse(CommandResult::Code::kBusError, CommandResult::Why::kNoAnswer);
-      hold_here();
-      state_.fault = StateSnapshot::FaultReason::kNone;
-      // Back to what the servos were doing: torque on (holding here) or off.
-      state_.lifecycle = torque_on_ ? Lifecycle::kActive : Lifecycle::kTorqueOff;
+    case K::kClearFault:
+      if (fault) refusal = clear_fault(now);
       break;
-    }
+  }
+  if (refusal.refused) {
+    r.code = refusal.code;
+    r.why = refusal.why;
   }
   r.lifecycle = state_.lifecycle;
   return r;
+}
+
+ControlCore::Refusal ControlCore::start_trajectory(const Trajectory& trajectory,
+                                                   Clock::time_point now,
+                                                   CommandResult& r) noexcept {
+  for (std::size_t i = 0; i < state_.servos; ++i) {
+    if (known_hw_error_[i] != 0) {
+      r.servo_id = state_.servo_id[i];
+      r.hardware_bits = known_hw_error_[i];
+      return {CommandResult::Code::kNotAllowed, CommandResult::Why::kHardwareError};
+    }
+  }
+  const std::size_t spare = 1 - active_executor_;
+  const Rejection rej = executors_[spare].start(trajectory, setpoint_, limits_, dt_);
+  if (!rej.ok()) {
+    r.rejection = rej;
+    return {CommandResult::Code::kInvalid, CommandResult::Why::kTrajectoryRejected};
+  }
+  if (trajectory_running_)
+    end_trajectory(TrajectoryEvent::State::kPreempted, TrajectoryEvent::Reason::kReplaced);
+  active_executor_ = spare;
+  // The setpoint it starts from belongs to the last cycle: time runs from there, so the
+  // next cycle continues the motion instead of repeating that setpoint.
+  trajectory_start_ = last_cycle_ == Clock::time_point{} ? now : std::min(now, last_cycle_);
+  motion_ = Motion::kTrajectory;
+  trajectory_running_ = true;
+  max_tracking_error_ = 0;
+  TrajectoryEvent e;
+  e.id = trajectory.id;
+  e.state = TrajectoryEvent::State::kAccepted;
+  push_event(e);
+  e.state = TrajectoryEvent::State::kExecuting;
+  push_event(e);
+  return {};
+}
+
+ControlCore::Refusal ControlCore::emergency_stop() noexcept {
+  if (trajectory_running_)
+    end_trajectory(TrajectoryEvent::State::kAborted, TrajectoryEvent::Reason::kStopped);
+  motion_ = Motion::kHold;
+  gripper_mode_ = GripperMode::kIdle;
+  if (config_.controller.emergency_stop == EmergencyStopMode::kTorqueOff) {
+    if (!bus_.set_torque(false))
+      return {CommandResult::Code::kBusError, CommandResult::Why::kNoAnswer};
+    torque_on_ = false;
+    if (state_.lifecycle != Lifecycle::kFault) state_.lifecycle = Lifecycle::kTorqueOff;
+  }
+  return {};
+}
+
+ControlCore::Refusal ControlCore::torque_on() noexcept {
+  if (trajectory_running_)
+    end_trajectory(TrajectoryEvent::State::kAborted, TrajectoryEvent::Reason::kHeld);
+  hold_here();
+  std::array<std::int32_t, kMaxJoints> goals{};
+  for (std::size_t j = 0; j < arm_joints_; ++j) goals[j] = goal_counts(j, setpoint_.position[j]);
+  gripper_mode_ = GripperMode::kIdle;
+  if (!bus_.write_goals(std::span<const std::int32_t>(goals.data(), arm_joints_), 0) ||
+      !bus_.set_torque(true)) {
+    return {CommandResult::Code::kBusError, CommandResult::Why::kNoAnswer};
+  }
+  torque_on_ = true;
+  state_.lifecycle = Lifecycle::kActive;
+  return {};
+}
+
+ControlCore::Refusal ControlCore::torque_off() noexcept {
+  // The arm would drop mid-motion: stop it first.
+  if (motion_ != Motion::kHold)
+    return {CommandResult::Code::kNotAllowed, CommandResult::Why::kTorqueOffNotStopped};
+  if (trajectory_running_)
+    end_trajectory(TrajectoryEvent::State::kAborted, TrajectoryEvent::Reason::kTorqueOff);
+  if (!bus_.set_torque(false))
+    return {CommandResult::Code::kBusError, CommandResult::Why::kNoAnswer};
+  torque_on_ = false;
+  motion_ = Motion::kHold;
+  gripper_mode_ = GripperMode::kIdle;
+  state_.lifecycle = Lifecycle::kTorqueOff;
+  return {};
+}
+
+ControlCore::Refusal ControlCore::reboot_servo(std::uint8_t id) noexcept {
+  bool known = false;
+  for (std::size_t i = 0; i < state_.servos; ++i) known = known || state_.servo_id[i] == id;
+  if (!known) return {CommandResult::Code::kInvalid, CommandResult::Why::kUnknownServo};
+  // A rebooting servo comes back with torque off and misses reads while it boots.
+  if (state_.lifecycle == Lifecycle::kActive)
+    return {CommandResult::Code::kNotAllowed, CommandResult::Why::kRebootNeedsTorqueOff};
+  if (!bus_.reboot(id)) return {CommandResult::Code::kBusError, CommandResult::Why::kNoAnswer};
+  return {};
+}
+
+ControlCore::Refusal ControlCore::clear_fault(Clock::time_point now) noexcept {
+  consecutive_failures_ = 0;
+  read(now);
+  if (consecutive_failures_ != 0)
+    return {CommandResult::Code::kBusError, CommandResult::Why::kNoAnswer};
+  hold_here();
+  state_.fault = StateSnapshot::FaultReason::kNone;
+  // Back to what the servos were doing: torque on (holding here) or off.
+  state_.lifecycle = torque_on_ ? Lifecycle::kActive : Lifecycle::kTorqueOff;
+  return {};
 }
 
 }  // namespace armlab::controller

@@ -18,6 +18,7 @@
 #include "armlab/dxl/crc.hpp"
 #include "armlab/dxl/parser.hpp"
 #include "armlab/dxl/protocol.hpp"
+#include "support/env.hpp"
 
 namespace armlab::dxl::test {
 
@@ -103,11 +104,13 @@ inline Parsed copy_of(const Packet& p) {
           Bytes(p.raw.begin(), p.raw.end())};
 }
 
-// A count or seed from the environment (ARMLAB_RANDOM_CASES, ARMLAB_RANDOM_SEED), or the default.
-inline std::uint32_t env_or(const char* name, std::uint32_t fallback) {
-  const char* v = std::getenv(name);
-  return v != nullptr && *v != '\0' ? static_cast<std::uint32_t>(std::strtoul(v, nullptr, 0))
-                                    : fallback;
+using armlab::test::env_or;
+
+// Every packet the parser finds in `bytes`, copied.
+inline std::vector<Parsed> parse_all(StreamParser& parser, std::span<const std::uint8_t> bytes) {
+  std::vector<Parsed> out;
+  parser.feed(bytes, [&](const Packet& p) { out.push_back(copy_of(p)); });
+  return out;
 }
 
 }  // namespace armlab::dxl::test

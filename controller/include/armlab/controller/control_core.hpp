@@ -163,7 +163,32 @@ class ControlCore {
   [[nodiscard]] int consecutive_failures() const noexcept { return consecutive_failures_; }
 
  private:
+  // A command's refusal, when there is one.
+  struct Refusal {
+    Refusal() = default;
+    Refusal(CommandResult::Code c, CommandResult::Why w) : refused(true), code(c), why(w) {}
+    bool refused = false;
+    CommandResult::Code code{};
+    CommandResult::Why why{};
+  };
+
+  // The cycle's steps: read the bus, the occasional health read, the next setpoint from
+  // the motion (update), and the limits enforced and goals written (write).
   void read(Clock::time_point now) noexcept;
+  void read_health() noexcept;
+  [[nodiscard]] Setpoint update(Clock::time_point now) noexcept;
+  void follow_trajectory(Clock::time_point now, Setpoint& next) noexcept;
+  void finish_if_at_goal(double elapsed) noexcept;
+  void write(Clock::time_point now, Setpoint& next) noexcept;
+  [[nodiscard]] std::int32_t goal_counts(std::size_t joint, double position) const noexcept;
+  // Commands.
+  [[nodiscard]] Refusal start_trajectory(const Trajectory& trajectory, Clock::time_point now,
+                                         CommandResult& r) noexcept;
+  [[nodiscard]] Refusal emergency_stop() noexcept;
+  [[nodiscard]] Refusal torque_on() noexcept;
+  [[nodiscard]] Refusal torque_off() noexcept;
+  [[nodiscard]] Refusal reboot_servo(std::uint8_t id) noexcept;
+  [[nodiscard]] Refusal clear_fault(Clock::time_point now) noexcept;
   void begin_stop(Clock::time_point now, TrajectoryEvent::Reason reason) noexcept;
   void end_trajectory(TrajectoryEvent::State state, TrajectoryEvent::Reason reason) noexcept;
   void push_event(const TrajectoryEvent& e) noexcept;
