@@ -167,8 +167,9 @@ SceneFixture& scene() {
 
 void BM_BlockDetection(benchmark::State& state) {
   const SceneFixture& s = scene();
-  const armlab::host::vision::BlockDetector detector(
-      armlab::host::vision::options_for_board(s.board));
+  const armlab::host::vision::BlockDetector detector(armlab::host::vision::detector_options(
+      armlab::host::vision::load_colour_model(armlab::host::vision::default_colour_model_path()),
+      s.board));
   std::size_t found = 0;
   for (auto _ : state) {
     const auto blocks = detector.detect(s.colour, s.depth, s.calibration);
@@ -185,8 +186,9 @@ BENCHMARK(BM_BlockDetection)->Unit(benchmark::kMillisecond);
 
 void BM_BlockDetectionArmMasked(benchmark::State& state) {
   const SceneFixture& s = scene();
-  const armlab::host::vision::BlockDetector detector(
-      armlab::host::vision::options_for_board(s.board));
+  const armlab::host::vision::BlockDetector detector(armlab::host::vision::detector_options(
+      armlab::host::vision::load_colour_model(armlab::host::vision::default_colour_model_path()),
+      s.board));
   armlab::host::vision::ArmMask mask;
   mask.kinematics = &s.world.kinematics();
   mask.q = s.world.arm_joints();

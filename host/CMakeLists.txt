@@ -22,14 +22,17 @@ find_package(nlohmann_json REQUIRED)
 # extrinsic calibration, the checkerboard intrinsic calibration, block detection (OpenCV,
 # libapriltag; the board and camera model from armlab::workspace).
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
-add_library(armlab_host_vision src/vision/frame_source.cpp src/vision/calibration.cpp src/vision/detection.cpp
-            src/vision/intrinsics.cpp)
+add_library(armlab_host_vision src/vision/frame_source.cpp src/vision/calibration.cpp src/vision/intrinsics.cpp
+            src/vision/detection.cpp src/vision/detection_outline.cpp src/vision/detection_sides.cpp
+            src/vision/detection_judge.cpp src/vision/detection_output.cpp src/vision/colour_model.cpp
+            src/vision/colour_learning.cpp)
 add_library(armlab::host_vision ALIAS armlab_host_vision)
 target_include_directories(armlab_host_vision PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_include_directories(armlab_host_vision SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+target_compile_definitions(armlab_host_vision PRIVATE ARMLAB_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 target_link_libraries(armlab_host_vision PUBLIC armlab::common armlab::workspace ${OpenCV_LIBS}
-                      PRIVATE armlab::hil armlab::proto armlab::options PkgConfig::ARMLAB_APRILTAG nlohmann_json::nlohmann_json yaml-cpp Threads::Threads)
+                      PRIVATE armlab::proto armlab::options PkgConfig::ARMLAB_APRILTAG nlohmann_json::nlohmann_json yaml-cpp Threads::Threads)
 
-add_executable(armlab-host src/main.cpp src/vision_commands.cpp src/intrinsics_command.cpp)
+add_executable(armlab-host src/main.cpp src/vision_commands.cpp src/intrinsics_command.cpp src/colour_command.cpp)
 target_link_libraries(armlab-host PRIVATE armlab::host armlab::host_plot armlab::host_vision armlab::kinematics armlab::proto armlab::options CLI11::CLI11
                       nlohmann_json::nlohmann_json yaml-cpp)

@@ -25,6 +25,7 @@
 #include "armlab/host/pick_place.hpp"
 #include "armlab/host/planner.hpp"
 #include "armlab/host/plot.hpp"
+#include "colour_command.hpp"
 #include "controller.pb.h"
 #include "hil.pb.h"
 #include "intrinsics_command.hpp"
@@ -386,6 +387,10 @@ int main(int argc, char** argv) {
   detect->add_flag("--json", detect_json,
                    "Print {frame, blocks: [{x, y, z [m], yaw [rad], size, edge_mm, colour, level, "
                    "confidence, distractor}], tags, arm_mask, ...} as JSON");
+  detect->add_option("--colours", vision_args.colours,
+                     "Colour model YAML (calibrate-colours --out; default config/vision.yaml)");
+  armlab::host::ColourArgs colour_args;
+  auto* calibrate_colours = armlab::host::add_calibrate_colours(app, colour_args);
   armlab::host::IntrinsicsArgs intrinsics_args;
   auto* calibrate_intrinsics = app.add_subcommand(
       "calibrate-intrinsics",
@@ -462,6 +467,7 @@ int main(int argc, char** argv) {
     intrinsics_args.json = intrinsics_args.json || as_json;  // before or after the subcommand
     if (*calibrate_intrinsics) return armlab::host::run_calibrate_intrinsics(intrinsics_args);
     if (*birdseye) return armlab::host::run_birdseye(vision_args);
+    if (*calibrate_colours) return armlab::host::run_calibrate_colours(colour_args, as_json);
     if (*detect) {
       vision_args.json = vision_args.json || detect_json;  // before or after the subcommand
       if (detect_frame_opt->count() > 0) vision_args.frame = detect_frame;

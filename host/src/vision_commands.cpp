@@ -16,6 +16,7 @@
 #include "armlab/common/workspace.hpp"
 #include "armlab/host/controller_client.hpp"
 #include "armlab/host/vision/calibration.hpp"
+#include "armlab/host/vision/colour_model.hpp"
 #include "armlab/host/vision/detection.hpp"
 #include "armlab/host/vision/frame_source.hpp"
 #include "controller.pb.h"
@@ -216,7 +217,10 @@ int run_detect(const VisionArgs& a) {
     m.finger_offset = arm->finger_offset - config.gripper.pad_thickness;
     mask = m;
   }
-  const vision::BlockDetector detector(vision::options_for_board(board));
+  const vision::BlockDetector detector(vision::detector_options(
+      vision::load_colour_model(a.colours.empty() ? vision::default_colour_model_path()
+                                                  : std::filesystem::path(a.colours)),
+      board));
   const std::vector<vision::DetectedBlock> blocks = detector.detect(frame, cal, mask);
   const vision::TagDetector tag_detector;
   const std::vector<vision::TagDetection> tags = tag_detector.detect(frame.colour);
@@ -274,7 +278,7 @@ int run_detect(const VisionArgs& a) {
       const Eigen::Vector3d& p = b.top_centre;
       std::cout << std::right << std::setw(3) << i << "  " << std::left << std::setw(6)
                 << workspace::to_string(b.colour) << "  " << std::setw(5)
-                << vision::to_string(b.size) << std::right << std::fixed << std::setprecision(1)
+                << workspace::to_string(b.size) << std::right << std::fixed << std::setprecision(1)
                 << std::setw(11) << b.edge_mm << std::setw(9) << p.x() * 1e3 << std::setw(9)
                 << p.y() * 1e3 << std::setw(9) << p.z() * 1e3 << std::setw(11) << b.yaw * deg
                 << std::setw(7) << b.level << std::setprecision(2) << std::setw(12) << b.confidence

@@ -21,6 +21,7 @@ struct VisionArgs {
   std::optional<std::uint64_t> frame;  // frame index in --folder; none: the folder's first
   std::string controller;              // armlab-controller HOST:PORT for the arm mask, or empty
   std::string arm_config;              // arm description (YAML) for the arm mask
+  std::string colours;                 // colour model (YAML); empty: config/vision.yaml
 };
 
 // Each returns the process exit code; errors throw armlab::Error.

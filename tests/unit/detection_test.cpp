@@ -24,12 +24,14 @@
 #include <random>
 #include <set>
 #include <string>
+#include <utility>
 
 #include "armlab/common/arm_config.hpp"
 #include "armlab/hil/camera.hpp"
 #include "armlab/hil/scene.hpp"
 #include "armlab/hil/world.hpp"
 #include "armlab/host/vision/calibration.hpp"
+#include "armlab/host/vision/colour_model.hpp"
 #include "support/blocks.hpp"
 #include "support/twin_frames.hpp"
 
@@ -118,158 +120,227 @@ double visible_share(const hil::CameraRenderer& renderer, const cv::Mat& clean_d
 
 enum class Lighting : std::uint8_t { kDefault, kRandom };
 
-// Renders, detects and compares `scenes` seeded scenes of `spec`; failures name the scene.
-Worst run_scenes(const hil::SceneSpec& spec, int scenes, std::uint64_t seed0, Lighting lighting,
-                 const char* name) {
+// The shipped colour model (config/vision.yaml).
+const ColourModel& shipped_colours() {
+  static const ColourModel m = load_colour_model(default_colour_model_path());
+  return m;
+}
+
+const BlockDetector& shipped_detector() {
+  static const BlockDetector d(detector_options(shipped_colours(), board()));
+  return d;
+}
+
+// One seeded scene as the camera sees it: the truth, the light, the noisy frame and a
+// noise-free depth frame (for which blocks the camera can see).
+struct SceneFrame {
+  std::vector<hil::BlockTruth> truth;
+  hil::LightingConfig light;
+  cv::Mat colour, depth, clean_depth;
+};
+
+SceneFrame render_scene(const hil::SceneSpec& spec, std::uint64_t seed, Lighting lighting,
+                        const hil::LightingConfig& default_light) {
   Rig& r = rig();
-  const BlockDetector detector(options_for_board(board()));
-  Worst worst;
-  hil::Frame frame;
   std::uniform_real_distribution<double> gain(0.6, 1.4), kelvin(3000, 6500);
+  hil::World world(arm_config(), board());
+  world.load(hil::generate_scene(board(), spec, seed));
+  SceneFrame out;
+  out.truth = world.truth();
+  out.light = default_light;
+  if (lighting == Lighting::kRandom) {
+    std::mt19937 rng(static_cast<std::uint32_t>(seed));  // the scene's light from its seed
+    out.light.brightness = gain(rng);
+    out.light.colour_temperature = kelvin(rng);
+  }
+  r.renderer.set_lighting(out.light);
+  hil::NoiseConfig noise = r.renderer.config().noise;
+  const hil::NoiseConfig noise_on = noise;
+  noise.enabled = false;
+  r.renderer.set_noise(noise);
+  hil::Frame frame;
+  r.renderer.render(world.blocks(), {}, seed, frame);
+  out.clean_depth = depth_of(frame);
+  r.renderer.set_noise(noise_on);
+  r.renderer.render(world.blocks(), {}, seed, frame);
+  out.colour = colour_of(frame);
+  out.depth = depth_of(frame);
+  return out;
+}
+
+// The detections checked against one scene's truth: every visible cube found once with the
+// right colour, size class, level, centre and yaw; distractors flagged; no false blocks.
+class SceneScore {
+ public:
+  SceneScore(const SceneFrame& scene, const std::vector<DetectedBlock>& found, std::string where,
+             Worst& worst)
+      : scene_(scene),
+        found_(found),
+        where_(std::move(where)),
+        worst_(worst),
+        used_(found.size(), 0) {}
+
+  // Block ids (-1: a false detection) and top centres of the failures.
+  std::vector<std::pair<int, Eigen::Vector3d>> check() {
+    std::set<int> supports;
+    for (const hil::BlockTruth& bt : scene_.truth)
+      if (bt.support >= 0) supports.insert(bt.support);
+    for (const hil::BlockTruth& bt : scene_.truth) {
+      if (bt.held || bt.off_board || bt.level < 0) continue;
+      if (supports.count(bt.block.id) != 0) continue;  // covered: not visible from above
+      check_block(bt);
+    }
+    check_detections();
+    return failed_;
+  }
+
+ private:
+  // The nearest detection in x, y and its distance [m]; -1 when none.
+  std::pair<int, double> nearest(const Eigen::Vector3d& top) const {
+    int best = -1;
+    double best_d = 1e9;
+    for (std::size_t i = 0; i < found_.size(); ++i) {
+      const double d = (found_[i].top_centre.head<2>() - top.head<2>()).norm();
+      if (d < best_d) {
+        best_d = d;
+        best = static_cast<int>(i);
+      }
+    }
+    return {best, best_d};
+  }
+
+  void check_block(const hil::BlockTruth& bt) {
+    const Eigen::Vector3d top = bt.block.pose * Eigen::Vector3d(0, 0, bt.block.half_extents().z());
+    // A block whose top face is less than half in view (behind a taller neighbour, in
+    // perspective) cannot be required; found, it is matched and not judged.
+    const double seen = visible_share(rig().renderer, scene_.clean_depth, bt.block);
+    const auto [best, best_d] = nearest(top);
+    const bool cube = bt.block.shape == hil::Shape::kCube;
+    if (seen < kMinVisible) {
+      if (best >= 0 && best_d <= 0.010) ++used_[static_cast<std::size_t>(best)];
+      ++worst_.hidden;
+      return;
+    }
+    if (best < 0 || best_d > 0.010) {
+      if (cube)
+        ADD_FAILURE() << where_ << ": block " << bt.block.id << " ("
+                      << hil::to_string(bt.block.colour) << ", " << bt.block.size * 1e3
+                      << " mm, level " << bt.level << ") at (" << top.x() << ", " << top.y()
+                      << "), " << seen * 100 << " % of its top in view, not found";
+      if (cube) failed_.emplace_back(bt.block.id, top);
+      return;
+    }
+    const DetectedBlock& d = found_[static_cast<std::size_t>(best)];
+    ++used_[static_cast<std::size_t>(best)];
+    if (!cube) {
+      EXPECT_TRUE(d.distractor) << where_ << ": " << hil::to_string(bt.block.shape) << " block "
+                                << bt.block.id << " not flagged as a distractor";
+      if (!d.distractor) failed_.emplace_back(bt.block.id, top);
+      return;
+    }
+    if (!check_cube(bt, d, top)) failed_.emplace_back(bt.block.id, top);
+  }
+
+  bool check_cube(const hil::BlockTruth& bt, const DetectedBlock& d, const Eigen::Vector3d& top) {
+    ++worst_.blocks;
+    const double err_mm = (d.top_centre - top).norm() * 1e3;
+    const Eigen::Matrix3d rot = bt.block.pose.linear();
+    const double yaw_true = fold_quarter(std::atan2(rot(1, 0), rot(0, 0)));
+    const double yaw_err = std::abs(fold_quarter(d.yaw - yaw_true)) * 180 / kPi;
+    worst_.centre_mm = std::max(worst_.centre_mm, err_mm);
+    worst_.yaw_deg = std::max(worst_.yaw_deg, yaw_err);
+    if (!d.occluded) worst_.outline_fit = std::min(worst_.outline_fit, d.outline_fit);
+    worst_.rms = std::max(worst_.rms, d.fit_rms_mm);
+    const std::string what = where_ + ": block " + std::to_string(bt.block.id);
+    const workspace::BlockSize size =
+        bt.block.size > 0.03 ? workspace::BlockSize::kLarge : workspace::BlockSize::kSmall;
+    EXPECT_FALSE(d.distractor) << what << " flagged as a distractor (edge " << d.edge_mm
+                               << " mm, fill " << d.fill << ", aspect " << d.aspect
+                               << ", side residual " << d.fit_rms_mm << " mm, "
+                               << (d.occluded ? "partly hidden" : "in full view") << ")";
+    EXPECT_EQ(d.colour, bt.block.colour) << what;
+    EXPECT_EQ(d.size, size) << what << ": edge " << d.edge_mm << " mm";
+    EXPECT_EQ(d.level, bt.level) << what << ": top at " << d.top_centre.z() * 1e3 << " mm";
+    EXPECT_LT(err_mm, 3.0) << what;
+    EXPECT_LT(yaw_err, 3.0) << what << " at (" << top.x() << ", " << top.y() << "): yaw "
+                            << d.yaw * 180 / kPi << " deg, truth " << yaw_true * 180 / kPi
+                            << " deg (edge " << d.edge_mm << " mm, side residual " << d.fit_rms_mm
+                            << " mm, " << (d.occluded ? "partly hidden" : "in full view") << ")";
+    return !d.distractor && d.colour == bt.block.colour && d.size == size && d.level == bt.level &&
+           err_mm < 3.0 && yaw_err < 3.0;
+  }
+
+  void check_detections() {
+    for (std::size_t i = 0; i < found_.size(); ++i) {
+      const DetectedBlock& f = found_[i];
+      EXPECT_LE(used_[i], 1) << where_ << ": detection " << i << " matched " << used_[i]
+                             << " blocks";
+      // An unmatched detection flagged as a non-block (e.g. two touching distractors seen as
+      // one) is no false block.
+      if (used_[i] == 0 && !f.distractor)
+        ADD_FAILURE() << where_ << ": false detection " << hil::to_string(f.colour) << " at ("
+                      << f.top_centre.x() << ", " << f.top_centre.y() << ", " << f.top_centre.z()
+                      << "), edge " << f.edge_mm << " mm, " << f.pixels
+                      << " px, outline on the sides " << f.outline_fit << ", side residual "
+                      << f.fit_rms_mm << " mm, " << (f.occluded ? "partly hidden" : "in full view");
+      if (used_[i] > 1 || (used_[i] == 0 && !f.distractor)) failed_.emplace_back(-1, f.top_centre);
+    }
+  }
+
+  const SceneFrame& scene_;
+  const std::vector<DetectedBlock>& found_;
+  std::string where_;
+  Worst& worst_;
+  std::vector<int> used_;  // truth blocks matched per detection
+  std::vector<std::pair<int, Eigen::Vector3d>> failed_;
+};
+
+// ARMLAB_DETECTION_DUMP=DIR: the annotated frame around each failure.
+void dump_failures(const SceneFrame& scene, const std::vector<DetectedBlock>& found,
+                   std::uint64_t seed, const std::vector<std::pair<int, Eigen::Vector3d>>& failed) {
+  const char* dir = std::getenv("ARMLAB_DETECTION_DUMP");
+  if (dir == nullptr || failed.empty()) return;
+  const cv::Mat shown = annotate(scene.colour, found, rig().calibration);
+  for (const auto& [id, at] : failed) {
+    const auto px = rig().calibration.world_to_pixel(at);
+    if (!px) continue;
+    const cv::Rect box =
+        cv::Rect(static_cast<int>(px->x) - 50, static_cast<int>(px->y) - 50, 100, 100) &
+        cv::Rect(0, 0, shown.cols, shown.rows);
+    cv::Mat pair, big;
+    cv::hconcat(scene.colour(box), shown(box), pair);
+    cv::resize(pair, big, cv::Size(), 4, 4, cv::INTER_NEAREST);
+    cv::imwrite(
+        std::string(dir) + "/" + std::to_string(seed) + "_block" + std::to_string(id) + ".png",
+        big);
+  }
+}
+
+// Renders, detects (with `detector`, the shipped model's by default) and compares `scenes`
+// seeded scenes of `spec`; failures name the scene.
+Worst run_scenes(const hil::SceneSpec& spec, int scenes, std::uint64_t seed0, Lighting lighting,
+                 const char* name, const BlockDetector& detector = shipped_detector()) {
+  Rig& r = rig();
+  Worst worst;
   const hil::LightingConfig default_light = r.renderer.config().lighting;
   // ARMLAB_DETECTION_SKIP=K starts at the K-th scene (to look at one).
   const int skip =
       std::getenv("ARMLAB_DETECTION_SKIP") ? std::atoi(std::getenv("ARMLAB_DETECTION_SKIP")) : 0;
   for (int s = skip; s < skip + scenes; ++s) {
     const std::uint64_t seed = seed0 + static_cast<std::uint64_t>(s);
-    hil::World world(arm_config(), board());
-    world.load(hil::generate_scene(board(), spec, seed));
-    const std::vector<hil::BlockTruth> truth = world.truth();
-    hil::LightingConfig light = default_light;
-    if (lighting == Lighting::kRandom) {
-      std::mt19937 rng(static_cast<std::uint32_t>(seed));  // the scene's light from its seed
-      light.brightness = gain(rng);
-      light.colour_temperature = kelvin(rng);
-    }
-    r.renderer.set_lighting(light);
-    // A noise-free depth frame of the same scene, for which blocks the camera can see.
-    hil::NoiseConfig noise = r.renderer.config().noise;
-    const hil::NoiseConfig noise_on = noise;
-    noise.enabled = false;
-    r.renderer.set_noise(noise);
-    r.renderer.render(world.blocks(), {}, seed, frame);
-    const cv::Mat clean_depth = depth_of(frame);
-    r.renderer.set_noise(noise_on);
-    r.renderer.render(world.blocks(), {}, seed, frame);
-    const cv::Mat colour = colour_of(frame), depth = depth_of(frame);
+    const SceneFrame scene = render_scene(spec, seed, lighting, default_light);
     const auto t0 = std::chrono::steady_clock::now();
-    const std::vector<DetectedBlock> found = detector.detect(colour, depth, r.calibration);
+    const std::vector<DetectedBlock> found =
+        detector.detect(scene.colour, scene.depth, r.calibration);
     const double ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     worst.ms = std::max(worst.ms, ms);
     worst.total_ms += ms;
     ++worst.frames;
-
-    std::set<int> supports;
-    for (const hil::BlockTruth& bt : truth)
-      if (bt.support >= 0) supports.insert(bt.support);
-    std::vector<int> used(found.size(), 0);
     const std::string where = std::string(name) + " scene seed " + std::to_string(seed) +
-                              " (brightness " + std::to_string(light.brightness) + ", " +
-                              std::to_string(light.colour_temperature) + " K)";
-    std::vector<std::pair<int, Eigen::Vector3d>> failed;  // block id, top centre
-    const auto note_failure = [&](int id, const Eigen::Vector3d& at, bool bad = true) {
-      if (bad) failed.emplace_back(id, at);
-    };
-    for (const hil::BlockTruth& bt : truth) {
-      if (bt.held || bt.off_board || bt.level < 0) continue;
-      if (supports.count(bt.block.id) != 0) continue;  // covered: not visible from above
-      const Eigen::Vector3d top =
-          bt.block.pose * Eigen::Vector3d(0, 0, bt.block.half_extents().z());
-      // A block whose top face is less than half in view (behind a taller neighbour, in
-      // perspective) cannot be required; found, it is matched and not judged.
-      const double seen = visible_share(r.renderer, clean_depth, bt.block);
-      // The nearest detection in x, y.
-      int best = -1;
-      double best_d = 1e9;
-      for (std::size_t i = 0; i < found.size(); ++i) {
-        const double d = (found[i].top_centre.head<2>() - top.head<2>()).norm();
-        if (d < best_d) {
-          best_d = d;
-          best = static_cast<int>(i);
-        }
-      }
-      const bool cube = bt.block.shape == hil::Shape::kCube;
-      if (seen < kMinVisible) {
-        if (best >= 0 && best_d <= 0.010) ++used[static_cast<std::size_t>(best)];
-        ++worst.hidden;
-        continue;
-      }
-      if (best < 0 || best_d > 0.010) {
-        if (cube)
-          ADD_FAILURE() << where << ": block " << bt.block.id << " ("
-                        << hil::to_string(bt.block.colour) << ", " << bt.block.size * 1e3
-                        << " mm, level " << bt.level << ") at (" << top.x() << ", " << top.y()
-                        << "), " << seen * 100 << " % of its top in view, not found";
-        note_failure(bt.block.id, top, cube);
-        continue;
-      }
-      const DetectedBlock& d = found[static_cast<std::size_t>(best)];
-      ++used[static_cast<std::size_t>(best)];
-      if (!cube) {
-        EXPECT_TRUE(d.distractor) << where << ": " << hil::to_string(bt.block.shape) << " block "
-                                  << bt.block.id << " not flagged as a distractor";
-        note_failure(bt.block.id, top, !d.distractor);
-        continue;
-      }
-      ++worst.blocks;
-      const double err_mm = (d.top_centre - top).norm() * 1e3;
-      const Eigen::Matrix3d rot = bt.block.pose.linear();
-      const double yaw_true = fold_quarter(std::atan2(rot(1, 0), rot(0, 0)));
-      const double yaw_err = std::abs(fold_quarter(d.yaw - yaw_true)) * 180 / kPi;
-      worst.centre_mm = std::max(worst.centre_mm, err_mm);
-      worst.yaw_deg = std::max(worst.yaw_deg, yaw_err);
-      if (!d.occluded) worst.outline_fit = std::min(worst.outline_fit, d.outline_fit);
-      worst.rms = std::max(worst.rms, d.fit_rms_mm);
-      const std::string what = where + ": block " + std::to_string(bt.block.id);
-      EXPECT_FALSE(d.distractor) << what << " flagged as a distractor (edge " << d.edge_mm
-                                 << " mm, fill " << d.fill << ", aspect " << d.aspect
-                                 << ", side residual " << d.fit_rms_mm << " mm, "
-                                 << (d.occluded ? "partly hidden" : "in full view") << ")";
-      EXPECT_EQ(d.colour, bt.block.colour) << what;
-      EXPECT_EQ(d.size, bt.block.size > 0.03 ? SizeClass::kLarge : SizeClass::kSmall)
-          << what << ": edge " << d.edge_mm << " mm";
-      EXPECT_EQ(d.level, bt.level) << what << ": top at " << d.top_centre.z() * 1e3 << " mm";
-      EXPECT_LT(err_mm, 3.0) << what;
-      EXPECT_LT(yaw_err, 3.0) << what << " at (" << top.x() << ", " << top.y() << "): yaw "
-                              << d.yaw * 180 / kPi << " deg, truth " << yaw_true * 180 / kPi
-                              << " deg (edge " << d.edge_mm << " mm, side residual " << d.fit_rms_mm
-                              << " mm, " << (d.occluded ? "partly hidden" : "in full view") << ")";
-      note_failure(bt.block.id, top,
-                   d.distractor || d.colour != bt.block.colour ||
-                       d.size != (bt.block.size > 0.03 ? SizeClass::kLarge : SizeClass::kSmall) ||
-                       d.level != bt.level || err_mm >= 3.0 || yaw_err >= 3.0);
-    }
-    for (std::size_t i = 0; i < found.size(); ++i) {
-      EXPECT_LE(used[i], 1) << where << ": detection " << i << " matched " << used[i] << " blocks";
-      // An unmatched detection flagged as a non-block (e.g. two touching distractors seen as
-      // one) is no false block.
-      if (used[i] == 0 && !found[i].distractor)
-        ADD_FAILURE() << where << ": false detection " << hil::to_string(found[i].colour) << " at ("
-                      << found[i].top_centre.x() << ", " << found[i].top_centre.y() << ", "
-                      << found[i].top_centre.z() << "), edge " << found[i].edge_mm << " mm, "
-                      << found[i].pixels << " px, outline on the sides " << found[i].outline_fit
-                      << ", side residual " << found[i].fit_rms_mm << " mm, "
-                      << (found[i].occluded ? "partly hidden" : "in full view")
-                      << (found[i].distractor ? ", a distractor" : "");
-      note_failure(-1, found[i].top_centre, used[i] > 1 || (used[i] == 0 && !found[i].distractor));
-    }
-    if (const char* dir = std::getenv("ARMLAB_DETECTION_DUMP"); dir != nullptr && !failed.empty()) {
-      const cv::Mat shown = annotate(colour, found, r.calibration);
-      for (const auto& [id, at] : failed) {
-        const auto px = r.calibration.world_to_pixel(at);
-        if (!px) continue;
-        const cv::Rect box =
-            cv::Rect(static_cast<int>(px->x) - 50, static_cast<int>(px->y) - 50, 100, 100) &
-            cv::Rect(0, 0, shown.cols, shown.rows);
-        cv::Mat pair, big;
-        cv::hconcat(colour(box), shown(box), pair);
-        cv::resize(pair, big, cv::Size(), 4, 4, cv::INTER_NEAREST);
-        cv::imwrite(
-            std::string(dir) + "/" + std::to_string(seed) + "_block" + std::to_string(id) + ".png",
-            big);
-      }
-    }
+                              " (brightness " + std::to_string(scene.light.brightness) + ", " +
+                              std::to_string(scene.light.colour_temperature) + " K)";
+    dump_failures(scene, found, seed, SceneScore(scene, found, where, worst).check());
   }
   r.renderer.set_lighting(default_light);
   std::printf(
@@ -282,7 +353,7 @@ Worst run_scenes(const hil::SceneSpec& spec, int scenes, std::uint64_t seed0, Li
 }
 
 TEST(DetectionColour, ClassifiesThePaintsAndRejectsTheBoard) {
-  const BlockDetector d;
+  const BlockDetector& d = shipped_detector();
   for (const hil::Colour c : hil::kColours) {
     const auto p = hil::paint_bgr(c);
     EXPECT_EQ(d.classify(cv::Vec3b(p[0], p[1], p[2])), c) << hil::to_string(c);
@@ -309,6 +380,64 @@ TEST(DetectionScenes, LightingRange) {
   spec.max_stack = 1;
   spec.touch_share = 0;
   run_scenes(spec, scene_count(), 2000, Lighting::kRandom, "lighting 0.6..1.4, 3000..6500 K");
+}
+
+// The colour model learnt as armlab-host calibrate-colours learns it, from one twin frame of
+// twelve cubes (a small and a large one of each colour) under one light, warm and dim, unlike
+// the default the shipped model was taken at: its centres lie near the shipped ones (the white
+// balance on the mat takes the light out), and it detects the lighting range's scenes as the
+// shipped model does.
+TEST(DetectionColourModel, LearntFromOneFrameDetectsUnderTheLightingRange) {
+  Rig& r = rig();
+  // Given: the frame, and the truth as the known blocks.
+  std::vector<hil::Block> blocks;
+  std::vector<KnownBlock> known;
+  for (std::size_t i = 0; i < hil::kColours.size(); ++i) {
+    for (const double size : {hil::kSmallBlock, hil::kLargeBlock}) {
+      const double x = -0.30 + 0.12 * static_cast<double>(i), y = size > 0.03 ? 0.32 : 0.15;
+      const double yaw = 0.25 * static_cast<double>(i);
+      blocks.push_back(
+          test::cube(static_cast<int>(blocks.size()) + 1, hil::kColours[i], size, x, y, yaw));
+      known.push_back({hil::kColours[i], size, Eigen::Vector3d(x, y, size), yaw});
+    }
+  }
+  const hil::LightingConfig default_light = r.renderer.config().lighting;
+  hil::LightingConfig light = default_light;
+  light.brightness = 0.75;
+  light.colour_temperature = 3500;
+  r.renderer.set_lighting(light);
+  hil::Frame frame;
+  r.renderer.render(blocks, {}, 11, frame);
+  r.renderer.set_lighting(default_light);
+  const cv::Mat colour = colour_of(frame), depth = depth_of(frame);
+
+  // When: learnt from the top faces of the white-balanced frame.
+  const cv::Mat balanced =
+      white_balanced(colour, depth, r.calibration, detector_options(shipped_colours(), board()));
+  const LearntModel learnt = learn_colour_model(
+      top_face_samples(balanced, depth, r.calibration, known), shipped_colours());
+
+  // Then: every colour learnt from its two tops, near the shipped centre.
+  EXPECT_TRUE(learnt.kept.empty()) << learnt.kept.size() << " colours without enough pixels";
+  for (const LearntColour& l : learnt.learnt) {
+    const double off = hue_distance_deg(l.learnt.hue, shipped_colours()[l.colour].hue);
+    std::printf(
+        "[ colours   ] %-6s %4zu px (%4zu chromatic): hue %5.1f deg (shipped %5.1f, %.1f off), "
+        "spread %.1f deg, tolerance %.1f deg\n",
+        std::string(workspace::to_string(l.colour)).c_str(), l.samples, l.chromatic, l.learnt.hue,
+        shipped_colours()[l.colour].hue, off, l.deviation, l.learnt.tolerance);
+    EXPECT_GT(l.chromatic, 400u) << workspace::to_string(l.colour);
+    EXPECT_LT(off, 6.0) << workspace::to_string(l.colour) << ": learnt " << l.learnt.hue
+                        << " deg, shipped " << shipped_colours()[l.colour].hue << " deg";
+  }
+  // And: the lighting range's scenes detected with the learnt model.
+  const BlockDetector detector(detector_options(learnt.model, board()));
+  hil::SceneSpec spec;
+  spec.blocks = 6;
+  spec.max_stack = 1;
+  spec.touch_share = 0;
+  run_scenes(spec, scene_count(), 2000, Lighting::kRandom,
+             "learnt model, lighting 0.6..1.4, 3000..6500 K", detector);
 }
 
 TEST(DetectionScenes, StacksUpToFour) {
@@ -379,7 +508,7 @@ TEST(DetectionArmMask, AHeldBlockIsMaskedAndTheBoardsBlocksAreFound) {
   hil::Frame frame;
   r.renderer.render(blocks, solids, 77, frame);
   const cv::Mat colour = colour_of(frame), depth = depth_of(frame);
-  const BlockDetector detector(options_for_board(board()));
+  const BlockDetector& detector = shipped_detector();
   const auto near_tool = [&](const std::vector<DetectedBlock>& found) {
     int n = 0;
     for (const DetectedBlock& d : found)
@@ -410,7 +539,7 @@ TEST(DetectionJson, ListsTheFields) {
   DetectedBlock b;
   b.top_centre = Eigen::Vector3d(0.1, 0.2, 0.025);
   b.yaw = 0.3;
-  b.size = SizeClass::kLarge;
+  b.size = workspace::BlockSize::kLarge;
   b.colour = hil::Colour::kBlue;
   b.level = 1;
   b.confidence = 0.9;

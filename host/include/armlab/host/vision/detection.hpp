@@ -4,9 +4,10 @@
 //   1. White balance: per-channel gains that bring the board's mat (a grey of known colour,
 //      options_for_board) to its reference, measured on pixels that depth puts on the board
 //      plane; the light's brightness and colour cast are taken out before colour is judged.
-//   2. Every paint pixel (hue / saturation / value against the six paints, calibrated to
-//      hil::paint_bgr; unsaturated board, tag and table pixels rejected) gets its height above
-//      the board plane (z = 0) from depth through the calibration. Pixels of the arm (its FK
+//   2. Every paint pixel (its hue against the colour model's centres and tolerances,
+//      config/vision.yaml, colour_model.hpp; unsaturated board, tag and table pixels and dark
+//      ones rejected) gets its height above the board plane (z = 0) from depth through the
+//      calibration. Pixels of the arm (its FK
 //      solids projected into the image, when joint angles are given) are masked out.
 //   3. Per colour, connected components; in each, top faces are peeled from the highest down:
 //      a layer is the pixels within layer_tolerance of a height taken at the 90th percentile
@@ -41,15 +42,14 @@
 #include "armlab/common/kinematics.hpp"
 #include "armlab/common/workspace.hpp"
 #include "armlab/host/vision/calibration.hpp"
+#include "armlab/host/vision/colour_model.hpp"
 
 namespace armlab::host::vision {
-
-enum class SizeClass : std::uint8_t { kSmall, kLarge };  // 25 mm, 38 mm cubes
 
 struct DetectedBlock {
   Eigen::Vector3d top_centre = Eigen::Vector3d::Zero();  // [m] world, centre of the top face
   double yaw = 0;                                        // [rad] in [-pi/4, pi/4)
-  SizeClass size = SizeClass::kSmall;
+  workspace::BlockSize size = workspace::BlockSize::kSmall;
   double edge_mm = 0;  // [mm] mean edge of the top face's min-area rectangle
   workspace::Colour colour = workspace::Colour::kRed;
   int level = 0;            // 0 on the board, 1 on one block, ...
@@ -64,10 +64,8 @@ struct DetectedBlock {
 };
 
 struct DetectorOptions {
+  ColourModel colours;               // the paints (config/vision.yaml); none by default
   double min_height = 0.010;         // [m] above the board to count as an object
-  double min_saturation = 90;        // 0..255 HSV saturation for a paint pixel
-  double min_value = 40;             // 0..255 HSV value for a paint pixel
-  double max_hue_distance = 20;      // OpenCV hue units (0..180) to the nearest paint
   int min_pixels = 80;               // least pixels of a top face
   double layer_tolerance = 0.008;    // [m] a pixel belongs to a top within this below it
   int erode_px = 1;                  // erosion of the layer masks before components
@@ -87,9 +85,19 @@ struct DetectorOptions {
   double board_x_min = -0.5, board_x_max = 0.5, board_y_min = -0.175, board_y_max = 0.475;
 };
 
-// The options with the board's mat colour and extent as the white reference.
-[[nodiscard]] DetectorOptions options_for_board(const workspace::Board& board,
-                                                DetectorOptions options = {});
+// The options with the colour model and the board's mat colour and extent as the white
+// reference.
+[[nodiscard]] DetectorOptions detector_options(const ColourModel& colours,
+                                               const workspace::Board& board,
+                                               DetectorOptions options = {});
+
+// `colour` with per-channel gains that bring the board's mat, as the frame shows it, to its
+// reference colour (options.board_bgr): the light's brightness and colour cast measured on a
+// surface known to be grey, on the pixels that depth puts on the board plane inside the
+// board's extent. `colour` unchanged when fewer than 200 such pixels are found.
+[[nodiscard]] cv::Mat white_balanced(const cv::Mat& colour, const cv::Mat& depth_mm,
+                                     const Calibration& calibration,
+                                     const DetectorOptions& options);
 
 // Arm state for the mask: joint angles and each finger's offset from the tool centre [m].
 struct ArmMask {
@@ -100,7 +108,9 @@ struct ArmMask {
 
 class BlockDetector {
  public:
-  explicit BlockDetector(DetectorOptions options = {});
+  // Throws std::invalid_argument when a colour of options.colours has no tolerance (a
+  // default ColourModel: load config/vision.yaml).
+  explicit BlockDetector(DetectorOptions options);
 
   // `colour` CV_8UC3 BGR, `depth_mm` CV_16UC1 millimetres (0 = no data), aligned.
   [[nodiscard]] std::vector<DetectedBlock> detect(const cv::Mat& colour, const cv::Mat& depth_mm,
@@ -112,17 +122,15 @@ class BlockDetector {
     return detect(frame.colour, frame.depth, calibration, arm);
   }
 
-  // The paint a BGR pixel matches, nullopt for none (board, tags, table, shadows).
+  // The colour a (white-balanced) BGR pixel matches, nullopt for none (board, tags, table,
+  // shadows).
   [[nodiscard]] std::optional<workspace::Colour> classify(const cv::Vec3b& bgr) const;
 
   [[nodiscard]] const DetectorOptions& options() const noexcept { return options_; }
 
  private:
   DetectorOptions options_;
-  std::array<double, 6> paint_hue_{};  // OpenCV hue (0..180) of each paint
 };
-
-[[nodiscard]] std::string_view to_string(SizeClass s) noexcept;
 
 // JSON array of {x, y, z (m), yaw (rad), size ("small"/"large"), edge_mm, colour, level,
 // confidence, distractor}.
