@@ -86,15 +86,15 @@ TEST(ColourModelLoad, ErrorsNameTheFileTheFieldAndTheValue) {
 
 TEST(ColourModelSave, ASavedModelLoadsBackTheSame) {
   ColourModel m = parse_colour_model(kValid, "vision.yaml");
-  m[workspace::Colour::kOrange] = {23.5, 17.25};
+  m[workspace::Colour::kOrange] = {23.5, 17.4};  // the file holds 0.1 deg
   m.min_saturation = 75;
   const test::TempDir dir;
   const std::filesystem::path path = std::filesystem::path(dir.path()) / "learnt.yaml";
   save_colour_model(path, m, "two lines\nof comment");
   const ColourModel back = load_colour_model(path);
   for (const workspace::Colour c : workspace::kColours) {
-    EXPECT_NEAR(back[c].hue, m[c].hue, 0.05) << workspace::to_string(c);
-    EXPECT_NEAR(back[c].tolerance, m[c].tolerance, 0.05) << workspace::to_string(c);
+    EXPECT_NEAR(back[c].hue, m[c].hue, 1e-9) << workspace::to_string(c);
+    EXPECT_NEAR(back[c].tolerance, m[c].tolerance, 1e-9) << workspace::to_string(c);
   }
   EXPECT_DOUBLE_EQ(back.min_saturation, 75);
   EXPECT_DOUBLE_EQ(back.min_value, 40);
