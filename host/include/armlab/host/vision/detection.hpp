@@ -2,13 +2,13 @@
 //
 // Method
 //   1. White balance: per-channel gains that bring the board's mat (a grey of known colour,
-//      options_for_board) to its reference, measured on pixels that depth puts on the board
+//      detector_options) to its reference, measured on pixels that depth puts on the board
 //      plane; the light's brightness and colour cast are taken out before colour is judged.
 //   2. Every paint pixel (its hue against the colour model's centres and tolerances,
 //      config/vision.yaml, colour_model.hpp; unsaturated board, tag and table pixels and dark
 //      ones rejected) gets its height above the board plane (z = 0) from depth through the
-//      calibration. Pixels of the arm (its FK
-//      solids projected into the image, when joint angles are given) are masked out.
+//      calibration. Pixels of the arm (its FK solids, kin::arm_solids, projected into the
+//      image, when joint angles are given) are masked out.
 //   3. Per colour, connected components; in each, top faces are peeled from the highest down:
 //      a layer is the pixels within layer_tolerance of a height taken at the 90th percentile
 //      and re-centred on their median (so the band sits evenly on the depth noise), closed
