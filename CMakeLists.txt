@@ -44,7 +44,7 @@ pkg_check_modules(ARMLAB_APRILTAG REQUIRED IMPORTED_TARGET GLOBAL apriltag)
 find_library(ARMLAB_APRILTAG_UTILS apriltag-utils HINTS ${ARMLAB_APRILTAG_LIBRARY_DIRS} REQUIRED)
 
 include(cmake/ArmlabLayout.cmake)
-foreach(folder proto common controller hil host)
+foreach(folder proto common io controller hil host)
   add_subdirectory(${folder})
   armlab_layout_folder(${CMAKE_CURRENT_SOURCE_DIR}/${folder})
 endforeach()

@@ -2,6 +2,7 @@
 # comes with the controller issue). Depends on common/ only: no OpenCV, no Eigen, no host.
 add_library(armlab_controller
   src/bus_master.cpp
+  src/command_codec.cpp
   src/command_server.cpp
   src/control_core.cpp
   src/control_loop.cpp
@@ -12,7 +13,7 @@ add_library(armlab_controller
 )
 add_library(armlab::controller ALIAS armlab_controller)
 target_include_directories(armlab_controller PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(armlab_controller PUBLIC armlab::common Threads::Threads PRIVATE armlab::options armlab::proto)
+target_link_libraries(armlab_controller PUBLIC armlab::common Threads::Threads PRIVATE armlab::options armlab::proto armlab::io)
 
 add_executable(armlab-controller src/main.cpp)
 target_link_libraries(armlab-controller PRIVATE armlab::controller armlab::options CLI11::CLI11 spdlog::spdlog)

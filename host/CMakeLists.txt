@@ -36,3 +36,6 @@ target_link_libraries(armlab_host_vision PUBLIC armlab::common armlab::workspace
 add_executable(armlab-host src/main.cpp src/vision_commands.cpp src/intrinsics_command.cpp src/colour_command.cpp)
 target_link_libraries(armlab-host PRIVATE armlab::host armlab::host_plot armlab::host_vision armlab::kinematics armlab::proto armlab::options CLI11::CLI11
                       nlohmann_json::nlohmann_json yaml-cpp)
+# The clients of armlab-controller, armlab-hil's control interface and its camera stream.
+target_link_libraries(armlab_host PRIVATE armlab::io)
+target_link_libraries(armlab_host_vision PRIVATE armlab::io)

@@ -16,6 +16,7 @@ gtest_discover_tests(armlab_unit_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS un
 # camera_test detects the rendered AprilTags with libapriltag (target from hil/CMakeLists.txt).
 target_link_libraries(armlab_unit_tests PRIVATE PkgConfig::ARMLAB_APRILTAG)
 target_link_libraries(armlab_unit_tests PRIVATE armlab::host_vision)
+target_link_libraries(armlab_unit_tests PRIVATE armlab::io)
 
 # Functional tests: real processes speaking real bytes over a pty and protobuf over TCP.
 file(GLOB ARMLAB_FUNCTIONAL_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/functional/*_test.cpp)

@@ -1,20 +1,36 @@
 #include "armlab/hil/camera_server.hpp"
 
-#include <asio.hpp>
+#include <spdlog/spdlog.h>
+
 #include <atomic>
 #include <chrono>
 #include <cstring>
+#include <map>
 #include <optional>
 #include <thread>
 
 #include "armlab/common/error.hpp"
 #include "armlab/common/framing.hpp"
 #include "armlab/hil/recorder.hpp"
+#include "armlab/io/framed_server.hpp"
 #include "camera.pb.h"
 
 namespace armlab::hil {
 
 namespace pb = armlab::camera::v1;
+
+namespace {
+
+io::SessionLimits session_limits() {
+  io::SessionLimits l;
+  l.max_message = 1U << 16;  // a CameraSubscribe is a few bytes
+  l.max_queued = 64U << 20;  // one frame at a time is queued (busy subscribers skip frames)
+  l.idle = std::chrono::milliseconds(0);  // subscribers say nothing after subscribing
+  l.read_chunk = 1024;
+  return l;
+}
+
+}  // namespace
 
 struct CameraServer::Impl {
   ServoBus& bus;
@@ -22,9 +38,8 @@ struct CameraServer::Impl {
   std::mutex& mutex;
   CameraRenderer renderer;
   CameraServerOptions options;
-  asio::io_context io;
-  asio::ip::tcp::acceptor acceptor{io};
-  std::thread io_thread;
+  // Subscribers when serving; declared before what holds its sessions, destroyed after.
+  std::unique_ptr<io::FramedServer> server;
   std::thread render_thread;
   std::atomic<bool> stop{false};
   std::atomic<std::uint64_t> rendered{0}, recorded{0}, skipped{0};
@@ -32,43 +47,14 @@ struct CameraServer::Impl {
   std::optional<LightingConfig> pending_lighting;
   LightingConfig lighting;
 
-  struct Session : std::enable_shared_from_this<Session> {
-    asio::ip::tcp::socket socket;
-    std::array<char, 1024> buffer{};
-    FrameDecoder decoder{1U << 16};
-    std::atomic<bool> subscribed{false}, closed{false}, busy{false};
-    bool colour = true, depth = true;
-    explicit Session(asio::ip::tcp::socket s) : socket(std::move(s)) {}
-
-    void read() {
-      socket.async_read_some(
-          asio::buffer(buffer), [self = shared_from_this()](std::error_code ec, std::size_t n) {
-            if (ec) {
-              self->closed = true;
-              return;
-            }
-            self->decoder.feed(std::span<const char>(self->buffer.data(), n));
-            std::string_view frame;
-            for (;;) {
-              const FrameDecoder::Status s = self->decoder.next(frame);
-              if (s == FrameDecoder::Status::kNeedMore) break;
-              pb::CameraSubscribe sub;
-              if (s != FrameDecoder::Status::kFrame ||
-                  !sub.ParseFromArray(frame.data(), static_cast<int>(frame.size()))) {
-                self->closed = true;  // not a camera client
-                self->socket.close();
-                return;
-              }
-              self->colour = sub.colour();
-              self->depth = sub.depth();
-              self->subscribed = true;
-            }
-            self->read();
-          });
-    }
+  // A subscriber's choice of images, set on the I/O thread and read by the render thread.
+  struct Subscriber {
+    std::shared_ptr<io::FramedSession> session;  // used on the I/O thread only
+    std::atomic<bool> subscribed{false}, busy{false};
+    std::atomic<bool> colour{true}, depth{true};
   };
   std::mutex sessions_mutex;
-  std::vector<std::shared_ptr<Session>> sessions;
+  std::map<std::uint64_t, std::shared_ptr<Subscriber>> subscribers;  // by session id
 
   Impl(ServoBus& b, World& w, std::mutex& m, CameraRenderer r, CameraServerOptions o)
       : bus(b),
@@ -78,32 +64,58 @@ struct CameraServer::Impl {
         options(std::move(o)),
         lighting(renderer.config().lighting) {}
 
-  void accept() {
-    acceptor.async_accept([this](std::error_code ec, asio::ip::tcp::socket socket) {
-      if (ec) return;
-      socket.set_option(asio::ip::tcp::no_delay(true));
-      auto s = std::make_shared<Session>(std::move(socket));
-      {
-        const std::lock_guard lock(sessions_mutex);
-        sessions.push_back(s);
-      }
-      s->read();
-      accept();
-    });
+  std::shared_ptr<Subscriber> find(std::uint64_t id) {
+    const std::lock_guard lock(sessions_mutex);
+    const auto it = subscribers.find(id);
+    return it == subscribers.end() ? nullptr : it->second;
   }
 
-  // Subscribed sessions, dropping closed ones.
-  std::vector<std::shared_ptr<Session>> live() {
+  io::SessionHandlers handlers() {
+    io::SessionHandlers h;
+    h.on_open = [this](const std::shared_ptr<io::FramedSession>& s) {
+      auto sub = std::make_shared<Subscriber>();
+      sub->session = s;
+      const std::lock_guard lock(sessions_mutex);
+      subscribers[s->id()] = std::move(sub);
+    };
+    h.on_frame = [this](io::FramedSession& s, std::string_view payload) {
+      const auto sub = find(s.id());
+      pb::CameraSubscribe m;
+      if (!sub || !m.ParseFromArray(payload.data(), static_cast<int>(payload.size()))) {
+        spdlog::warn("camera: session {}: {} bytes that are no CameraSubscribe: closed", s.id(),
+                     payload.size());
+        s.close();  // not a camera client
+        return;
+      }
+      sub->colour = m.colour();
+      sub->depth = m.depth();
+      sub->subscribed = true;
+      spdlog::debug("camera: session {} subscribed (colour {}, depth {})", s.id(), m.colour(),
+                    m.depth());
+    };
+    h.on_close = [this](io::FramedSession& s, io::CloseReason reason) {
+      spdlog::debug("camera: session {} closed: {}", s.id(), io::to_string(reason));
+      const std::lock_guard lock(sessions_mutex);
+      subscribers.erase(s.id());
+    };
+    h.on_drained = [this](io::FramedSession& s) {
+      if (const auto sub = find(s.id())) sub->busy = false;
+    };
+    return h;
+  }
+
+  // Subscribed sessions.
+  std::vector<std::shared_ptr<Subscriber>> live() {
     const std::lock_guard lock(sessions_mutex);
-    std::vector<std::shared_ptr<Session>> out;
-    std::erase_if(sessions, [](const auto& s) { return s->closed.load(); });
-    for (const auto& s : sessions) {
+    std::vector<std::shared_ptr<Subscriber>> out;
+    for (const auto& [id, s] : subscribers) {
       if (s->subscribed) out.push_back(s);
     }
     return out;
   }
 
-  std::shared_ptr<std::string> encode(const Frame& frame, double stamp, bool colour, bool depth) {
+  std::shared_ptr<const std::string> encode(const Frame& frame, double stamp, bool colour,
+                                            bool depth) {
     pb::CameraFrame m;
     m.set_index(frame.index);
     m.set_stamp_ns(static_cast<std::int64_t>(stamp * 1e9));
@@ -134,22 +146,17 @@ struct CameraServer::Impl {
     return out;
   }
 
-  void send(const std::vector<std::shared_ptr<Session>>& to, const Frame& frame, double stamp) {
-    std::shared_ptr<std::string> kinds[4];  // by colour * 2 + depth
+  void send(const std::vector<std::shared_ptr<Subscriber>>& to, const Frame& frame, double stamp) {
+    std::shared_ptr<const std::string> kinds[4];  // by colour * 2 + depth
     for (const auto& s : to) {
-      if (s->busy.exchange(true)) {
+      if (s->busy.exchange(true)) {  // still sending the previous frame: skip this one
         ++skipped;
         continue;
       }
-      auto& data = kinds[(s->colour ? 2 : 0) + (s->depth ? 1 : 0)];
-      if (!data) data = encode(frame, stamp, s->colour, s->depth);
-      asio::post(io, [s, data] {
-        asio::async_write(s->socket, asio::buffer(*data),
-                          [s, data](std::error_code ec, std::size_t) {
-                            if (ec) s->closed = true;
-                            s->busy = false;
-                          });
-      });
+      const bool colour = s->colour, depth = s->depth;
+      auto& data = kinds[(colour ? 2 : 0) + (depth ? 1 : 0)];
+      if (!data) data = encode(frame, stamp, colour, depth);
+      server->post([s, data] { s->session->send_framed(data); });
     }
   }
 
@@ -161,6 +168,7 @@ struct CameraServer::Impl {
     Frame frame;
     std::uint64_t index = 0;
     const double pad = world.config().gripper.pad_thickness;
+    bool record_failing = false;  // warned once per run of failures
     while (!stop) {
       next += period;
       const auto now = Clock::now();
@@ -201,8 +209,11 @@ struct CameraServer::Impl {
         try {
           record_frame(options.record_dir, renderer.config(), frame, truth);
           ++recorded;
-        } catch (const Error&) {
+          record_failing = false;
+        } catch (const Error& e) {
           ++skipped;  // a full disk loses frames, not the emulator
+          if (!record_failing) spdlog::warn("camera: frame {} not recorded: {}", index, e.what());
+          record_failing = true;
         }
       }
       ++index;
@@ -221,35 +232,21 @@ CameraServer::CameraServer(ServoBus& bus, World& world, std::mutex& mutex, Camer
     if (impl_->options.record_every == 0) impl_->options.record_every = 1;
   }
   if (impl_->options.serve) {
-    try {
-      const asio::ip::tcp::endpoint ep(asio::ip::make_address(impl_->options.host),
-                                       impl_->options.port);
-      impl_->acceptor.open(ep.protocol());
-      impl_->acceptor.set_option(asio::ip::tcp::acceptor::reuse_address(true));
-      impl_->acceptor.bind(ep);
-      impl_->acceptor.listen();
-    } catch (const std::system_error& e) {
-      throw IoError("camera on " + impl_->options.host + ":" + std::to_string(impl_->options.port) +
-                    ": " + e.what());
-    }
-    impl_->accept();
+    impl_->server = std::make_unique<io::FramedServer>(
+        impl_->options.host, impl_->options.port, session_limits(), impl_->handlers(), "camera on");
+    impl_->server->start();
   }
-  impl_->io_thread = std::thread([this] {
-    auto guard = asio::make_work_guard(impl_->io);
-    impl_->io.run();
-  });
   impl_->render_thread = std::thread([this] { impl_->run(); });
 }
 
 CameraServer::~CameraServer() {
   impl_->stop = true;
   if (impl_->render_thread.joinable()) impl_->render_thread.join();
-  impl_->io.stop();
-  if (impl_->io_thread.joinable()) impl_->io_thread.join();
+  if (impl_->server) impl_->server->stop();
 }
 
 std::uint16_t CameraServer::port() const noexcept {
-  return impl_->options.serve ? impl_->acceptor.local_endpoint().port() : 0;
+  return impl_->server ? impl_->server->port() : 0;
 }
 std::uint64_t CameraServer::frames_rendered() const noexcept {
   return impl_->rendered;

@@ -1,13 +1,13 @@
 #include "armlab/hil/control_server.hpp"
 
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
-#include <asio.hpp>
 #include <atomic>
 #include <cmath>
-#include <thread>
 
 #include "armlab/common/error.hpp"
-#include "armlab/common/framing.hpp"
+#include "armlab/io/framed_server.hpp"
 #include "hil.pb.h"
 
 namespace armlab::hil {
@@ -111,9 +111,80 @@ std::vector<Block> random_scene(const Board& board, const pb::RandomScene& r) {
   return generate_scene(board, spec, r.seed());
 }
 
+FaultSettings fault_settings(const pb::SetFaults& f) {
+  FaultSettings s;
+  s.seed = f.seed();
+  s.drop_status_fraction = f.drop_status_fraction();
+  s.corrupt_byte_fraction = f.corrupt_byte_fraction();
+  s.corrupt_instruction_fraction = f.corrupt_instruction_fraction();
+  s.extra_delay = f.extra_delay_us() * 1e-6;
+  s.delay_jitter = f.delay_jitter_us() * 1e-6;
+  return s;
+}
+
 std::uint8_t checked_id(std::uint32_t id) {
   if (id > dxl::kMaxId) throw Error("servo id " + std::to_string(id) + " is outside 0..252");
   return static_cast<std::uint8_t>(id);
+}
+
+}  // namespace
+
+namespace {
+
+// Applies one request under the bus's mutex, filling `resp`; throws Error naming what it
+// refuses.
+void dispatch(ServoBus& bus, const pb::HilRequest& req, const TwinAccess& twin,
+              pb::HilResponse& resp) {
+  const auto need_world = [&]() -> World& {
+    if (twin.world == nullptr) throw Error("this emulator has no workspace twin");
+    return *twin.world;
+  };
+  switch (req.request_case()) {
+    case pb::HilRequest::kSetLighting:
+    case pb::HilRequest::kGetState:
+      break;
+    case pb::HilRequest::kLoadScene: {
+      World& w = need_world();
+      const pb::LoadScene& l = req.load_scene();
+      if (l.scene_case() == pb::LoadScene::kYaml)
+        w.load(parse_scene(l.yaml(), "scene"));
+      else if (l.scene_case() == pb::LoadScene::kRandom)
+        w.load(random_scene(w.board(), l.random()));
+      else
+        throw Error("load_scene: give yaml or random");
+      fill_world(w, bus.time(), *resp.mutable_world());
+      break;
+    }
+    case pb::HilRequest::kGetWorld:
+      fill_world(need_world(), bus.time(), *resp.mutable_world());
+      break;
+    case pb::HilRequest::kBackDrive:
+      bus.back_drive(req.back_drive().joint(), req.back_drive().position(),
+                     req.back_drive().max_velocity());
+      break;
+    case pb::HilRequest::kSetFaults:
+      bus.set_faults(fault_settings(req.set_faults()));
+      break;
+    case pb::HilRequest::kInjectHardwareError:
+      if (req.inject_hardware_error().bits() > 0xFF) {
+        throw Error("hardware-error: bits " + std::to_string(req.inject_hardware_error().bits()) +
+                    " do not fit the 8-bit Hardware Error Status");
+      }
+      bus.inject_hardware_error(checked_id(req.inject_hardware_error().id()),
+                                static_cast<std::uint8_t>(req.inject_hardware_error().bits()));
+      break;
+    case pb::HilRequest::kSetSilent:
+      bus.set_silent(checked_id(req.set_silent().id()), req.set_silent().silent());
+      break;
+    case pb::HilRequest::kClearFaults:
+      bus.clear_faults();
+      break;
+    case pb::HilRequest::REQUEST_NOT_SET:
+      throw Error(
+          "empty request: set one of get_state, back_drive, set_faults, "
+          "inject_hardware_error, set_silent, clear_faults, load_scene, get_world, "
+          "set_lighting");
+  }
 }
 
 }  // namespace
@@ -137,67 +208,8 @@ std::string ControlServer::handle(ServoBus& bus, std::mutex& mutex, std::string_
         throw Error("set_lighting: this emulator renders no camera (--camera or --record)");
       twin.set_lighting(req.set_lighting().brightness(), req.set_lighting().colour_temperature());
     }
-    const auto need_world = [&]() -> World& {
-      if (twin.world == nullptr) throw Error("this emulator has no workspace twin");
-      return *twin.world;
-    };
     const std::lock_guard lock(mutex);
-    switch (req.request_case()) {
-      case pb::HilRequest::kSetLighting:
-        break;
-      case pb::HilRequest::kLoadScene: {
-        World& w = need_world();
-        const pb::LoadScene& l = req.load_scene();
-        if (l.scene_case() == pb::LoadScene::kYaml)
-          w.load(parse_scene(l.yaml(), "scene"));
-        else if (l.scene_case() == pb::LoadScene::kRandom)
-          w.load(random_scene(w.board(), l.random()));
-        else
-          throw Error("load_scene: give yaml or random");
-        fill_world(w, bus.time(), *resp.mutable_world());
-        break;
-      }
-      case pb::HilRequest::kGetWorld:
-        fill_world(need_world(), bus.time(), *resp.mutable_world());
-        break;
-      case pb::HilRequest::kGetState:
-        break;
-      case pb::HilRequest::kBackDrive:
-        bus.back_drive(req.back_drive().joint(), req.back_drive().position(),
-                       req.back_drive().max_velocity());
-        break;
-      case pb::HilRequest::kSetFaults: {
-        const pb::SetFaults& f = req.set_faults();
-        FaultSettings s;
-        s.seed = f.seed();
-        s.drop_status_fraction = f.drop_status_fraction();
-        s.corrupt_byte_fraction = f.corrupt_byte_fraction();
-        s.corrupt_instruction_fraction = f.corrupt_instruction_fraction();
-        s.extra_delay = f.extra_delay_us() * 1e-6;
-        s.delay_jitter = f.delay_jitter_us() * 1e-6;
-        bus.set_faults(s);
-        break;
-      }
-      case pb::HilRequest::kInjectHardwareError:
-        if (req.inject_hardware_error().bits() > 0xFF) {
-          throw Error("hardware-error: bits " + std::to_string(req.inject_hardware_error().bits()) +
-                      " do not fit the 8-bit Hardware Error Status");
-        }
-        bus.inject_hardware_error(checked_id(req.inject_hardware_error().id()),
-                                  static_cast<std::uint8_t>(req.inject_hardware_error().bits()));
-        break;
-      case pb::HilRequest::kSetSilent:
-        bus.set_silent(checked_id(req.set_silent().id()), req.set_silent().silent());
-        break;
-      case pb::HilRequest::kClearFaults:
-        bus.clear_faults();
-        break;
-      case pb::HilRequest::REQUEST_NOT_SET:
-        throw Error(
-            "empty request: set one of get_state, back_drive, set_faults, "
-            "inject_hardware_error, set_silent, clear_faults, load_scene, get_world, "
-            "set_lighting");
-    }
+    dispatch(bus, req, twin, resp);
     resp.set_ok(true);
     if (!resp.has_world()) fill_state(bus, *resp.mutable_state());
   } catch (const Error& e) {
@@ -207,96 +219,70 @@ std::string ControlServer::handle(ServoBus& bus, std::mutex& mutex, std::string_
   return resp.SerializeAsString();
 }
 
+namespace {
+
+io::SessionLimits session_limits() {
+  io::SessionLimits l;
+  l.max_message = 1U << 20;  // a scene of 200 blocks is far smaller
+  l.max_queued = 8U << 20;   // replies a client has not read yet
+  // A client that holds the interface open without a word for this long has gone away.
+  l.idle = std::chrono::minutes(10);
+  return l;
+}
+
+}  // namespace
+
 struct ControlServer::Impl {
   ServoBus& bus;
   std::mutex& mutex;
   TwinAccess twin;
-  asio::io_context io;
-  asio::ip::tcp::acceptor acceptor{io};
-  std::thread thread;
-  std::atomic<std::uint64_t> malformed{0};
+  std::atomic<std::uint64_t> malformed{0};  // requests that do not parse
+  io::FramedServer server;
 
-  Impl(ServoBus& b, std::mutex& m, TwinAccess t) : bus(b), mutex(m), twin(std::move(t)) {}
+  Impl(ServoBus& b, std::mutex& m, TwinAccess t, const std::string& host, std::uint16_t port)
+      : bus(b),
+        mutex(m),
+        twin(std::move(t)),
+        server(host, port, session_limits(), handlers(), "control interface on") {}
 
-  struct Session : std::enable_shared_from_this<Session> {
-    Impl& owner;
-    asio::ip::tcp::socket socket;
-    std::array<char, 8192> buffer{};
-    FrameDecoder decoder{1U << 20};
-    std::string out;
-
-    Session(Impl& o, asio::ip::tcp::socket s) : owner(o), socket(std::move(s)) {}
-
-    void read() {
-      socket.async_read_some(
-          asio::buffer(buffer), [self = shared_from_this()](std::error_code ec, std::size_t n) {
-            if (ec) return;
-            self->decoder.feed(std::span<const char>(self->buffer.data(), n));
-            std::string_view frame;
-            for (;;) {
-              const FrameDecoder::Status s = self->decoder.next(frame);
-              if (s == FrameDecoder::Status::kNeedMore) break;
-              if (s != FrameDecoder::Status::kFrame) {
-                ++self->owner.malformed;
-                return;  // cannot resynchronise a length-delimited stream: drop the connection
-              }
-              bool bad = false;
-              const std::string reply =
-                  handle(self->owner.bus, self->owner.mutex, frame, bad, self->owner.twin);
-              if (bad) ++self->owner.malformed;
-              append_frame(self->out, reply);
-            }
-            if (self->out.empty()) {
-              self->read();
-              return;
-            }
-            auto data = std::make_shared<std::string>(std::move(self->out));
-            self->out.clear();
-            asio::async_write(self->socket, asio::buffer(*data),
-                              [self, data](std::error_code wec, std::size_t) {
-                                if (!wec) self->read();
-                              });
-          });
-    }
-  };
-
-  void accept() {
-    acceptor.async_accept([this](std::error_code ec, asio::ip::tcp::socket socket) {
-      if (ec) return;
-      socket.set_option(asio::ip::tcp::no_delay(true));
-      std::make_shared<Session>(*this, std::move(socket))->read();
-      accept();
-    });
+  io::SessionHandlers handlers() {
+    io::SessionHandlers h;
+    h.on_frame = [this](io::FramedSession& s, std::string_view request) {
+      bool bad = false;
+      s.send(handle(bus, mutex, request, bad, twin));
+      if (bad) {
+        ++malformed;
+        spdlog::debug("control interface: session {}: a request that does not parse ({} bytes)",
+                      s.id(), request.size());
+      }
+    };
+    h.on_close = [](io::FramedSession& s, io::CloseReason reason) {
+      const bool peer =
+          reason == io::CloseReason::kPeerClosed || reason == io::CloseReason::kSocketError;
+      spdlog::log(peer ? spdlog::level::debug : spdlog::level::warn,
+                  "control interface: session {} closed: {}", s.id(), io::to_string(reason));
+    };
+    return h;
   }
 };
 
 ControlServer::ControlServer(ServoBus& bus, std::mutex& mutex, const std::string& host,
                              std::uint16_t port, TwinAccess twin)
-    : impl_(std::make_unique<Impl>(bus, mutex, std::move(twin))) {
-  try {
-    const asio::ip::tcp::endpoint ep(asio::ip::make_address(host), port);
-    impl_->acceptor.open(ep.protocol());
-    impl_->acceptor.set_option(asio::ip::tcp::acceptor::reuse_address(true));
-    impl_->acceptor.bind(ep);
-    impl_->acceptor.listen();
-  } catch (const std::system_error& e) {
-    throw IoError("control interface on " + host + ":" + std::to_string(port) + ": " + e.what());
-  }
-  impl_->accept();
-  impl_->thread = std::thread([this] { impl_->io.run(); });
+    : impl_(std::make_unique<Impl>(bus, mutex, std::move(twin), host, port)) {
+  impl_->server.start();
 }
 
 ControlServer::~ControlServer() {
-  impl_->io.stop();
-  if (impl_->thread.joinable()) impl_->thread.join();
+  impl_->server.stop();
 }
 
 std::uint16_t ControlServer::port() const noexcept {
-  return impl_->acceptor.local_endpoint().port();
+  return impl_->server.port();
 }
 
 std::uint64_t ControlServer::malformed_requests() const noexcept {
-  return impl_->malformed.load();
+  // Frames too large or of a bad length closed their session; they count too.
+  return impl_->malformed.load() + impl_->server.bad_frames();
 }
 
 }  // namespace armlab::hil

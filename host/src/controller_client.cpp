@@ -1,13 +1,12 @@
 #include "armlab/host/controller_client.hpp"
 
-#include <asio.hpp>
 #include <atomic>
 #include <condition_variable>
 #include <map>
 #include <mutex>
 #include <thread>
 
-#include "armlab/common/framing.hpp"
+#include "armlab/io/framed_client.hpp"
 #include "controller.pb.h"
 
 namespace armlab::host {
@@ -15,9 +14,15 @@ namespace armlab::host {
 namespace pb = armlab::controller::v1;
 using Clock = std::chrono::steady_clock;
 
+namespace {
+
+// How long the reader waits at a time before it looks whether it should stop.
+constexpr std::chrono::milliseconds kReadSlice{500};
+
+}  // namespace
+
 struct ControllerClient::Impl {
-  asio::io_context io;
-  asio::ip::tcp::socket socket{io};
+  std::unique_ptr<io::FramedClient> client;
   std::chrono::milliseconds timeout{};
   std::thread reader;
   std::thread heartbeat;
@@ -25,7 +30,7 @@ struct ControllerClient::Impl {
   std::atomic<bool> beating{false};
   std::atomic<bool> alive{true};
 
-  std::mutex mutex;  // guards everything below and socket writes
+  std::mutex mutex;  // guards everything below
   std::condition_variable changed;
   std::uint64_t sequence = 0;
   std::uint64_t next_trajectory = 1;
@@ -35,50 +40,46 @@ struct ControllerClient::Impl {
   std::uint64_t state_count = 0;
   pb::ControllerStatus status;
   bool have_status = false;
-  std::mutex write_mutex;
 
   void read_loop() {
-    FrameDecoder decoder(16U << 20);
-    std::array<char, 16384> buf{};
-    for (;;) {
-      std::error_code ec;
-      const std::size_t n = socket.read_some(asio::buffer(buf), ec);
-      if (ec) break;
-      decoder.feed(std::span<const char>(buf.data(), n));
-      std::string_view frame;
-      FrameDecoder::Status s;
-      while ((s = decoder.next(frame)) == FrameDecoder::Status::kFrame) {
+    try {
+      while (!stopping) {
         pb::ServerMessage m;
-        if (!m.ParseFromArray(frame.data(), static_cast<int>(frame.size()))) continue;
-        const std::lock_guard lock(mutex);
-        switch (m.message_case()) {
-          case pb::ServerMessage::kAck:
-            acks[m.ack().sequence()] = m.ack();
-            break;
-          case pb::ServerMessage::kJointState:
-            state = m.joint_state();
-            ++state_count;
-            break;
-          case pb::ServerMessage::kControllerStatus:
-            status = m.controller_status();
-            have_status = true;
-            break;
-          case pb::ServerMessage::kTrajectoryStatus: {
-            const auto st = m.trajectory_status().state();
-            if (st == pb::TrajectoryStatus::SUCCEEDED || st == pb::TrajectoryStatus::ABORTED ||
-                st == pb::TrajectoryStatus::PREEMPTED) {
-              finals[m.trajectory_status().id()] = m.trajectory_status();
-            }
-            break;
-          }
-          default:
-            break;
-        }
-        changed.notify_all();
+        // A timeout looks at `stopping` again; a message that does not parse is skipped.
+        if (client->read(m, kReadSlice) == io::FramedClient::Read::kMessage) take(m);
       }
-      if (s != FrameDecoder::Status::kNeedMore) break;
+    } catch (const Error&) {
+      // the connection ended or its stream broke: the client is no longer connected
     }
     alive = false;
+    changed.notify_all();
+  }
+
+  void take(const pb::ServerMessage& m) {
+    const std::lock_guard lock(mutex);
+    switch (m.message_case()) {
+      case pb::ServerMessage::kAck:
+        acks[m.ack().sequence()] = m.ack();
+        break;
+      case pb::ServerMessage::kJointState:
+        state = m.joint_state();
+        ++state_count;
+        break;
+      case pb::ServerMessage::kControllerStatus:
+        status = m.controller_status();
+        have_status = true;
+        break;
+      case pb::ServerMessage::kTrajectoryStatus: {
+        const auto st = m.trajectory_status().state();
+        if (st == pb::TrajectoryStatus::SUCCEEDED || st == pb::TrajectoryStatus::ABORTED ||
+            st == pb::TrajectoryStatus::PREEMPTED) {
+          finals[m.trajectory_status().id()] = m.trajectory_status();
+        }
+        break;
+      }
+      default:
+        break;
+    }
     changed.notify_all();
   }
 
@@ -90,14 +91,7 @@ struct ControllerClient::Impl {
       seq = ++sequence;
     }
     m.set_sequence(seq);
-    std::string frame;
-    append_frame(frame, m.SerializeAsString());
-    {
-      const std::lock_guard lock(write_mutex);
-      std::error_code ec;
-      asio::write(socket, asio::buffer(frame), ec);
-      if (ec) throw IoError("armlab-controller: send: " + ec.message());
-    }
+    client->send(m);
     std::unique_lock lock(mutex);
     if (!changed.wait_for(lock, timeout, [&] { return acks.count(seq) > 0 || !alive; })) {
       throw IoError("armlab-controller: no acknowledgement within " +
@@ -112,9 +106,7 @@ struct ControllerClient::Impl {
 
   void shutdown() {
     stopping = true;
-    std::error_code ec;
-    socket.shutdown(asio::ip::tcp::socket::shutdown_both, ec);
-    socket.close(ec);
+    client->shutdown();  // wakes the reader
     if (reader.joinable()) reader.join();
     if (heartbeat.joinable()) heartbeat.join();
   }
@@ -138,14 +130,7 @@ ControllerClient::ControllerClient(const std::string& host, std::uint16_t port,
                                    std::chrono::milliseconds timeout)
     : impl_(std::make_unique<Impl>()) {
   impl_->timeout = timeout;
-  std::error_code ec;
-  const auto addr = asio::ip::make_address(host, ec);
-  if (ec) throw IoError("armlab-controller: bad address '" + host + "'");
-  impl_->socket.connect(asio::ip::tcp::endpoint(addr, port), ec);
-  if (ec)
-    throw IoError("armlab-controller: connect " + host + ":" + std::to_string(port) + ": " +
-                  ec.message());
-  impl_->socket.set_option(asio::ip::tcp::no_delay(true));
+  impl_->client = std::make_unique<io::FramedClient>("armlab-controller", host, port, timeout);
   impl_->reader = std::thread([this] { impl_->read_loop(); });
   impl_->heartbeat = std::thread([this] { impl_->send_heartbeats(); });
   pb::ClientMessage m;

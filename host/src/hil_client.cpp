@@ -1,56 +1,34 @@
 #include "armlab/host/hil_client.hpp"
 
-#include <asio.hpp>
-
 #include "armlab/common/error.hpp"
-#include "armlab/common/framing.hpp"
+#include "armlab/io/framed_client.hpp"
 #include "hil.pb.h"
-#include "timed_read.hpp"
 
 namespace armlab::host {
 
 namespace pb = armlab::hil::v1;
 
 struct HilClient::Impl {
-  asio::io_context io;
-  asio::ip::tcp::socket socket{io};
-  FrameDecoder decoder;
+  io::FramedClient client;
   std::chrono::milliseconds timeout;
   std::uint64_t sequence = 0;
 
+  Impl(const std::string& host, std::uint16_t port, std::chrono::milliseconds t)
+      : client("armlab-hil control", host, port, t), timeout(t) {}
+
   std::string exchange(const std::string& payload, const std::string& what) {
-    std::string frame;
-    append_frame(frame, payload);
-    std::error_code ec;
-    asio::write(socket, asio::buffer(frame), ec);
-    if (ec) throw IoError("armlab-hil control: send " + what + ": " + ec.message());
+    client.send(payload);
     std::string_view reply;
-    for (;;) {
-      const FrameDecoder::Status s = decoder.next(reply);
-      if (s == FrameDecoder::Status::kFrame) return std::string(reply);
-      if (s != FrameDecoder::Status::kNeedMore)
-        throw ProtocolError("armlab-hil control: bad frame length");
-      read_some_within(io, socket, decoder, timeout,
-                       "armlab-hil control: no answer to " + what + " within " +
-                           std::to_string(timeout.count()) + " ms",
-                       "armlab-hil control: receive " + what);
+    if (client.read_frame(reply, timeout) == io::FramedClient::Read::kTimeout) {
+      throw IoError(client.where() + ": no answer to " + what + " within " +
+                    std::to_string(timeout.count()) + " ms");
     }
+    return std::string(reply);
   }
 };
 
 HilClient::HilClient(const std::string& host, std::uint16_t port, std::chrono::milliseconds timeout)
-    : impl_(std::make_unique<Impl>()) {
-  impl_->timeout = timeout;
-  std::error_code ec;
-  const asio::ip::address addr = asio::ip::make_address(host, ec);
-  if (ec) throw IoError("armlab-hil control: bad address '" + host + "': " + ec.message());
-  impl_->socket.connect(asio::ip::tcp::endpoint(addr, port), ec);
-  if (ec) {
-    throw IoError("armlab-hil control: connect " + host + ":" + std::to_string(port) + ": " +
-                  ec.message());
-  }
-  impl_->socket.set_option(asio::ip::tcp::no_delay(true));
-}
+    : impl_(std::make_unique<Impl>(host, port, timeout)) {}
 
 HilClient::~HilClient() = default;
 
@@ -58,10 +36,12 @@ pb::HilResponse HilClient::call(pb::HilRequest& request) {
   request.set_sequence(++impl_->sequence);
   const std::string reply = impl_->exchange(request.SerializeAsString(), request.GetTypeName());
   pb::HilResponse resp;
-  if (!resp.ParseFromString(reply)) throw ProtocolError("armlab-hil control: reply does not parse");
+  if (!resp.ParseFromString(reply))
+    throw ProtocolError(impl_->client.where() + ": reply does not parse");
   if (resp.sequence() != request.sequence()) {
-    throw ProtocolError("armlab-hil control: reply sequence " + std::to_string(resp.sequence()) +
-                        " for request " + std::to_string(request.sequence()));
+    throw ProtocolError(impl_->client.where() + ": reply sequence " +
+                        std::to_string(resp.sequence()) + " for request " +
+                        std::to_string(request.sequence()));
   }
   if (!resp.ok()) throw Error("armlab-hil: " + resp.error());
   return resp;
@@ -147,7 +127,8 @@ void HilClient::inject_hardware_error(std::uint8_t id, std::uint8_t bits) {
 std::string HilClient::send_raw_frame(const std::string& payload) {
   const std::string reply = impl_->exchange(payload, "raw frame");
   pb::HilResponse resp;
-  if (!resp.ParseFromString(reply)) throw ProtocolError("armlab-hil control: reply does not parse");
+  if (!resp.ParseFromString(reply))
+    throw ProtocolError(impl_->client.where() + ": reply does not parse");
   return resp.ok() ? std::string() : resp.error();
 }
 

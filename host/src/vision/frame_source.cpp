@@ -1,16 +1,14 @@
 #include "armlab/host/vision/frame_source.hpp"
 
 #include <algorithm>
-#include <asio.hpp>
 #include <cstring>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
 
-#include "../timed_read.hpp"
 #include "armlab/common/error.hpp"
-#include "armlab/common/framing.hpp"
+#include "armlab/io/framed_client.hpp"
 #include "camera.pb.h"
 
 namespace armlab::host::vision {
@@ -30,19 +28,12 @@ cv::Mat distortion_mat(const Intrinsics& k) {
 // ---- TwinFrameSource ------------------------------------------------------------------------
 
 struct TwinFrameSource::Impl {
-  asio::io_context io;
-  asio::ip::tcp::socket socket{io};
-  FrameDecoder decoder{64U << 20};
-  std::chrono::milliseconds timeout{5000};
-  std::string where;
+  io::FramedClient client;
+  std::chrono::milliseconds timeout;
   std::uint64_t malformed = 0;
 
-  // Reads some bytes into the decoder within the timeout.
-  void read_some() {
-    read_some_within(io, socket, decoder, timeout,
-                     where + ": no camera frame within " + std::to_string(timeout.count()) + " ms",
-                     where + ": receive");
-  }
+  Impl(const std::string& host, std::uint16_t port, std::chrono::milliseconds t)
+      : client("armlab-hil camera", host, port, t, 64U << 20), timeout(t) {}
 };
 
 namespace {
@@ -102,22 +93,11 @@ TwinFrameSource::TwinFrameSource(const std::string& host_port, std::chrono::mill
 
 TwinFrameSource::TwinFrameSource(const std::string& host, std::uint16_t port,
                                  std::chrono::milliseconds timeout)
-    : impl_(std::make_unique<Impl>()) {
-  impl_->timeout = timeout;
-  impl_->where = "armlab-hil camera " + host + ":" + std::to_string(port);
-  std::error_code ec;
-  asio::ip::tcp::resolver resolver(impl_->io);
-  const auto endpoints = resolver.resolve(host, std::to_string(port), ec);
-  if (ec) throw IoError(impl_->where + ": resolve: " + ec.message());
-  asio::connect(impl_->socket, endpoints, ec);
-  if (ec) throw IoError(impl_->where + ": connect: " + ec.message());
+    : impl_(std::make_unique<Impl>(host, port, timeout)) {
   pb::CameraSubscribe sub;
   sub.set_colour(true);
   sub.set_depth(true);
-  std::string out;
-  append_frame(out, sub.SerializeAsString());
-  asio::write(impl_->socket, asio::buffer(out), ec);
-  if (ec) throw IoError(impl_->where + ": send subscribe: " + ec.message());
+  impl_->client.send(sub);
 }
 
 TwinFrameSource::~TwinFrameSource() = default;
@@ -128,20 +108,14 @@ std::uint64_t TwinFrameSource::malformed() const noexcept {
 
 std::optional<FrameData> TwinFrameSource::next() {
   for (;;) {
-    std::string_view payload;
-    const FrameDecoder::Status s = impl_->decoder.next(payload);
-    if (s == FrameDecoder::Status::kNeedMore) {
-      impl_->read_some();
-      continue;
-    }
-    if (s == FrameDecoder::Status::kTooLarge)
-      throw ProtocolError(impl_->where + ": frame longer than " +
-                          std::to_string(impl_->decoder.max_frame()) + " bytes");
-    if (s != FrameDecoder::Status::kFrame)
-      throw ProtocolError(impl_->where + ": bad frame length varint");
     pb::CameraFrame f;
+    const io::FramedClient::Read r = impl_->client.read(f, impl_->timeout);
+    if (r == io::FramedClient::Read::kTimeout) {
+      throw IoError(impl_->client.where() + ": no camera frame within " +
+                    std::to_string(impl_->timeout.count()) + " ms");
+    }
     FrameData out;
-    if (!f.ParseFromArray(payload.data(), static_cast<int>(payload.size())) || !to_frame(f, out)) {
+    if (r == io::FramedClient::Read::kUnparsed || !to_frame(f, out)) {
       ++impl_->malformed;  // skip it; the stream's framing is intact
       continue;
     }

@@ -1,6 +1,8 @@
 // The controller's TCP server (ASIO, one thread): armlab.controller.v1 sessions. Any
 // number of clients observe state; one at a time holds the command lock (asked for in
 // Hello); a dropped client releases it, and a dropped commander's motion is stopped.
+// Sessions are armlab::io framed sessions (4 MiB per message, 512 KiB unsent output, no idle
+// deadline); the messages' meaning is command_codec.hpp's.
 #pragma once
 
 #include <cstdint>
@@ -8,11 +10,10 @@
 #include <string>
 
 #include "armlab/common/arm_config.hpp"
+#include "armlab/controller/command_codec.hpp"  // kProtocolVersion
 #include "armlab/controller/control_loop.hpp"
 
 namespace armlab::controller {
-
-inline constexpr std::uint32_t kProtocolVersion = 1;
 
 class CommandServer {
  public:
