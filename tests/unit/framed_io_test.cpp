@@ -155,22 +155,23 @@ TEST(FramedIo, ABadLengthClosesTheSessionWithoutAnAnswer) {
 
 TEST(FramedIo, AnIdlePeerIsClosedAfterTheDeadlineAndATalkingOneIsNot) {
   SessionLimits limits;
-  limits.idle = 150ms;
+  limits.idle = 300ms;
   EchoServer echo(limits);
   FramedClient talking("echo", "127.0.0.1", echo.server.port(), 2000ms);
   FramedClient silent("echo", "127.0.0.1", echo.server.port(), 2000ms);
   const auto t0 = std::chrono::steady_clock::now();
-  // Given one client that sends every 50 ms for 450 ms and one that sends nothing
-  for (int i = 0; i < 9; ++i) {
+  // Given one client that sends every 30 ms for 600 ms (a tenth of the deadline, so that a
+  // loaded machine does not make it idle) and one that sends nothing
+  for (int i = 0; i < 20; ++i) {
     talking.send("tick");
     EXPECT_EQ(read_text(talking), "tick");
-    std::this_thread::sleep_for(50ms);
+    std::this_thread::sleep_for(30ms);
   }
   // Then only the silent one was closed, as idle, no sooner than the deadline
   std::string_view p;
   EXPECT_THROW((void)silent.read_frame(p, 10ms), IoError);
   const auto waited = std::chrono::steady_clock::now() - t0;
-  EXPECT_GE(waited, 150ms);
+  EXPECT_GE(waited, 300ms);
   talking.send("still");
   EXPECT_EQ(read_text(talking), "still");
   ASSERT_TRUE(eventually([&] { return echo.server.closes(CloseReason::kIdle) == 1; }));
