@@ -1,6 +1,7 @@
 #include "armlab/hil/pty.hpp"
 
 #include <fcntl.h>
+#include <spdlog/spdlog.h>
 #include <termios.h>
 #include <unistd.h>
 
@@ -53,6 +54,7 @@ PseudoTerminal::PseudoTerminal(const std::filesystem::path& link) {
         throw IoError("--link " + link.string() +
                       ": exists and is not a symlink; not replacing it");
       }
+      spdlog::debug("pty: replacing the old symlink {}", link.string());
       std::filesystem::remove(link, ec);
     }
     std::filesystem::create_symlink(slave_path_, link, ec);
@@ -63,6 +65,8 @@ PseudoTerminal::PseudoTerminal(const std::filesystem::path& link) {
     }
     link_ = link;
   }
+  spdlog::debug("pty: {} opened{}", slave_path_,
+                link_.empty() ? std::string() : ", linked from " + link_.string());
 }
 
 PseudoTerminal::~PseudoTerminal() {

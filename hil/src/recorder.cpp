@@ -1,5 +1,7 @@
 #include "armlab/hil/recorder.hpp"
 
+#include <spdlog/spdlog.h>
+
 #include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -113,6 +115,7 @@ void record_frame(const std::filesystem::path& dir, const CameraConfig& camera, 
   std::ofstream out(json_path);
   out << truth_json(camera, frame.index, truth);
   if (!out) throw IoError("record: cannot write " + json_path.string());
+  spdlog::trace("recorded {} to {}", base, dir.string());
 }
 
 std::vector<Eigen::Isometry3d> record_checkerboard_views(const std::filesystem::path& dir,
@@ -135,6 +138,7 @@ std::vector<Eigen::Isometry3d> record_checkerboard_views(const std::filesystem::
     truth.stamp = frame.timestamp;
     truth.checkerboard = view;
     record_frame(dir, camera, frame, truth);
+    spdlog::debug("checkerboard view {} of {} written", k + 1, poses.size());
   }
   return poses;
 }

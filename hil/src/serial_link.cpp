@@ -1,6 +1,7 @@
 #include "armlab/hil/serial_link.hpp"
 
 #include <poll.h>
+#include <spdlog/spdlog.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -8,6 +9,8 @@
 #include <array>
 #include <cerrno>
 #include <cmath>
+#include <cstring>
+#include <string>
 
 namespace armlab::hil {
 
@@ -51,6 +54,9 @@ double SerialLink::next_due() const noexcept {
 }
 
 void SerialLink::run(const std::atomic<bool>& stop) {
+  spdlog::debug("serial link: serving the pty{}",
+                byte_time_ > 0 ? fmt::format(", paced at {:.1f} us a byte", byte_time_ * 1e6)
+                               : std::string());
   while (!stop.load(std::memory_order_relaxed)) {
     const double wait = std::max(0.0, next_due() - now());
     if (!queue_.empty() && wait < 200e-6) {
@@ -72,6 +78,8 @@ void SerialLink::run(const std::atomic<bool>& stop) {
       bus_.check_timeout(now());
     }
   }
+  spdlog::debug("serial link: stopped; {} reply bytes dropped for want of a reader",
+                bytes_dropped_);
 }
 
 void SerialLink::read_available() {
@@ -96,9 +104,14 @@ void SerialLink::write_bytes(const std::uint8_t* data, std::size_t n) {
       if (errno == EINTR) continue;
       // Nobody is reading the port and its buffer is full: the bytes are lost, as on a
       // bus with no master listening.
+      if (!dropping_) {
+        spdlog::debug("serial link: pty not read ({}); dropping replies", std::strerror(errno));
+      }
+      dropping_ = true;
       bytes_dropped_ += n;
       return;
     }
+    dropping_ = false;
     data += w;
     n -= static_cast<std::size_t>(w);
   }

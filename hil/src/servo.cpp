@@ -1,5 +1,7 @@
 #include "armlab/hil/servo.hpp"
 
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
 #include <cmath>
 
@@ -217,6 +219,7 @@ void EmulatedServo::reboot(double now) {
   profile_active_ = false;
   torque_applied_ = false;
   boot_time_ = now;
+  spdlog::debug("servo {}: boots at t = {:.3f} s", id(), now);
 }
 
 dxl::StatusError EmulatedServo::factory_reset(dxl::FactoryResetMode mode, double now) {
@@ -228,6 +231,10 @@ dxl::StatusError EmulatedServo::factory_reset(dxl::FactoryResetMode mode, double
   registered_.reset();
   profile_active_ = false;
   boot_time_ = now;
+  spdlog::debug("servo {}: factory reset ({})", id(),
+                keep_baud ? "all but ID and baud rate"
+                : keep_id ? "all but ID"
+                          : "all");
   return StatusError::kNone;
 }
 
@@ -279,10 +286,13 @@ dxl::StatusError EmulatedServo::backup(bool store, double now) {
 
 void EmulatedServo::raise_hardware_error(std::uint8_t bits) {
   mem_[reg::kHardwareErrorStatus] = static_cast<std::uint8_t>(hardware_error() | bits);
-  if ((bits & u8(reg::kShutdown)) != 0) {
+  const bool shutdown = (bits & u8(reg::kShutdown)) != 0;
+  if (shutdown) {
     mem_[reg::kTorqueEnable] = 0;
     profile_active_ = false;
   }
+  spdlog::debug("servo {}: hardware error {}{}", id(), dxl::describe_hardware_error(bits),
+                shutdown ? "; Shutdown turns torque off" : "");
 }
 
 double EmulatedServo::counts_from_horn(double horn_angle) const noexcept {

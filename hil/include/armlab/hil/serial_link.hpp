@@ -36,6 +36,7 @@ class SerialLink {
   std::deque<Transmission> queue_;
   std::size_t sent_of_front_ = 0;  // bytes of queue_.front() already written
   std::uint64_t bytes_dropped_ = 0;
+  bool dropping_ = false;  // the last write found nobody reading (logged once per run of drops)
 };
 
 }  // namespace armlab::hil
