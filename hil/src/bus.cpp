@@ -1,5 +1,7 @@
 #include "armlab/hil/bus.hpp"
 
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
 #include <cmath>
 #include <numeric>
@@ -146,6 +148,8 @@ bool ServoBus::hears(std::size_t i) const noexcept {
 
 void ServoBus::check_timeout(double now) {
   if (parser_.pending() > 0 && now - last_byte_time_ > options_.inter_byte_timeout) {
+    spdlog::debug("bus: partial instruction of {} bytes dropped after {:.2f} ms of silence",
+                  parser_.pending(), (now - last_byte_time_) * 1e3);
     parser_.reset();
     ++counters_.timeouts;
     first_byte_time_ = -1;
@@ -186,6 +190,11 @@ void ServoBus::receive(std::span<const std::uint8_t> bytes, double now,
 
 void ServoBus::handle_rejected(const dxl::RejectedPacket& rejected, double arrival,
                                std::vector<Transmission>& out) {
+  spdlog::debug("bus: packet for ID {} (instruction 0x{:02X}) rejected: {}", rejected.id,
+                rejected.instruction,
+                rejected.reason == dxl::RejectedPacket::Reason::kCrc      ? "CRC mismatch"
+                : rejected.reason == dxl::RejectedPacket::Reason::kLength ? "bad length"
+                                                                          : "bad byte stuffing");
   if (rejected.reason != dxl::RejectedPacket::Reason::kCrc || rejected.id == dxl::kBroadcastId)
     return;
   const int i = find_servo(rejected.id);
@@ -194,277 +203,331 @@ void ServoBus::handle_rejected(const dxl::RejectedPacket& rejected, double arriv
   p.status(static_cast<std::size_t>(i), rejected.id, ReplyClass::kOther, StatusError::kCrc, {});
 }
 
+// The instruction being handled: whom it addresses (resolved when it arrived, before any
+// of its writes can change an ID) and its parameters.
+struct ServoBus::Request {
+  std::uint8_t id;
+  bool broadcast;
+  std::span<const std::uint8_t> params;
+  int primary_index;    // the servo with that ID, -1 if none (or broadcast)
+  bool primary_hears;   // that servo exists and hears the bus
+  std::size_t primary;  // primary_index, 0 when there is none
+  double now;           // [s] when the instruction was complete
+};
+
+// One item of a broadcast read: whom to read, where and how much.
+struct ServoBus::ReadItem {
+  std::uint8_t id;
+  std::uint16_t address;
+  std::uint16_t length;
+};
+
+// A listed servo that answers a broadcast read, with what it read.
+struct ServoBus::ReadAnswer {
+  std::size_t index;
+  ReadItem item;
+  StatusError error;
+  std::array<std::uint8_t, 256> data;
+};
+
 void ServoBus::handle(const dxl::Packet& packet, double arrival, std::vector<Transmission>& out) {
   if (packet.is_status()) return;  // another master's or an echoed status: not for servos
   ++counters_.instructions;
   Pending pending{*this, out, arrival};
-  const std::uint8_t id = packet.id;
-  const bool broadcast = id == dxl::kBroadcastId;
-  const std::span<const std::uint8_t> params = packet.params;
-  const int primary_index = broadcast ? -1 : find_servo(id);
-  const bool primary_hears = primary_index >= 0 && hears(static_cast<std::size_t>(primary_index));
-  const auto primary = static_cast<std::size_t>(std::max(primary_index, 0));
-  const double now = arrival;
+  Request r{packet.id, packet.id == dxl::kBroadcastId, packet.params, -1, false, 0, arrival};
+  r.primary_index = r.broadcast ? -1 : find_servo(r.id);
+  r.primary_hears = r.primary_index >= 0 && hears(static_cast<std::size_t>(r.primary_index));
+  r.primary = static_cast<std::size_t>(std::max(r.primary_index, 0));
 
-  // Servos a write-type instruction reaches: by ID, by Secondary ID, or all on broadcast.
-  const auto write_targets = [&](std::uint8_t target) {
-    std::vector<std::size_t> v;
-    for (std::size_t i = 0; i < servos_.size(); ++i) {
-      if (!hears(i)) continue;
-      if (target == dxl::kBroadcastId || servos_[i].id() == target ||
-          (servos_[i].secondary_id() == target && servos_[i].secondary_id() <= dxl::kMaxId)) {
-        v.push_back(i);
-      }
-    }
-    return v;
-  };
-
-  switch (static_cast<Instruction>(packet.instruction)) {
-    case Instruction::kPing: {
-      std::vector<std::size_t> order;
-      if (broadcast) {
-        for (std::size_t i = 0; i < servos_.size(); ++i) {
-          if (hears(i)) order.push_back(i);
-        }
-        std::sort(order.begin(), order.end(),
-                  [&](std::size_t a, std::size_t b) { return servos_[a].id() < servos_[b].id(); });
-      } else if (primary_hears) {
-        order.push_back(primary);
-      }
-      for (const std::size_t i : order) {
-        std::array<std::uint8_t, 3> info{};
-        dxl::put_u16(info, 0, servos_[i].model().model_number);
-        info[2] = static_cast<std::uint8_t>(servos_[i].value(dxl::reg::kFirmwareVersion));
-        pending.status(i, servos_[i].id(), ReplyClass::kPing, StatusError::kNone, info);
-      }
-      return;
-    }
-    case Instruction::kRead: {
-      if (!primary_hears) return;
-      if (params.size() != 4) {
-        pending.status(primary, id, ReplyClass::kRead, StatusError::kDataLength, {});
-        return;
-      }
-      const std::uint16_t address = dxl::get_u16(params, 0);
-      const std::uint16_t length = dxl::get_u16(params, 2);
-      std::array<std::uint8_t, 256> data{};
-      const StatusError e = length <= data.size() ? servos_[primary].read(address, length, data)
-                                                  : StatusError::kAccess;
-      pending.status(primary, id, ReplyClass::kRead, e,
-                     e == StatusError::kNone ? std::span<const std::uint8_t>(data.data(), length)
-                                             : std::span<const std::uint8_t>{});
-      return;
-    }
+  const auto instruction = static_cast<Instruction>(packet.instruction);
+  switch (instruction) {
+    case Instruction::kPing:
+      return on_ping(r, pending);
+    case Instruction::kRead:
+      return on_read(r, pending);
     case Instruction::kWrite:
-    case Instruction::kRegWrite: {
-      const bool reg_write =
-          packet.instruction == static_cast<std::uint8_t>(Instruction::kRegWrite);
-      if (params.size() < 3) {
-        if (primary_hears)
-          pending.status(primary, id, ReplyClass::kOther, StatusError::kDataLength, {});
-        return;
-      }
-      const std::uint16_t address = dxl::get_u16(params, 0);
-      const auto data = params.subspan(2);
-      for (const std::size_t i : write_targets(id)) {
-        const std::uint8_t old_id = servos_[i].id();
-        const bool secondary = !broadcast && servos_[i].id() != id;
-        const StatusError e = reg_write ? servos_[i].register_write(address, data, secondary)
-                                        : servos_[i].write(address, data, now, secondary);
-        if (!broadcast && static_cast<int>(i) == primary_index) {
-          pending.status(i, old_id, ReplyClass::kOther, e, {});
-        }
-      }
-      return;
-    }
-    case Instruction::kAction: {
-      for (const std::size_t i : write_targets(id)) {
-        const StatusError e = servos_[i].action(now);
-        if (!broadcast && static_cast<int>(i) == primary_index) {
-          pending.status(i, id, ReplyClass::kOther, e, {});
-        }
-      }
-      return;
-    }
-    case Instruction::kFactoryReset: {
-      const bool valid_mode =
-          params.size() == 1 && (params[0] == 0xFF || params[0] == 0x01 || params[0] == 0x02);
-      if (broadcast) {
-        // Reset All is never run on broadcast; the other options run on every servo, silently.
-        if (!valid_mode || params[0] == 0xFF) return;
-        for (std::size_t i = 0; i < servos_.size(); ++i) {
-          if (hears(i))
-            (void)servos_[i].factory_reset(static_cast<dxl::FactoryResetMode>(params[0]), now);
-        }
-        return;
-      }
-      if (!primary_hears) return;
-      if (!valid_mode) {
-        pending.status(primary, id, ReplyClass::kOther, StatusError::kDataRange, {});
-        return;
-      }
-      if (servos_[primary].torque_enabled()) {
-        pending.status(primary, id, ReplyClass::kOther, StatusError::kAccess, {});
-        return;
-      }
-      pending.status(primary, id, ReplyClass::kOther, StatusError::kNone, {});
-      (void)servos_[primary].factory_reset(static_cast<dxl::FactoryResetMode>(params[0]), now);
-      return;
-    }
-    case Instruction::kReboot: {
-      if (broadcast) {
-        for (std::size_t i = 0; i < servos_.size(); ++i) {
-          if (hears(i)) servos_[i].reboot(now);
-        }
-        return;
-      }
-      if (!primary_hears) return;
-      pending.status(primary, id, ReplyClass::kOther, StatusError::kNone, {});
-      servos_[primary].reboot(now);
-      return;
-    }
-    case Instruction::kClear: {
-      if (broadcast || !primary_hears) return;
-      static constexpr std::array<std::uint8_t, 5> kKey{0x01, 0x44, 0x58, 0x4C, 0x22};
-      const bool ok =
-          params.size() == kKey.size() && std::equal(kKey.begin(), kKey.end(), params.begin());
-      const StatusError e = ok ? servos_[primary].clear_multi_turn() : StatusError::kDataRange;
-      pending.status(primary, id, ReplyClass::kOther, e, {});
-      return;
-    }
-    case Instruction::kControlTableBackup: {
-      if (broadcast || !primary_hears) return;
-      const bool ok = params.size() == 5 && (params[0] == 0x01 || params[0] == 0x02) &&
-                      params[1] == 0x43 && params[2] == 0x54 && params[3] == 0x52 &&
-                      params[4] == 0x4C;
-      const StatusError e =
-          ok ? servos_[primary].backup(params[0] == 0x01, now) : StatusError::kDataRange;
-      pending.status(primary, id, ReplyClass::kOther, e, {});
-      return;
-    }
+      return on_write(r, pending, false);
+    case Instruction::kRegWrite:
+      return on_write(r, pending, true);
+    case Instruction::kAction:
+      return on_action(r, pending);
+    case Instruction::kFactoryReset:
+      return on_factory_reset(r, pending);
+    case Instruction::kReboot:
+      return on_reboot(r, pending);
+    case Instruction::kClear:
+      return on_clear(r, pending);
+    case Instruction::kControlTableBackup:
+      return on_backup(r, pending);
     case Instruction::kSyncRead:
     case Instruction::kFastSyncRead:
     case Instruction::kBulkRead:
-    case Instruction::kFastBulkRead: {
-      if (!broadcast) return;
-      const auto inst = static_cast<Instruction>(packet.instruction);
-      const bool fast = inst == Instruction::kFastSyncRead || inst == Instruction::kFastBulkRead;
-      const bool bulk = inst == Instruction::kBulkRead || inst == Instruction::kFastBulkRead;
-      struct Item {
-        std::uint8_t id;
-        std::uint16_t address;
-        std::uint16_t length;
-      };
-      std::vector<Item> items;
-      if (bulk) {
-        if (params.empty() || params.size() % 5 != 0) return;
-        for (std::size_t at = 0; at < params.size(); at += 5) {
-          items.push_back({params[at], dxl::get_u16(params, at + 1), dxl::get_u16(params, at + 3)});
-        }
-      } else {
-        if (params.size() < 5) return;
-        const std::uint16_t address = dxl::get_u16(params, 0);
-        const std::uint16_t length = dxl::get_u16(params, 2);
-        for (std::size_t at = 4; at < params.size(); ++at)
-          items.push_back({params[at], address, length});
-      }
-      // The servos that will answer, in the order the instruction lists them.
-      struct Answer {
-        std::size_t index;
-        Item item;
-        StatusError error;
-        std::array<std::uint8_t, 256> data;
-      };
-      std::vector<Answer> answers;
-      for (const Item& item : items) {
-        const int i = find_servo(item.id);
-        if (i < 0 || !hears(static_cast<std::size_t>(i))) continue;
-        Answer a{static_cast<std::size_t>(i), item, StatusError::kNone, {}};
-        a.error = item.length <= a.data.size()
-                      ? servos_[a.index].read(item.address, item.length, a.data)
-                      : StatusError::kAccess;
-        if (a.error != StatusError::kNone) a.data.fill(0);
-        if (!level_allows(servos_[a.index].status_return_level(), ReplyClass::kRead)) continue;
-        answers.push_back(a);
-      }
-      if (answers.empty()) return;
-      if (!fast) {
-        for (const Answer& a : answers) {
-          pending.status(a.index, a.item.id, ReplyClass::kRead, a.error,
-                         a.error == StatusError::kNone
-                             ? std::span<const std::uint8_t>(a.data.data(), a.item.length)
-                             : std::span<const std::uint8_t>{});
-        }
-        return;
-      }
-      // Fast reply: the slots of every listed servo make one packet; a servo that does
-      // not answer leaves its bytes out, so the packet arrives broken, as on a real bus.
-      std::vector<dxl::FastSlot> slots;
-      for (const Item& item : items) {
-        const auto it = std::find_if(answers.begin(), answers.end(),
-                                     [&](const Answer& a) { return a.item.id == item.id; });
-        static constexpr std::array<std::uint8_t, 256> kZeros{};
-        if (it == answers.end()) {
-          slots.push_back({item.id, 0, std::span<const std::uint8_t>(kZeros.data(), item.length)});
-        } else {
-          slots.push_back({item.id, servos_[it->index].status_byte(it->error),
-                           std::span<const std::uint8_t>(it->data.data(), item.length)});
-        }
-      }
-      dxl::PacketBuffer buf;
-      std::vector<std::size_t> ends(slots.size());
-      const std::size_t n = dxl::encode_fast_status(slots, buf.storage(), ends);
-      if (n == 0) return;
-      std::size_t begin = 0;
-      bool first = true;
-      for (std::size_t k = 0; k < items.size(); ++k) {
-        const auto it = std::find_if(answers.begin(), answers.end(),
-                                     [&](const Answer& a) { return a.item.id == items[k].id; });
-        if (it != answers.end()) {
-          // The first servo waits its return delay; the others follow on at once.
-          pending.send(std::span<const std::uint8_t>(buf.data() + begin, ends[k] - begin),
-                       first ? servos_[it->index].return_delay() : 0.0);
-          if (!first) --counters_.status_packets;  // one packet in all
-          first = false;
-        }
-        begin = ends[k];
-      }
-      return;
-    }
-    case Instruction::kSyncWrite: {
-      if (!broadcast || params.size() < 4) return;
-      const std::uint16_t address = dxl::get_u16(params, 0);
-      const std::uint16_t length = dxl::get_u16(params, 2);
-      if (length == 0 || (params.size() - 4) % (std::size_t{length} + 1) != 0) return;
-      for (std::size_t at = 4; at < params.size(); at += std::size_t{length} + 1) {
-        for (const std::size_t i : write_targets(params[at])) {
-          (void)servos_[i].write(address, params.subspan(at + 1, length), now,
-                                 servos_[i].id() != params[at]);
-        }
-      }
-      return;
-    }
-    case Instruction::kBulkWrite: {
-      if (!broadcast) return;
-      std::size_t at = 0;
-      while (at + 5 <= params.size()) {
-        const std::uint8_t target = params[at];
-        const std::uint16_t address = dxl::get_u16(params, at + 1);
-        const std::uint16_t length = dxl::get_u16(params, at + 3);
-        if (at + 5 + length > params.size()) return;
-        for (const std::size_t i : write_targets(target)) {
-          (void)servos_[i].write(address, params.subspan(at + 5, length), now,
-                                 servos_[i].id() != target);
-        }
-        at += 5 + std::size_t{length};
-      }
-      return;
-    }
+    case Instruction::kFastBulkRead:
+      return on_broadcast_read(r, pending, instruction);
+    case Instruction::kSyncWrite:
+      return on_sync_write(r);
+    case Instruction::kBulkWrite:
+      return on_bulk_write(r);
     case Instruction::kStatus:
       return;
   }
   // An instruction the firmware does not know.
-  if (primary_hears) pending.status(primary, id, ReplyClass::kOther, StatusError::kInstruction, {});
+  if (r.primary_hears)
+    pending.status(r.primary, r.id, ReplyClass::kOther, StatusError::kInstruction, {});
+}
+
+std::vector<std::size_t> ServoBus::write_targets(std::uint8_t target) const {
+  std::vector<std::size_t> v;
+  for (std::size_t i = 0; i < servos_.size(); ++i) {
+    if (!hears(i)) continue;
+    if (target == dxl::kBroadcastId || servos_[i].id() == target ||
+        (servos_[i].secondary_id() == target && servos_[i].secondary_id() <= dxl::kMaxId)) {
+      v.push_back(i);
+    }
+  }
+  return v;
+}
+
+void ServoBus::on_ping(const Request& r, Pending& pending) {
+  std::vector<std::size_t> order;
+  if (r.broadcast) {
+    for (std::size_t i = 0; i < servos_.size(); ++i) {
+      if (hears(i)) order.push_back(i);
+    }
+    std::sort(order.begin(), order.end(),
+              [&](std::size_t a, std::size_t b) { return servos_[a].id() < servos_[b].id(); });
+  } else if (r.primary_hears) {
+    order.push_back(r.primary);
+  }
+  for (const std::size_t i : order) {
+    std::array<std::uint8_t, 3> info{};
+    dxl::put_u16(info, 0, servos_[i].model().model_number);
+    info[2] = static_cast<std::uint8_t>(servos_[i].value(dxl::reg::kFirmwareVersion));
+    pending.status(i, servos_[i].id(), ReplyClass::kPing, StatusError::kNone, info);
+  }
+}
+
+void ServoBus::on_read(const Request& r, Pending& pending) {
+  if (!r.primary_hears) return;
+  if (r.params.size() != 4) {
+    pending.status(r.primary, r.id, ReplyClass::kRead, StatusError::kDataLength, {});
+    return;
+  }
+  const std::uint16_t address = dxl::get_u16(r.params, 0);
+  const std::uint16_t length = dxl::get_u16(r.params, 2);
+  std::array<std::uint8_t, 256> data{};
+  const StatusError e =
+      length <= data.size() ? servos_[r.primary].read(address, length, data) : StatusError::kAccess;
+  pending.status(r.primary, r.id, ReplyClass::kRead, e,
+                 e == StatusError::kNone ? std::span<const std::uint8_t>(data.data(), length)
+                                         : std::span<const std::uint8_t>{});
+}
+
+void ServoBus::on_write(const Request& r, Pending& pending, bool reg_write) {
+  if (r.params.size() < 3) {
+    if (r.primary_hears)
+      pending.status(r.primary, r.id, ReplyClass::kOther, StatusError::kDataLength, {});
+    return;
+  }
+  const std::uint16_t address = dxl::get_u16(r.params, 0);
+  const auto data = r.params.subspan(2);
+  for (const std::size_t i : write_targets(r.id)) {
+    const std::uint8_t old_id = servos_[i].id();
+    const bool secondary = !r.broadcast && servos_[i].id() != r.id;
+    const StatusError e = reg_write ? servos_[i].register_write(address, data, secondary)
+                                    : servos_[i].write(address, data, r.now, secondary);
+    if (!r.broadcast && static_cast<int>(i) == r.primary_index) {
+      pending.status(i, old_id, ReplyClass::kOther, e, {});
+    }
+  }
+}
+
+void ServoBus::on_action(const Request& r, Pending& pending) {
+  for (const std::size_t i : write_targets(r.id)) {
+    const StatusError e = servos_[i].action(r.now);
+    if (!r.broadcast && static_cast<int>(i) == r.primary_index) {
+      pending.status(i, r.id, ReplyClass::kOther, e, {});
+    }
+  }
+}
+
+void ServoBus::on_factory_reset(const Request& r, Pending& pending) {
+  const auto& params = r.params;
+  const bool valid_mode =
+      params.size() == 1 && (params[0] == 0xFF || params[0] == 0x01 || params[0] == 0x02);
+  if (r.broadcast) {
+    // Reset All is never run on broadcast; the other options run on every servo, silently.
+    if (!valid_mode || params[0] == 0xFF) return;
+    for (std::size_t i = 0; i < servos_.size(); ++i) {
+      if (hears(i))
+        (void)servos_[i].factory_reset(static_cast<dxl::FactoryResetMode>(params[0]), r.now);
+    }
+    return;
+  }
+  if (!r.primary_hears) return;
+  if (!valid_mode) {
+    pending.status(r.primary, r.id, ReplyClass::kOther, StatusError::kDataRange, {});
+    return;
+  }
+  if (servos_[r.primary].torque_enabled()) {
+    pending.status(r.primary, r.id, ReplyClass::kOther, StatusError::kAccess, {});
+    return;
+  }
+  pending.status(r.primary, r.id, ReplyClass::kOther, StatusError::kNone, {});
+  (void)servos_[r.primary].factory_reset(static_cast<dxl::FactoryResetMode>(params[0]), r.now);
+}
+
+void ServoBus::on_reboot(const Request& r, Pending& pending) {
+  if (r.broadcast) {
+    for (std::size_t i = 0; i < servos_.size(); ++i) {
+      if (hears(i)) servos_[i].reboot(r.now);
+    }
+    return;
+  }
+  if (!r.primary_hears) return;
+  pending.status(r.primary, r.id, ReplyClass::kOther, StatusError::kNone, {});
+  servos_[r.primary].reboot(r.now);
+}
+
+void ServoBus::on_clear(const Request& r, Pending& pending) {
+  if (r.broadcast || !r.primary_hears) return;
+  static constexpr std::array<std::uint8_t, 5> kKey{0x01, 0x44, 0x58, 0x4C, 0x22};
+  const bool ok =
+      r.params.size() == kKey.size() && std::equal(kKey.begin(), kKey.end(), r.params.begin());
+  const StatusError e = ok ? servos_[r.primary].clear_multi_turn() : StatusError::kDataRange;
+  pending.status(r.primary, r.id, ReplyClass::kOther, e, {});
+}
+
+void ServoBus::on_backup(const Request& r, Pending& pending) {
+  if (r.broadcast || !r.primary_hears) return;
+  const auto& params = r.params;
+  const bool ok = params.size() == 5 && (params[0] == 0x01 || params[0] == 0x02) &&
+                  params[1] == 0x43 && params[2] == 0x54 && params[3] == 0x52 && params[4] == 0x4C;
+  const StatusError e =
+      ok ? servos_[r.primary].backup(params[0] == 0x01, r.now) : StatusError::kDataRange;
+  pending.status(r.primary, r.id, ReplyClass::kOther, e, {});
+}
+
+// Sync Read, Fast Sync Read, Bulk Read and Fast Bulk Read: answered only on broadcast.
+void ServoBus::on_broadcast_read(const Request& r, Pending& pending, Instruction inst) {
+  if (!r.broadcast) return;
+  const bool fast = inst == Instruction::kFastSyncRead || inst == Instruction::kFastBulkRead;
+  const bool bulk = inst == Instruction::kBulkRead || inst == Instruction::kFastBulkRead;
+  std::vector<ReadItem> items;
+  if (!parse_read_items(r.params, bulk, items)) return;
+  const std::vector<ReadAnswer> answers = read_answers(items);
+  if (answers.empty()) return;
+  if (fast) return send_fast_reply(items, answers, pending);
+  for (const ReadAnswer& a : answers) {
+    pending.status(a.index, a.item.id, ReplyClass::kRead, a.error,
+                   a.error == StatusError::kNone
+                       ? std::span<const std::uint8_t>(a.data.data(), a.item.length)
+                       : std::span<const std::uint8_t>{});
+  }
+}
+
+bool ServoBus::parse_read_items(std::span<const std::uint8_t> params, bool bulk,
+                                std::vector<ReadItem>& items) {
+  if (bulk) {
+    // id, address, length for each servo.
+    if (params.empty() || params.size() % 5 != 0) return false;
+    for (std::size_t at = 0; at < params.size(); at += 5) {
+      items.push_back({params[at], dxl::get_u16(params, at + 1), dxl::get_u16(params, at + 3)});
+    }
+    return true;
+  }
+  // One address and length, then the IDs.
+  if (params.size() < 5) return false;
+  const std::uint16_t address = dxl::get_u16(params, 0);
+  const std::uint16_t length = dxl::get_u16(params, 2);
+  for (std::size_t at = 4; at < params.size(); ++at) items.push_back({params[at], address, length});
+  return true;
+}
+
+// The servos that will answer, in the order the instruction lists them.
+std::vector<ServoBus::ReadAnswer> ServoBus::read_answers(const std::vector<ReadItem>& items) {
+  std::vector<ReadAnswer> answers;
+  for (const ReadItem& item : items) {
+    const int i = find_servo(item.id);
+    if (i < 0 || !hears(static_cast<std::size_t>(i))) continue;
+    ReadAnswer a{static_cast<std::size_t>(i), item, StatusError::kNone, {}};
+    a.error = item.length <= a.data.size()
+                  ? servos_[a.index].read(item.address, item.length, a.data)
+                  : StatusError::kAccess;
+    if (a.error != StatusError::kNone) a.data.fill(0);
+    if (!level_allows(servos_[a.index].status_return_level(), ReplyClass::kRead)) continue;
+    answers.push_back(a);
+  }
+  return answers;
+}
+
+// Fast reply: the slots of every listed servo make one packet; a servo that does not answer
+// leaves its bytes out, so the packet arrives broken, as on a real bus.
+void ServoBus::send_fast_reply(const std::vector<ReadItem>& items,
+                               const std::vector<ReadAnswer>& answers, Pending& pending) {
+  const auto answer_of = [&](const ReadItem& item) {
+    return std::find_if(answers.begin(), answers.end(),
+                        [&](const ReadAnswer& a) { return a.item.id == item.id; });
+  };
+  std::vector<dxl::FastSlot> slots;
+  for (const ReadItem& item : items) {
+    const auto it = answer_of(item);
+    static constexpr std::array<std::uint8_t, 256> kZeros{};
+    if (it == answers.end()) {
+      slots.push_back({item.id, 0, std::span<const std::uint8_t>(kZeros.data(), item.length)});
+    } else {
+      slots.push_back({item.id, servos_[it->index].status_byte(it->error),
+                       std::span<const std::uint8_t>(it->data.data(), item.length)});
+    }
+  }
+  dxl::PacketBuffer buf;
+  std::vector<std::size_t> ends(slots.size());
+  const std::size_t n = dxl::encode_fast_status(slots, buf.storage(), ends);
+  if (n == 0) return;
+  std::size_t begin = 0;
+  bool first = true;
+  for (std::size_t k = 0; k < items.size(); ++k) {
+    const auto it = answer_of(items[k]);
+    if (it != answers.end()) {
+      // The first servo waits its return delay; the others follow on at once.
+      pending.send(std::span<const std::uint8_t>(buf.data() + begin, ends[k] - begin),
+                   first ? servos_[it->index].return_delay() : 0.0);
+      if (!first) --counters_.status_packets;  // one packet in all
+      first = false;
+    }
+    begin = ends[k];
+  }
+}
+
+void ServoBus::on_sync_write(const Request& r) {
+  const auto& params = r.params;
+  if (!r.broadcast || params.size() < 4) return;
+  const std::uint16_t address = dxl::get_u16(params, 0);
+  const std::uint16_t length = dxl::get_u16(params, 2);
+  if (length == 0 || (params.size() - 4) % (std::size_t{length} + 1) != 0) return;
+  for (std::size_t at = 4; at < params.size(); at += std::size_t{length} + 1) {
+    for (const std::size_t i : write_targets(params[at])) {
+      (void)servos_[i].write(address, params.subspan(at + 1, length), r.now,
+                             servos_[i].id() != params[at]);
+    }
+  }
+}
+
+void ServoBus::on_bulk_write(const Request& r) {
+  const auto& params = r.params;
+  if (!r.broadcast) return;
+  std::size_t at = 0;
+  while (at + 5 <= params.size()) {
+    const std::uint8_t target = params[at];
+    const std::uint16_t address = dxl::get_u16(params, at + 1);
+    const std::uint16_t length = dxl::get_u16(params, at + 3);
+    if (at + 5 + length > params.size()) return;
+    for (const std::size_t i : write_targets(target)) {
+      (void)servos_[i].write(address, params.subspan(at + 5, length), r.now,
+                             servos_[i].id() != target);
+    }
+    at += 5 + std::size_t{length};
+  }
 }
 
 void ServoBus::advance(double now) {
@@ -584,6 +647,7 @@ void ServoBus::back_drive(const std::string& joint, double position, double max_
     throw Error("back-drive " + joint + ": max_velocity " + fmt(max_velocity) +
                 " rad/s must be >= 0");
   }
+  spdlog::debug("back-drive {} to {} rad at up to {} rad/s", joint, position, max_velocity);
   js.back_drive_target = position;
   js.back_drive_velocity = max_velocity;
   js.back_driving = true;
@@ -604,17 +668,24 @@ void ServoBus::set_faults(const FaultSettings& faults) {
   }
   faults_ = faults;
   rng_.seed(faults.seed);
+  spdlog::debug(
+      "faults (seed {}): drop {} of status packets, corrupt {} of status and {} of instruction "
+      "bytes, delay {} s + up to {} s",
+      faults.seed, faults.drop_status_fraction, faults.corrupt_byte_fraction,
+      faults.corrupt_instruction_fraction, faults.extra_delay, faults.delay_jitter);
 }
 
 void ServoBus::clear_faults() {
   faults_ = FaultSettings{};
   std::fill(silent_.begin(), silent_.end(), false);
+  spdlog::debug("faults cleared");
 }
 
 void ServoBus::set_silent(std::uint8_t id, bool silent) {
   const int i = find_servo(id);
   if (i < 0) throw Error("set-silent: no servo with ID " + std::to_string(id) + " on the bus");
   silent_[static_cast<std::size_t>(i)] = silent;
+  spdlog::debug("servo {} {}", id, silent ? "silent (unplugged)" : "answers again");
 }
 
 void ServoBus::inject_hardware_error(std::uint8_t id, std::uint8_t bits) {

@@ -10,6 +10,7 @@
 
 #include <cstdint>
 #include <random>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -107,10 +108,34 @@ class ServoBus {
   [[nodiscard]] double wire_time(std::size_t bytes) const noexcept;
 
  private:
-  struct Pending;  // replies being assembled for one instruction
+  struct Pending;     // replies being assembled for one instruction
+  struct Request;     // the instruction being handled: whom it addresses, its parameters
+  struct ReadItem;    // one servo's part of a broadcast read
+  struct ReadAnswer;  // what that servo read
   void handle(const dxl::Packet& packet, double arrival, std::vector<Transmission>& out);
   void handle_rejected(const dxl::RejectedPacket& rejected, double arrival,
                        std::vector<Transmission>& out);
+  // One per instruction (family), as the e-manual describes each.
+  void on_ping(const Request& r, Pending& pending);
+  void on_read(const Request& r, Pending& pending);
+  void on_write(const Request& r, Pending& pending, bool reg_write);
+  void on_action(const Request& r, Pending& pending);
+  void on_factory_reset(const Request& r, Pending& pending);
+  void on_reboot(const Request& r, Pending& pending);
+  void on_clear(const Request& r, Pending& pending);
+  void on_backup(const Request& r, Pending& pending);
+  void on_broadcast_read(const Request& r, Pending& pending, dxl::Instruction inst);
+  void on_sync_write(const Request& r);
+  void on_bulk_write(const Request& r);
+  // A broadcast read's items (false when its parameters are malformed), which servos answer
+  // and the one packet of a Fast reply.
+  static bool parse_read_items(std::span<const std::uint8_t> params, bool bulk,
+                               std::vector<ReadItem>& items);
+  [[nodiscard]] std::vector<ReadAnswer> read_answers(const std::vector<ReadItem>& items);
+  void send_fast_reply(const std::vector<ReadItem>& items, const std::vector<ReadAnswer>& answers,
+                       Pending& pending);
+  // Servos a write-type instruction reaches: by ID, by Secondary ID, or all on broadcast.
+  [[nodiscard]] std::vector<std::size_t> write_targets(std::uint8_t target) const;
   // Servos that hear `id`: the one with that ID, plus followers whose Secondary ID it is.
   [[nodiscard]] int find_servo(std::uint8_t id) const noexcept;  // by primary ID, -1 if none
   [[nodiscard]] bool hears(std::size_t index) const noexcept;
