@@ -1,14 +1,14 @@
 #include "armlab/hil/world.hpp"
 
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <numeric>
 #include <set>
 #include <sstream>
 
 #include "armlab/common/error.hpp"
-#include "armlab/common/yaml_reader.hpp"
 
 namespace armlab::hil {
 
@@ -20,37 +20,6 @@ std::string mm(double v) {
   s.precision(1);
   s << v * 1e3 << " mm";
   return s.str();
-}
-
-Eigen::Isometry3d upright(double x, double y, double z, double yaw) {
-  Eigen::Isometry3d p = Eigen::Isometry3d::Identity();
-  p.translation() = Eigen::Vector3d(x, y, z);
-  p.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  return p;
-}
-
-double yaw_of(const Eigen::Matrix3d& r) {
-  return std::atan2(r(1, 0), r(0, 0));
-}
-
-// Footprints on the board (rectangles: centre, yaw, half sizes) overlap, by the separating
-// axis test, with `shrink` [m] taken off each side first (so touching is not overlapping).
-bool footprints_overlap(const Block& a, const Block& b, double shrink) {
-  const Eigen::Vector2d ca = a.pose.translation().head<2>(), cb = b.pose.translation().head<2>();
-  const double ya = yaw_of(a.pose.linear()), yb = yaw_of(b.pose.linear());
-  const Eigen::Vector2d ha = a.half_extents().head<2>().array() - shrink;
-  const Eigen::Vector2d hb = b.half_extents().head<2>().array() - shrink;
-  const Eigen::Vector2d axes[4] = {{std::cos(ya), std::sin(ya)},
-                                   {-std::sin(ya), std::cos(ya)},
-                                   {std::cos(yb), std::sin(yb)},
-                                   {-std::sin(yb), std::cos(yb)}};
-  const Eigen::Vector2d d = cb - ca;
-  for (const Eigen::Vector2d& n : axes) {
-    const double ra = ha.x() * std::abs(n.dot(axes[0])) + ha.y() * std::abs(n.dot(axes[1]));
-    const double rb = hb.x() * std::abs(n.dot(axes[2])) + hb.y() * std::abs(n.dot(axes[3]));
-    if (std::abs(d.dot(n)) > ra + rb) return false;
-  }
-  return true;
 }
 
 }  // namespace
@@ -127,7 +96,7 @@ void World::load_checked(std::vector<Block> blocks) {
     // Upright at the given yaw, falling from where it was given.
     Block& b = blocks_[i];
     const Eigen::Vector3d c = b.pose.translation();
-    b.pose = upright(c.x(), c.y(), c.z(), yaw_of(b.pose.linear()));
+    b.pose = upright_pose(c.x(), c.y(), c.z(), yaw_of(b.pose.linear()));
     for (std::size_t j = 0; j < blocks_.size(); ++j) {
       if (!placed[j] || support_[i] >= 0) continue;
       const double top_j = blocks_[j].pose.translation().z() + blocks_[j].half_extents().z();
@@ -140,6 +109,7 @@ void World::load_checked(std::vector<Block> blocks) {
     settle(i, false);
     placed[i] = true;
   }
+  spdlog::debug("world: {} blocks loaded", blocks_.size());
 }
 
 std::vector<BlockTruth> World::truth() const {
@@ -282,7 +252,10 @@ void World::step(const kin::JointAngles& q, double gripper_angle) {
       stop_angle_ = -1e9;
     }
     if (held_ < 0 && finger_ <= config_.gripper.finger_min + 1e-4) {
-      if (!miss_counted_) ++events_.misses;
+      if (!miss_counted_) {
+        ++events_.misses;
+        spdlog::debug("world: the gripper closed on nothing");
+      }
       miss_counted_ = true;
     }
   }
@@ -311,6 +284,7 @@ void World::grasp(std::size_t i) {
   const int id = b.id;
   support_[i] = -1;
   ++events_.grasps;
+  spdlog::debug("world: block {} taken, {:.1f} mm between the pads", id, 2e3 * held_half_width_);
   b.pose = tool_ * tool_from_held_;
   drop_dependents(id, 0);
 }
@@ -326,10 +300,11 @@ void World::release() {
   }
   const Eigen::Vector3d x = r.col((k + 1) % 3);
   const Eigen::Vector3d c = b.pose.translation();
-  b.pose = upright(c.x(), c.y(), c.z(), std::atan2(x.y(), x.x()));
+  b.pose = upright_pose(c.x(), c.y(), c.z(), std::atan2(x.y(), x.x()));
   held_ = -1;
   stop_angle_ = -1e9;
   ++events_.releases;
+  spdlog::debug("world: block {} let go", b.id);
   settle(i, true);
 }
 
@@ -392,14 +367,21 @@ void World::settle(std::size_t i, bool count_topple, int depth) {
         if (std::abs(turned(2, k)) < std::abs(turned(2, flat))) flat = k;
       }
       const Eigen::Vector3d x = turned.col(flat);
-      b.pose = upright(beside.x(), beside.y(), s.pose.translation().z(), std::atan2(x.y(), x.x()));
-      if (count_topple) ++events_.topples;
+      b.pose =
+          upright_pose(beside.x(), beside.y(), s.pose.translation().z(), std::atan2(x.y(), x.x()));
+      if (count_topple) {
+        ++events_.topples;
+        spdlog::debug("world: block {} topples off block {}", b.id, s.id);
+      }
       settle(i, count_topple, depth + 1);
       return;
     }
   }
   if (!board_.on_board(c.x(), c.y())) {
-    if (!off_board_[i]) ++events_.off_board;
+    if (!off_board_[i]) {
+      ++events_.off_board;
+      spdlog::debug("world: block {} ends off the board", b.id);
+    }
     off_board_[i] = true;
     support_[i] = -1;
     b.pose.translation().z() = -b.half_extents().z() - 0.05;  // on the floor beside the board
@@ -434,7 +416,10 @@ void World::knock_check() {
       touching_[i] = false;
       continue;
     }
-    if (!touching_[i]) ++events_.knocks;
+    if (!touching_[i]) {
+      ++events_.knocks;
+      spdlog::debug("world: a finger knocks block {}", blocks_[i].id);
+    }
     touching_[i] = true;
     // Pushed out of the finger's way, horizontally.
     Block& b = blocks_[i];
@@ -451,168 +436,6 @@ void World::knock_check() {
     settle(i, true, 0);
     drop_dependents(id, 0);
   }
-}
-
-// ---------------------------------------------------------------------------------------
-// Scenes
-
-std::vector<Block> generate_scene(const Board& board, const SceneSpec& spec, std::uint64_t seed) {
-  if (spec.blocks < 0 || spec.blocks > 200)
-    throw Error("scene: " + std::to_string(spec.blocks) + " blocks is outside 0..200");
-  if (spec.sizes.empty() || spec.colours.empty())
-    throw Error("scene: give at least one size and one colour");
-  if (!(spec.x_min < spec.x_max && spec.y_min < spec.y_max))
-    throw Error("scene: the region is empty");
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> ux(spec.x_min, spec.x_max), uy(spec.y_min, spec.y_max),
-      uyaw(-kPi / 4, kPi / 4), u01(0, 1), jitter(-0.002, 0.002), tilt(-0.15, 0.15);
-  std::vector<Block> out;
-  std::vector<int> level;
-  const auto free_of_fixtures = [&](const Block& b) {
-    const Eigen::Vector3d c = b.pose.translation();
-    const double r = b.half_extents().head<2>().norm();
-    if (c.x() - r < board.x_min || c.x() + r > board.x_max || c.y() - r < board.y_min ||
-        c.y() + r > board.y_max)
-      return false;
-    if (c.x() + r > board.base_x_min - 0.01 && c.x() - r < board.base_x_max + 0.01 &&
-        c.y() + r > board.base_y_min - 0.01 && c.y() - r < board.base_y_max + 0.01)
-      return false;
-    const double tag_half = board.tag_size * 9.0 / 10.0 + 0.01;  // the printed tag and a margin
-    for (const BoardTag& t : board.tags) {
-      if (std::abs(c.x() - t.centre.x()) < tag_half + r &&
-          std::abs(c.y() - t.centre.y()) < tag_half + r)
-        return false;
-    }
-    return true;
-  };
-  // Clear of every earlier block whose height range it shares (so a stacked block does not
-  // overhang into a taller neighbour), except the one it stands on.
-  const auto fits = [&](const Block& b, int base) {
-    if (!free_of_fixtures(b)) return false;
-    const double bottom = b.pose.translation().z() - b.half_extents().z();
-    const double top = b.pose.translation().z() + b.half_extents().z();
-    for (std::size_t j = 0; j < out.size(); ++j) {
-      if (static_cast<int>(j) == base) continue;
-      const double oz = out[j].pose.translation().z(), oh = out[j].half_extents().z();
-      if (oz + oh <= bottom + 1e-6 || oz - oh >= top - 1e-6) continue;
-      if (footprints_overlap(b, out[j], 2e-4)) return false;
-    }
-    return true;
-  };
-  const int total = spec.blocks + spec.distractors;
-  for (int n = 0; n < total; ++n) {
-    Block b;
-    b.id = n + 1;
-    const bool distractor = n >= spec.blocks;
-    b.shape = distractor ? std::array<Shape, 3>{Shape::kCylinder, Shape::kSemicircle,
-                                                Shape::kArch}[rng() % 3]
-                         : Shape::kCube;
-    b.colour = spec.colours[rng() % spec.colours.size()];
-    b.size = distractor ? 0.03 + 0.01 * u01(rng) : spec.sizes[rng() % spec.sizes.size()];
-    const double h = b.half_extents().z();
-    bool placed = false;
-    // On top of an earlier block of the same size or larger.
-    if (!distractor && spec.max_stack > 1 && u01(rng) < spec.stack_share) {
-      std::vector<std::size_t> bases;
-      for (std::size_t j = 0; j < out.size(); ++j) {
-        bool top = true;
-        for (std::size_t k = 0; k < out.size(); ++k) {
-          if (level[k] == level[j] + 1 && footprints_overlap(out[k], out[j], 1e-4)) top = false;
-        }
-        if (top && out[j].shape == Shape::kCube && out[j].size >= b.size - 1e-9 &&
-            level[j] + 1 < spec.max_stack)
-          bases.push_back(j);
-      }
-      if (!bases.empty()) {
-        const std::size_t k = bases[rng() % bases.size()];
-        const Eigen::Vector3d c = out[k].pose.translation();
-        b.pose =
-            upright(c.x() + jitter(rng), c.y() + jitter(rng), c.z() + out[k].half_extents().z() + h,
-                    yaw_of(out[k].pose.linear()) + tilt(rng));
-        if (fits(b, static_cast<int>(k))) {
-          level.push_back(level[k] + 1);
-          out.push_back(b);
-          placed = true;
-        }
-      }
-    }
-    for (int attempt = 0; !placed && attempt < 400; ++attempt) {
-      if (!out.empty() && u01(rng) < spec.touch_share) {
-        // Against a face of an earlier board block.
-        const Block& o = out[rng() % out.size()];
-        if (o.pose.translation().z() > o.half_extents().z() + 1e-6) continue;
-        const double yaw = yaw_of(o.pose.linear());
-        const double side = static_cast<double>(rng() % 4) * kPi / 2;
-        const double dist = o.half_extents().x() + b.half_extents().x() + 3e-4;
-        const Eigen::Vector3d c = o.pose.translation();
-        b.pose = upright(c.x() + dist * std::cos(yaw + side), c.y() + dist * std::sin(yaw + side),
-                         h, yaw);
-      } else {
-        b.pose = upright(ux(rng), uy(rng), h, uyaw(rng));
-      }
-      if (fits(b, -1)) {
-        level.push_back(0);
-        out.push_back(b);
-        placed = true;
-      }
-    }
-    if (!placed) {
-      throw Error("scene: no room for block " + std::to_string(b.id) + " of " +
-                  std::to_string(total) + " in the region (seed " + std::to_string(seed) + ")");
-    }
-  }
-  return out;
-}
-
-std::vector<Block> parse_scene(const std::string& yaml_text, const std::string& source_name) {
-  const YamlReader r(source_name);
-  const YAML::Node root = parse_yaml(yaml_text, source_name);
-  const YAML::Node list = r.sequence(root, "", "blocks");
-  std::vector<Block> out;
-  for (std::size_t i = 0; i < list.size(); ++i) {
-    const std::string at = "blocks[" + std::to_string(i) + "]";
-    Block b;
-    b.id = static_cast<int>(r.integer(list[i], at, "id", 0, 1000000));
-    const std::string shape =
-        YamlReader::has(list[i], "shape") ? r.string(list[i], at, "shape") : "cube";
-    const auto s = shape_from_string(shape);
-    if (!s)
-      r.fail(at + ".shape", "'" + shape + "' is not a shape (cube, cylinder, semicircle, arch)");
-    b.shape = *s;
-    const std::string colour = r.string(list[i], at, "colour");
-    const auto c = colour_from_string(colour);
-    if (!c)
-      r.fail(at + ".colour",
-             "'" + colour + "' is not a colour (red, orange, yellow, green, blue, violet)");
-    b.colour = *c;
-    b.size = r.number_in(list[i], at, "size", 0.01, 0.1);
-    const double z = r.number_or(list[i], at, "z", 0.0);
-    b.pose = upright(r.number(list[i], at, "x"), r.number(list[i], at, "y"),
-                     z + b.half_extents().z(), r.number_or(list[i], at, "yaw", 0.0));
-    out.push_back(b);
-  }
-  return out;
-}
-
-std::vector<Block> load_scene(const std::string& path) {
-  return parse_scene(read_config_file(path, "scene"), path);
-}
-
-std::string scene_to_yaml(const std::vector<Block>& blocks) {
-  YAML::Emitter e;
-  e << YAML::Comment("armlab scene: blocks in the world frame [m, rad]; z = bottom face");
-  e << YAML::BeginMap << YAML::Key << "blocks" << YAML::Value << YAML::BeginSeq;
-  for (const Block& b : blocks) {
-    const Eigen::Vector3d c = b.pose.translation();
-    e << YAML::Flow << YAML::BeginMap << YAML::Key << "id" << YAML::Value << b.id << YAML::Key
-      << "shape" << YAML::Value << std::string(to_string(b.shape)) << YAML::Key << "colour"
-      << YAML::Value << std::string(to_string(b.colour)) << YAML::Key << "size" << YAML::Value
-      << b.size << YAML::Key << "x" << YAML::Value << c.x() << YAML::Key << "y" << YAML::Value
-      << c.y() << YAML::Key << "z" << YAML::Value << c.z() - b.half_extents().z() << YAML::Key
-      << "yaw" << YAML::Value << yaw_of(b.pose.linear()) << YAML::EndMap;
-  }
-  e << YAML::EndSeq << YAML::EndMap;
-  return std::string(e.c_str()) + "\n";
 }
 
 }  // namespace armlab::hil

@@ -1,5 +1,6 @@
 // The workspace twin's objects: the blocks and distractor shapes that lie on the board
-// (armlab/common/workspace.hpp), and the paints the twin's camera sees them in.
+// (armlab/common/workspace.hpp), the paints the twin's camera sees them in, and scenes of
+// them: seeded random ones and scene files.
 //
 // Units: metres and radians, world frame (origin at the arm's base, +x right, +y away from
 // the arm over the board, +z up; the board's top surface is z = 0).
@@ -50,5 +51,37 @@ struct Block {
   [[nodiscard]] Eigen::Vector3d half_extents() const noexcept;
   [[nodiscard]] double height() const noexcept { return 2 * half_extents().z(); }
 };
+
+// Block geometry on the board: an upright pose (body z up) at a point with a yaw about
+// world z [m, rad]; the yaw of such a rotation; whether two blocks' footprints overlap, with
+// `shrink` [m] taken off each side first so that touching is not overlapping.
+[[nodiscard]] Eigen::Isometry3d upright_pose(double x, double y, double z, double yaw);
+[[nodiscard]] double yaw_of(const Eigen::Matrix3d& rotation);
+[[nodiscard]] bool footprints_overlap(const Block& a, const Block& b, double shrink);
+
+// Seeded random scenes. Blocks are cubes of the listed sizes and colours inside the region,
+// yaw uniform, never overlapping one another, the tags or the arm's base plate; touching
+// neighbours happen (a share are placed against an earlier block). Pre-stacks put a block
+// on top of an earlier one of the same or larger size, up to max_stack high.
+struct SceneSpec {
+  int blocks = 8;
+  std::vector<double> sizes{kSmallBlock, kLargeBlock};
+  std::vector<Colour> colours{kColours.begin(), kColours.end()};
+  double x_min = -0.35, x_max = 0.35, y_min = 0.08, y_max = 0.40;  // [m] the region
+  int max_stack = 1;                                               // 1 = no stacks
+  double stack_share = 0.3;  // of blocks placed on another when max_stack > 1
+  double touch_share = 0.2;  // of board blocks placed against another
+  int distractors = 0;       // extra non-cube shapes
+};
+[[nodiscard]] std::vector<Block> generate_scene(const Board& board, const SceneSpec& spec,
+                                                std::uint64_t seed);
+
+// Scene files (YAML): blocks: [{id, shape, colour, size, x, y, z, yaw}] in metres and
+// radians, z the bottom of the block (default 0: the board; a block above another falls
+// onto it when loaded). Throws ConfigError naming the field.
+[[nodiscard]] std::vector<Block> parse_scene(const std::string& yaml_text,
+                                             const std::string& source_name);
+[[nodiscard]] std::vector<Block> load_scene(const std::string& path);
+[[nodiscard]] std::string scene_to_yaml(const std::vector<Block>& blocks);
 
 }  // namespace armlab::hil

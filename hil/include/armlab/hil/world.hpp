@@ -22,7 +22,6 @@
 #include <Eigen/Geometry>
 #include <cstdint>
 #include <optional>
-#include <random>
 #include <string>
 #include <vector>
 
@@ -134,30 +133,5 @@ class World : public JointContact {
   double last_finger_ = 0;
   WorldEvents events_;
 };
-
-// Seeded random scenes. Blocks are cubes of the listed sizes and colours inside the region,
-// yaw uniform, never overlapping one another, the tags or the arm's base plate; touching
-// neighbours happen (a share are placed against an earlier block). Pre-stacks put a block
-// on top of an earlier one of the same or larger size, up to max_stack high.
-struct SceneSpec {
-  int blocks = 8;
-  std::vector<double> sizes{kSmallBlock, kLargeBlock};
-  std::vector<Colour> colours{kColours.begin(), kColours.end()};
-  double x_min = -0.35, x_max = 0.35, y_min = 0.08, y_max = 0.40;  // [m] the region
-  int max_stack = 1;                                               // 1 = no stacks
-  double stack_share = 0.3;  // of blocks placed on another when max_stack > 1
-  double touch_share = 0.2;  // of board blocks placed against another
-  int distractors = 0;       // extra non-cube shapes
-};
-[[nodiscard]] std::vector<Block> generate_scene(const Board& board, const SceneSpec& spec,
-                                                std::uint64_t seed);
-
-// Scene files (YAML): blocks: [{id, shape, colour, size, x, y, z, yaw}] in metres and
-// radians, z the bottom of the block (default 0: the board; a block above another falls
-// onto it when loaded). Throws ConfigError naming the field.
-[[nodiscard]] std::vector<Block> parse_scene(const std::string& yaml_text,
-                                             const std::string& source_name);
-[[nodiscard]] std::vector<Block> load_scene(const std::string& path);
-[[nodiscard]] std::string scene_to_yaml(const std::vector<Block>& blocks);
 
 }  // namespace armlab::hil
