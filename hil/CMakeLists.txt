@@ -2,6 +2,7 @@
 # renderer, its stream and recorder). armlab-hil is its thin main.
 add_library(armlab_hil
   src/bus.cpp
+  src/bus_instructions.cpp
   src/camera.cpp
   src/camera_server.cpp
   src/control_server.cpp

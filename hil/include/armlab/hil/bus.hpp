@@ -115,7 +115,7 @@ class ServoBus {
   void handle(const dxl::Packet& packet, double arrival, std::vector<Transmission>& out);
   void handle_rejected(const dxl::RejectedPacket& rejected, double arrival,
                        std::vector<Transmission>& out);
-  // One per instruction (family), as the e-manual describes each.
+  // One per instruction (family), as the e-manual describes each (bus_instructions.cpp).
   void on_ping(const Request& r, Pending& pending);
   void on_read(const Request& r, Pending& pending);
   void on_write(const Request& r, Pending& pending, bool reg_write);
