@@ -3,7 +3,13 @@
 add_library(armlab_hil
   src/bus.cpp
   src/bus_instructions.cpp
-  src/camera.cpp
+  src/camera_board.cpp
+  src/camera_config.cpp
+  src/camera_noise.cpp
+  src/camera_objects.cpp
+  src/camera_render.cpp
+  src/camera_target.cpp
+  src/checkerboard.cpp
   src/camera_server.cpp
   src/control_server.cpp
   src/pty.cpp

@@ -26,137 +26,30 @@
 // Faces are Lambert shaded: ambient + directional, normalised so that an upward face (the
 // board, a block's top) shows its paint colour exactly. No cast shadows.
 //
-// Noise model (noise.enabled). Figures after the L515's published specification as recalled
-// here, not checked against the datasheet: range 0.25..9 m, depth unit 0.25 mm, temporal
-// noise about 2.5 mm (1 sigma) at 1 m, more with distance.
-//   - depth: Gaussian, sigma(z) = depth_sigma_base + depth_sigma_per_m * z (2.5 mm at 1 m
-//     with the defaults), then quantised to 1 mm;
-//   - dropouts (0): with probability edge_dropout where the depth jumps by more than
-//     edge_threshold to a 4-neighbour (the L515 invalidates mixed returns at depth edges),
-//     random_dropout elsewhere, and outside depth_range;
-//   - colour: Gaussian per pixel and channel, colour_sigma DN.
-// The noise of frame k is a pure function of (seed, k, pixel): rendering is deterministic.
-// Lighting (always applied, noise or not): brightness gain, colour temperature against the
-// camera's fixed 5000 K white balance (warm light boosts red, cool boosts blue), a vignette.
+// The configuration (camera_config.hpp: intrinsics, pose, lighting, the noise model) and the
+// checkerboard calibration target (checkerboard.hpp) have their own headers, included here.
 #pragma once
 
 #include <Eigen/Geometry>
 #include <array>
 #include <cstdint>
-#include <filesystem>
 #include <optional>
 #include <span>
-#include <string>
 #include <vector>
 
 #include "armlab/common/arm_solids.hpp"
 #include "armlab/common/camera_model.hpp"
 #include "armlab/common/kinematics.hpp"
+#include "armlab/hil/camera_config.hpp"
+#include "armlab/hil/checkerboard.hpp"
 #include "armlab/hil/scene.hpp"
 
 namespace armlab::hil {
-
-// The camera model (intrinsics, distortion, projection, the pose convention) is common's.
-using camera::Intrinsics;
-using camera::look_at_pose;
-
-struct LightingConfig {
-  double brightness = 1.0;             // gain on every channel, 0.2..3 (tests: 0.6..1.4)
-  double colour_temperature = 5000.0;  // [K] of the light, 2500..10000 (tests: 3000..6500);
-                                       // the camera's white balance is fixed at 5000 K
-  // Share of the light's colour cast that the white balance leaves in the image, 0..1
-  // (0: perfect auto white balance, 1: a white balance locked at 5000 K).
-  double white_balance_residual = 0.5;
-  double ambient = 0.45;                      // ambient share, >= 0
-  double directional = 0.55;                  // directional (Lambert) share, >= 0
-  Eigen::Vector3d direction{0.3, -0.4, 1.0};  // world, toward the light (normalised on load)
-  double vignette = 0.1;                      // relative darkening at the image corners, 0..0.8
-};
-
-struct NoiseConfig {
-  bool enabled = true;
-  std::uint64_t seed = 1;
-  double colour_sigma = 2.0;          // [DN] per channel
-  double depth_sigma_base = 0.002;    // [m]
-  double depth_sigma_per_m = 0.0005;  // [m/m]
-  double edge_threshold = 0.01;       // [m] depth step to a 4-neighbour that counts as an edge
-  double edge_dropout = 0.5;          // probability of 0 at an edge pixel, 0..1
-  double random_dropout = 0.002;      // probability of 0 elsewhere, 0..1
-};
-
-struct CameraConfig {
-  std::filesystem::path source;  // file it was loaded from
-  double fps = 30.0;             // [Hz]
-  // Image size, focal lengths, principal point and distortion (camera.yaml's width, height,
-  // intrinsics and distortion).
-  Intrinsics intrinsics = camera::factory_intrinsics();
-  double depth_min = 0.25, depth_max = 9.0;  // [m] z-depth range with data
-  // The mount, as read from pose: position, look_at, roll (see camera.yaml).
-  Eigen::Isometry3d world_from_camera = Eigen::Isometry3d::Identity();
-  std::array<std::uint8_t, 3> table_bgr{96, 112, 128};       // the table around the board
-  std::array<std::uint8_t, 3> base_plate_bgr{38, 38, 40};    // the arm's base plate
-  std::array<std::uint8_t, 3> tag_white_bgr{235, 235, 235};  // tag paper
-  std::array<std::uint8_t, 3> tag_black_bgr{20, 20, 20};     // tag ink
-  LightingConfig lighting;
-  NoiseConfig noise;
-};
-
-// Throws ConfigError naming the file, the field and the value.
-[[nodiscard]] CameraConfig load_camera_config(const std::filesystem::path& path);
-[[nodiscard]] CameraConfig parse_camera_config(const std::string& yaml_text,
-                                               const std::string& source_name = "<string>");
-[[nodiscard]] std::filesystem::path default_camera_config_path();  // config/camera.yaml
-
-// Pixel of a world point seen by `camera` (with distortion), as CameraRenderer::project;
-// nullopt when it is not in front of the camera.
-[[nodiscard]] std::optional<Eigen::Vector2d> project_point(const CameraConfig& camera,
-                                                           const Eigen::Vector3d& world);
 
 // The arm's links as boxes (armlab/common/arm_solids.hpp); the renderer paints them by part.
 using kin::arm_solids;
 using kin::kArmSolids;
 using kin::Solid;
-
-// A planar checkerboard calibration target, held in front of the camera (intrinsic
-// calibration: host/vision/intrinsics.hpp). (inner_cols + 1) x (inner_rows + 1) squares
-// alternate black and white, the top-left one black (OpenCV's pattern), printed on a white
-// plate with a white border of `margin` around the squares and `thickness` behind the print.
-//
-// Board frame, as OpenCV's object points have it: origin at the first inner corner, x along
-// a row of inner corners, y down a column, z into the plate (away from a viewer who sees the
-// board upright); inner corner (i, j) is at (i square, j square, 0) and the printed face is
-// the plane z = 0, facing -z. Square (a, b), a in 0..inner_cols, b in 0..inner_rows, spans
-// x in [(a - 1) square, a square], y in [(b - 1) square, b square]; black when a + b is even.
-struct Checkerboard {
-  int inner_cols = 9, inner_rows = 6;  // inner corners per row and per column, 2..64
-  double square = 0.025;               // [m] edge of one square, 0.002..0.5
-  double margin = 0.025;               // [m] white border around the squares, 0..1
-  double thickness = 0.005;            // [m] the plate behind the print, 0.0001..0.1
-  Eigen::Isometry3d world_from_board = Eigen::Isometry3d::Identity();
-
-  // World points of the inner corners in OpenCV's order: row by row (j), along each row (i).
-  [[nodiscard]] std::vector<Eigen::Vector3d> inner_corners() const;
-};
-
-// Throws ConfigError naming the field, its value and the range above.
-void validate(const Checkerboard& target);
-
-// `count` varied world_from_board poses of `target` (its own pose ignored) for `camera`, all
-// of them fully visible: the board's centre 0.35..0.8 m deep, tilted up to 40 deg about the
-// camera's x and y axes, its printed face seen at most 60 deg off the line of sight, the
-// whole checker (the squares, not just the inner corners) inside the image by 8 px with the
-// camera's distortion, and the plate above the world's board plane z = 0 and beyond the
-// camera's minimum depth. View n is aimed at cell n mod 9 of a 3 x 3 grid over the image and
-// slid sideways until it fits, so that corners reach the image's edges and corners, where
-// distortion shows. In the corner cells the board is 0.6..0.8 m deep, tilted at most 30 deg
-// and turned within 8 deg of square, so that its corner and small squares reach into the
-// image's corner; elsewhere it turns anywhere in plane. A pure function of (camera, target,
-// count, seed). Throws ConfigError on an invalid target, Error when no pose fits (the board
-// too large for the image at these distances).
-[[nodiscard]] std::vector<Eigen::Isometry3d> checkerboard_poses(const CameraConfig& camera,
-                                                                const Checkerboard& target,
-                                                                std::size_t count,
-                                                                std::uint64_t seed);
 
 struct Frame {
   int width = 0, height = 0;            // [px]
@@ -206,11 +99,12 @@ class CameraRenderer {
     Eigen::Matrix3d world_from_body = Eigen::Matrix3d::Identity();  // rotation of normals
     Eigen::Vector3d origin = Eigen::Vector3d::Zero();  // camera centre in the body frame
     Eigen::Vector3f paint = Eigen::Vector3f::Zero();   // BGR, 0..255
-    int x0 = 0, y0 = 0, x1 = -1, y1 = -1;              // screen rectangle, inclusive [px]
+    std::array<float, 6> face_shade{};     // Lambert factor of the flat faces 0..5 (-x, +x, ... +z)
+    int x0 = 0, y0 = 0, x1 = -1, y1 = -1;  // screen rectangle, inclusive [px]
   };
   struct Hit {
     double t = 0;  // [m] z-depth (rays are (x, y, 1) in the camera frame)
-    int face = 0;
+    int face = 0;  // 0..5 the flat faces -x, +x, -y, +y, -z, +z; 6 a curved surface
     Eigen::Vector3d normal = Eigen::Vector3d::Zero();  // body frame, unit
   };
   struct Tag {
@@ -231,10 +125,27 @@ class CameraRenderer {
   };
   static constexpr int kPrintedFace = 4;  // the box's -z face: the board frame's z = 0
 
+  // Per-frame constants of pass 2: lighting and the noise model (camera_render.cpp).
+  struct FrameNoise;
+
+  // ---- objects (camera_objects.cpp) ----
   void build_primitives(std::span<const Block> blocks, std::span<const Solid> arm);
   // Appends a primitive centred on `pose` (world_from_body) unless it is off screen.
   void add_primitive(Kind kind, const Eigen::Isometry3d& pose, const Eigen::Vector3d& half,
                      const std::array<std::uint8_t, 3>& bgr);
+  // Pass 1 for primitive `index`: its surface into the z-buffer where it is nearest.
+  void rasterise(std::size_t index);
+  [[nodiscard]] bool cast(const Primitive& p, const Eigen::Vector3d& dir_cam,
+                          Hit& hit) const noexcept;
+  // Lambert factor of a primitive's surface with body-frame normal `normal_body`.
+  [[nodiscard]] double lambert(const Primitive& p,
+                               const Eigen::Vector3d& normal_body) const noexcept;
+  [[nodiscard]] Eigen::Vector3f shade(const Primitive& p,
+                                      const Eigen::Vector3d& normal_body) const noexcept;
+  // The colour over pixel (col, row) where the visible surface changes: 4 x 4 rays.
+  [[nodiscard]] Eigen::Vector3f supersample(int col, int row) const noexcept;
+
+  // ---- the checkerboard's print (camera_target.cpp) ----
   void add_target(const Checkerboard& target);
   // Board-frame point (x, y) where the ray with normalised coordinates `ray` meets the
   // printed plane; false when it runs parallel to it or meets it behind the camera.
@@ -243,13 +154,8 @@ class CameraRenderer {
   // The print's colour over pixel (col, row), unshaded: one sample inside a square, a
   // supersampled footprint near a square's edge.
   [[nodiscard]] Eigen::Vector3f target_pixel(int col, int row) const noexcept;
-  // Lambert factor of a primitive's surface with body-frame normal `normal_body`.
-  [[nodiscard]] double lambert(const Primitive& p,
-                               const Eigen::Vector3d& normal_body) const noexcept;
-  // Normalised undistorted image coordinates (x, y) of the ray through pixel position (u, v).
-  [[nodiscard]] Eigen::Vector2d ray_at(double u, double v) const noexcept;
-  [[nodiscard]] bool cast(const Primitive& p, const Eigen::Vector3d& dir_cam,
-                          Hit& hit) const noexcept;
+
+  // ---- the board (camera_board.cpp) ----
   [[nodiscard]] Eigen::Vector3f board_colour(double x, double y, double hx,
                                              double hy) const noexcept;
   [[nodiscard]] Eigen::Vector3f board_point(double x, double y) const noexcept;
@@ -257,11 +163,23 @@ class CameraRenderer {
   // `depth` gets the plane's z-depth (infinity when the ray misses it).
   [[nodiscard]] Eigen::Vector3f board_pixel(int col, int row, double xn, double yn,
                                             float& depth) const noexcept;
-  [[nodiscard]] Eigen::Vector3f supersample(int col, int row) const noexcept;
+  // board_view_ and board_depth_: board_pixel at every pixel.
+  void build_board_view();
+
+  // ---- rays and frames (camera_render.cpp) ----
+  // Normalised undistorted image coordinates (x, y) of the ray through pixel position (u, v).
+  [[nodiscard]] Eigen::Vector2d ray_at(double u, double v) const noexcept;
+  // ray_at(col, row) of a pixel centre, from the tables.
+  [[nodiscard]] Eigen::Vector2d pixel_ray(int col, int row) const noexcept;
   void screen_rect(std::span<const Eigen::Vector3d> world_points, int& x0, int& y0, int& x1,
                    int& y1) const;
-  [[nodiscard]] Eigen::Vector3f shade(const Primitive& p,
-                                      const Eigen::Vector3d& normal_body) const noexcept;
+  // Sizes the buffers and resets the z-buffer and ids where the last frame drew objects.
+  void begin_frame(Frame& out);
+  // Pass 2 for one row: colour (anti-aliased where the visible surface changes), lighting,
+  // colour noise; the row's depth into depth_.
+  void colour_row(int row, const FrameNoise& fn, Frame& out);
+  // Depth of one row with noise and dropouts; needs depth_ of the rows beside it.
+  void depth_row(int row, const FrameNoise& fn, Frame& out) const;
 
   CameraConfig config_;
   Board board_;
@@ -269,20 +187,30 @@ class CameraRenderer {
   Eigen::Matrix3d world_rot_cam_;  // rotation part of world_from_camera
   Eigen::Vector3d centre_;         // camera centre in the world
   std::vector<Tag> tags_;
-  std::vector<Eigen::Vector2f> rays_;    // (width + 2) x (height + 2) normalised image coordinates
+  std::vector<Eigen::Vector2f> rays_;  // (width + 2) x (height + 2) normalised image coordinates
+  // Without distortion: the normalised x of each column, y of each row (pixel centres).
+  std::vector<double> col_x_, row_y_;
+  std::vector<float> col_du2_;           // [px^2] (col - cx)^2 for the vignette
   Eigen::Vector3f light_gain_{1, 1, 1};  // per channel B, G, R: brightness x white balance
   Eigen::Vector3d light_dir_{0, 0, 1};
   double shade_norm_ = 1;
   double inv_fx_ = 1, inv_fy_ = 1;  // [1/px]
   // Colours as floats (BGR, 0..255): table, mat, grid lines, base plate, tag paper, tag ink.
   Eigen::Vector3f table_f_, surface_f_, grid_f_, plate_f_, white_f_, black_f_;
+  // The board as this camera sees it, unlit, per pixel: it depends only on the config's
+  // intrinsics, pose and colours and on the board, fixed for the renderer's life. Built by
+  // the first render().
+  std::vector<Eigen::Vector3f> board_view_;
+  std::vector<float> board_depth_;  // [m] z-depth of the board plane, infinity off it
 
   // Per-frame scratch, reused.
-  std::vector<Primitive> prims_;
-  std::vector<float> zbuf_;         // [m] z-depth of the nearest surface
-  std::vector<std::uint32_t> ids_;  // primitive * 8 + face + 1, 0 = board
-  std::vector<float> shade_;        // Lambert factor of the object surface at the pixel
-  Target target_;                   // valid while a frame with a checkerboard renders
+  std::vector<Primitive> prims_;           // this frame's; until begin_frame, the last frame's
+  std::vector<float> zbuf_;                // [m] z-depth of the nearest object, infinity = none
+  std::vector<std::uint32_t> ids_;         // primitive * 8 + face + 1, 0 = board
+  std::vector<float> shade_;               // Lambert factor of the object surface at the pixel
+  std::vector<float> depth_;               // [m] z-depth of the visible surface (object or board)
+  std::vector<std::uint64_t> noise_bits_;  // 2 rows of pixel_bits, colour's row to depth's
+  Target target_;                          // valid while a frame with a checkerboard renders
 };
 
 }  // namespace armlab::hil
