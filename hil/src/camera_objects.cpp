@@ -133,7 +133,8 @@ bool CameraRenderer::cast(const Primitive& p, const Eigen::Vector3d& dir_cam,
   return true;
 }
 
-void CameraRenderer::rasterise(std::size_t index) {
+// flatten: the ray cast and its Eigen products inline in the loops over pixels and samples.
+[[gnu::flatten]] void CameraRenderer::rasterise(std::size_t index) {
   const Primitive& p = prims_[index];
   const std::size_t w = static_cast<std::size_t>(config_.intrinsics.width);
   const Eigen::Matrix3d& rwc = world_rot_cam_;
@@ -167,12 +168,13 @@ double CameraRenderer::lambert(const Primitive& p,
   return (l.ambient + l.directional * std::max(0.0, n.dot(light_dir_))) * shade_norm_;
 }
 
-Eigen::Vector3f CameraRenderer::shade(const Primitive& p,
-                                      const Eigen::Vector3d& normal_body) const noexcept {
-  return p.paint * static_cast<float>(lambert(p, normal_body));
-}
-
-Eigen::Vector3f CameraRenderer::supersample(int col, int row) const noexcept {
+[[gnu::flatten]] Eigen::Vector3f CameraRenderer::supersample(int col, int row) noexcept {
+  // The primitives whose rectangle holds the pixel, in order: the only ones its rays can hit.
+  std::size_t count = 0;
+  for (std::uint32_t pi = 0; pi < prims_.size(); ++pi) {
+    const Primitive& p = prims_[pi];
+    if (col >= p.x0 && col <= p.x1 && row >= p.y0 && row <= p.y1) candidates_[count++] = pi;
+  }
   Eigen::Vector3f sum = Eigen::Vector3f::Zero();
   Hit hit, best;
   for (int j = 0; j < kSub; ++j) {
@@ -184,24 +186,28 @@ Eigen::Vector3f CameraRenderer::supersample(int col, int row) const noexcept {
       const double t_board = d.z() < -1e-12 ? -centre_.z() / d.z() : kInf;
       best.t = t_board;
       const Primitive* nearest_prim = nullptr;
-      for (const Primitive& p : prims_) {
-        if (col < p.x0 || col > p.x1 || row < p.y0 || row > p.y1) continue;
+      for (std::size_t c = 0; c < count; ++c) {
+        const Primitive& p = prims_[candidates_[c]];
         if (cast(p, dir, hit) && hit.t < best.t) {
           best = hit;
           nearest_prim = &p;
         }
       }
-      if (nearest_prim != nullptr && nearest_prim->kind == Kind::kTarget &&
-          best.face == kPrintedFace) {
+      if (nearest_prim == nullptr) {
+        sum += t_board < kInf
+                   ? board_point(centre_.x() + t_board * d.x(), centre_.y() + t_board * d.y())
+                   : table_f_;
+        continue;
+      }
+      // lambert() of a flat face is the primitive's face_shade, of a curved one computed.
+      const float light = best.face < 6
+                              ? nearest_prim->face_shade[static_cast<std::size_t>(best.face)]
+                              : static_cast<float>(lambert(*nearest_prim, best.normal));
+      if (nearest_prim->kind == Kind::kTarget && best.face == kPrintedFace) {
         double x = 0, y = 0;
-        const Eigen::Vector3f print = target_plane(r, x, y) ? target_point(x, y) : white_f_;
-        sum += print * static_cast<float>(lambert(*nearest_prim, best.normal));
-      } else if (nearest_prim != nullptr) {
-        sum += shade(*nearest_prim, best.normal);
-      } else if (t_board < kInf) {
-        sum += board_point(centre_.x() + t_board * d.x(), centre_.y() + t_board * d.y());
+        sum += (target_plane(r, x, y) ? target_point(x, y) : white_f_) * light;
       } else {
-        sum += table_f_;
+        sum += nearest_prim->paint * light;
       }
     }
   }

@@ -31,6 +31,16 @@ double planck(double l, double t) {
   return 1.0 / (std::pow(l, 5) * (std::exp(kC2 / (l * t)) - 1.0));
 }
 
+// static_cast<std::uint8_t>(std::clamp(x, 0.0f, 255.0f)) for |x| < 2^31, without branches:
+// truncation and the clamp commute on integers.
+inline std::uint8_t to_u8(float x) noexcept {
+  return static_cast<std::uint8_t>(std::clamp(static_cast<int>(x), 0, 255));
+}
+// The same to 0..65535 for a double.
+inline std::uint16_t to_u16(double x) noexcept {
+  return static_cast<std::uint16_t>(std::clamp(static_cast<long>(x), 0L, 65535L));
+}
+
 }  // namespace
 
 struct CameraRenderer::FrameNoise {
@@ -232,6 +242,7 @@ void CameraRenderer::render(std::span<const Block> blocks, std::span<const Solid
   build_primitives(blocks, arm);
   if (target != nullptr) add_target(*target);  // last: the objects' ids stay as without it
   for (std::size_t pi = 0; pi < prims_.size(); ++pi) rasterise(pi);
+  candidates_.resize(prims_.size());
 
   // Pass 2: colour, lighting and noise row by row; depth noise a row behind, once the
   // depths of the rows beside it are final.
@@ -299,8 +310,7 @@ void CameraRenderer::colour_row(int row, const FrameNoise& fn, Frame& out) {
         value += fn.sigma_c * gauss[bits & 4095u];
         bits >>= 12;
       }
-      // min/max rather than std::clamp: the same values, without branches.
-      px[ch] = static_cast<std::uint8_t>(std::min(std::max(value + 0.5f, 0.0f), 255.0f));
+      px[ch] = to_u8(value + 0.5f);
     }
   }
 }
@@ -334,7 +344,7 @@ void CameraRenderer::depth_row(int row, const FrameNoise& fn, Frame& out) const 
       }
       z += (fn.sigma_base + fn.sigma_per_m * z) * gauss[(bits >> 16) & 4095u];
     }
-    out.depth_mm[i] = static_cast<std::uint16_t>(std::clamp(z * 1000.0 + 0.5, 0.0, 65535.0));
+    out.depth_mm[i] = to_u16(z * 1000.0 + 0.5);
   }
 }
 

@@ -140,10 +140,8 @@ class CameraRenderer {
   // Lambert factor of a primitive's surface with body-frame normal `normal_body`.
   [[nodiscard]] double lambert(const Primitive& p,
                                const Eigen::Vector3d& normal_body) const noexcept;
-  [[nodiscard]] Eigen::Vector3f shade(const Primitive& p,
-                                      const Eigen::Vector3d& normal_body) const noexcept;
   // The colour over pixel (col, row) where the visible surface changes: 4 x 4 rays.
-  [[nodiscard]] Eigen::Vector3f supersample(int col, int row) const noexcept;
+  [[nodiscard]] Eigen::Vector3f supersample(int col, int row) noexcept;
 
   // ---- the checkerboard's print (camera_target.cpp) ----
   void add_target(const Checkerboard& target);
@@ -205,6 +203,7 @@ class CameraRenderer {
 
   // Per-frame scratch, reused.
   std::vector<Primitive> prims_;           // this frame's; until begin_frame, the last frame's
+  std::vector<std::uint32_t> candidates_;  // supersample: the primitives at its pixel
   std::vector<float> zbuf_;                // [m] z-depth of the nearest object, infinity = none
   std::vector<std::uint32_t> ids_;         // primitive * 8 + face + 1, 0 = board
   std::vector<float> shade_;               // Lambert factor of the object surface at the pixel
