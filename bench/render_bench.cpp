@@ -3,6 +3,10 @@
 // tags, 20 blocks (seeded: cubes of both sizes, a few cylinders, semicircles and arches, some
 // stacked) and the arm reaching over the board, with the noise model on and off.
 //
+// BM_Render/noise:1 is the figure of issue 10 (at most 25 ms on one core). The renderer
+// evaluates the board's view on its first frame; both timings leave that frame out and the
+// timing pass prints it apart ("first ms": buffers and the board's view).
+//
 // Google Benchmark reports the mean per frame; a plain timing pass afterwards prints the
 // median and p90 per frame (--frames N, default 60) for scripts/bench.
 #include <benchmark/benchmark.h>
@@ -78,7 +82,8 @@ CameraRenderer make_renderer(bool noise) {
 void BM_Render(benchmark::State& state) {
   CameraRenderer r = make_renderer(state.range(0) != 0);
   Frame f;
-  std::uint64_t k = 0;
+  r.render(scene().blocks, scene().arm, 0, f);  // the first frame: buffers, the board's view
+  std::uint64_t k = 1;
   for (auto _ : state) {
     r.render(scene().blocks, scene().arm, k++, f);
     benchmark::DoNotOptimize(f.bgr.data());
@@ -90,22 +95,25 @@ void BM_Render(benchmark::State& state) {
 BENCHMARK(BM_Render)->ArgName("noise")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 void timing_pass(int frames) {
-  std::printf("\n%-10s %8s %10s %10s %10s\n", "noise", "frames", "median ms", "p90 ms", "fps");
+  std::printf("\n%-10s %8s %10s %10s %10s %10s\n", "noise", "frames", "median ms", "p90 ms", "fps",
+              "first ms");
+  using Ms = std::chrono::duration<double, std::milli>;
   for (const bool noise : {false, true}) {
     CameraRenderer r = make_renderer(noise);
     Frame f;
-    r.render(scene().blocks, scene().arm, 0, f);  // warm up: buffers
+    const auto first = std::chrono::steady_clock::now();
+    r.render(scene().blocks, scene().arm, 0, f);  // warm up: buffers, the board's view
+    const double first_ms = Ms(std::chrono::steady_clock::now() - first).count();
     std::vector<double> ms;
     for (int k = 0; k < frames; ++k) {
       const auto t0 = std::chrono::steady_clock::now();
       r.render(scene().blocks, scene().arm, static_cast<std::uint64_t>(k + 1), f);
-      ms.push_back(
-          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+      ms.push_back(Ms(std::chrono::steady_clock::now() - t0).count());
     }
     std::sort(ms.begin(), ms.end());
     const double median = ms[ms.size() / 2], p90 = ms[ms.size() * 9 / 10];
-    std::printf("%-10s %8d %10.2f %10.2f %10.1f\n", noise ? "on" : "off", frames, median, p90,
-                1000.0 / median);
+    std::printf("%-10s %8d %10.2f %10.2f %10.1f %10.2f\n", noise ? "on" : "off", frames, median,
+                p90, 1000.0 / median, first_ms);
   }
 }
 

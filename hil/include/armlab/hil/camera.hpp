@@ -13,10 +13,11 @@
 //   - Colour: 8-bit BGR, row-major, 3 bytes a pixel; depth row-major, aligned pixel for pixel.
 //
 // How it draws (single-threaded, no OpenCV): every pixel casts its ray (undistorted through a
-// per-pixel table when distortion is configured). The board plane z = 0 is evaluated
-// analytically per pixel with box-filtered coverage of its grid lines, edges and base plate;
-// AprilTag pixels near a cell edge are supersampled 4x4 against the tag's bitmap
-// (libapriltag's tagStandard41h12 as apriltag_to_image() draws it, on one cell of white paper).
+// per-pixel table when distortion is configured). The board plane z = 0 is evaluated once per
+// renderer (neither camera nor board moves), per pixel, with box-filtered coverage of its grid
+// lines, edges and base plate; AprilTag pixels near a cell edge are supersampled 4x4 against
+// the tag's bitmap (libapriltag's tagStandard41h12 as apriltag_to_image() draws it, on one cell
+// of white paper).
 // Blocks and arm solids are ray-cast analytically (boxes, cylinders, half-cylinders, arches)
 // inside their screen bounding rectangles into a z-buffer; pixels where the visible surface
 // changes (silhouettes and face edges) are then supersampled 4x4, so edges are anti-aliased.
