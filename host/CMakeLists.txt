@@ -5,6 +5,8 @@ add_library(armlab_host src/controller_client.cpp src/hil_client.cpp src/pick_pl
 add_library(armlab::host ALIAS armlab_host)
 target_include_directories(armlab_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(armlab_host PUBLIC armlab::common armlab::proto PRIVATE armlab::options Threads::Threads)
+# The teach-and-repeat recording's format (YAML).
+target_sources(armlab_host PRIVATE src/teach_file.cpp)
 # Analytic inverse kinematics (Eigen, through armlab::kinematics).
 target_sources(armlab_host PRIVATE src/ik.cpp)
 target_link_libraries(armlab_host PUBLIC armlab::kinematics)
@@ -33,9 +35,11 @@ target_compile_definitions(armlab_host_vision PRIVATE ARMLAB_CONFIG_DIR="${PROJE
 target_link_libraries(armlab_host_vision PUBLIC armlab::common armlab::workspace ${OpenCV_LIBS}
                       PRIVATE armlab::proto armlab::options PkgConfig::ARMLAB_APRILTAG nlohmann_json::nlohmann_json yaml-cpp Threads::Threads)
 
-add_executable(armlab-host src/main.cpp src/vision_commands.cpp src/intrinsics_command.cpp src/colour_command.cpp)
+add_executable(armlab-host src/main.cpp src/commands/logging.cpp src/commands/arm_session.cpp src/commands/motion.cpp
+               src/commands/teach.cpp src/commands/pick_place.cpp src/commands/world.cpp src/commands/colour.cpp src/vision_commands.cpp
+               src/intrinsics_command.cpp src/colour_command.cpp)
 target_link_libraries(armlab-host PRIVATE armlab::host armlab::host_plot armlab::host_vision armlab::kinematics armlab::proto armlab::options CLI11::CLI11
-                      nlohmann_json::nlohmann_json yaml-cpp)
+                      nlohmann_json::nlohmann_json yaml-cpp spdlog::spdlog)
 # The clients of armlab-controller, armlab-hil's control interface and its camera stream.
 target_link_libraries(armlab_host PRIVATE armlab::io)
 target_link_libraries(armlab_host_vision PRIVATE armlab::io)

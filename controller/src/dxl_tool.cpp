@@ -1,7 +1,10 @@
 // armlab-dxl: talks Dynamixel Protocol 2.0 on a serial port, for checking a bus by hand.
 #include <CLI/CLI.hpp>
+#include <array>
+#include <chrono>
 #include <iomanip>
 #include <iostream>
+#include <span>
 
 #include "armlab/common/error.hpp"
 #include "armlab/controller/packet_port.hpp"
@@ -36,6 +39,113 @@ int report(RxResult r, const StatusPacket& s, int id) {
   return 0;
 }
 
+// The bus the subcommands talk to, and the reply timeout.
+struct Bus {
+  PacketPort& port;
+  std::chrono::microseconds timeout;
+
+  // Sends the instruction in pkt[0, n) to `id` and waits for its status.
+  RxResult transact(const dxl::PacketBuffer& pkt, std::size_t n, int id, StatusPacket& s) {
+    return port.transact(std::span<const std::uint8_t>(pkt.data(), n),
+                         static_cast<std::uint8_t>(id), s, timeout);
+  }
+};
+
+int run_scan(Bus& bus) {
+  dxl::PacketBuffer pkt;
+  StatusPacket s;
+  const std::size_t n = dxl::encode_ping(dxl::kBroadcastId, pkt.storage());
+  if (!bus.port.send(std::span<const std::uint8_t>(pkt.data(), n))) return 3;
+  int found = 0;
+  while (bus.port.receive(s, PacketPort::Clock::now() + bus.timeout) == RxResult::kOk) {
+    if (s.params().size() < 3) continue;
+    std::cout << "id " << int{s.id} << ": " << model_name(dxl::get_u16(s.params(), 0))
+              << ", firmware " << int{s.params()[2]} << "\n";
+    ++found;
+  }
+  std::cout << found << " servo(s) answered\n";
+  return found > 0 ? 0 : 2;
+}
+
+int run_ping(Bus& bus, int id) {
+  dxl::PacketBuffer pkt;
+  StatusPacket s;
+  const std::size_t n = dxl::encode_ping(static_cast<std::uint8_t>(id), pkt.storage());
+  const int rc = report(bus.transact(pkt, n, id, s), s, id);
+  if (rc == 0 && s.params().size() >= 3) {
+    std::cout << "id " << id << ": " << model_name(dxl::get_u16(s.params(), 0)) << ", firmware "
+              << int{s.params()[2]} << "\n";
+  }
+  return rc;
+}
+
+int run_read(Bus& bus, int id, int addr, int len) {
+  dxl::PacketBuffer pkt;
+  StatusPacket s;
+  const std::size_t n =
+      dxl::encode_read(static_cast<std::uint8_t>(id), static_cast<std::uint16_t>(addr),
+                       static_cast<std::uint16_t>(len), pkt.storage());
+  const int rc = report(bus.transact(pkt, n, id, s), s, id);
+  if (rc == 0 && s.params().size() == static_cast<std::size_t>(len)) {
+    std::cout << dxl::get_value(s.params(), static_cast<std::size_t>(len), true) << "\n";
+  }
+  return rc;
+}
+
+int run_write(Bus& bus, int id, int addr, long long value, int size) {
+  dxl::PacketBuffer pkt;
+  StatusPacket s;
+  std::array<std::uint8_t, 4> data{};
+  dxl::put_value(data, value, static_cast<std::size_t>(size));
+  const std::size_t n = dxl::encode_write(
+      static_cast<std::uint8_t>(id), static_cast<std::uint16_t>(addr),
+      std::span<const std::uint8_t>(data.data(), static_cast<std::size_t>(size)), pkt.storage());
+  if (id == dxl::kBroadcastId)
+    return bus.port.send(std::span<const std::uint8_t>(pkt.data(), n)) ? 0 : 3;
+  return report(bus.transact(pkt, n, id, s), s, id);
+}
+
+int run_reboot(Bus& bus, int id) {
+  dxl::PacketBuffer pkt;
+  StatusPacket s;
+  const std::size_t n = dxl::encode_reboot(static_cast<std::uint8_t>(id), pkt.storage());
+  return report(bus.transact(pkt, n, id, s), s, id);
+}
+
+// The subcommands' arguments, filled by the parser.
+struct Args {
+  int ping_id = 1;
+  int read_id = 1, read_addr = 0, read_len = 1;
+  int write_id = 1, write_addr = 0, write_size = 1;
+  long long write_value = 0;
+  int reboot_id = 1;
+};
+
+struct Subcommands {
+  CLI::App *scan, *ping, *read, *write, *reboot;
+};
+
+Subcommands add_subcommands(CLI::App& app, Args& a) {
+  Subcommands c{};
+  c.scan = app.add_subcommand("scan", "Broadcast Ping: list every servo that answers");
+  c.ping = app.add_subcommand("ping", "Ping one servo");
+  c.ping->add_option("id", a.ping_id, "Servo ID")->required()->check(CLI::Range(0, 252));
+  c.read = app.add_subcommand("read", "Read LEN bytes at ADDR (prints the value little endian)");
+  c.read->add_option("id", a.read_id)->required()->check(CLI::Range(0, 252));
+  c.read->add_option("addr", a.read_addr)->required()->check(CLI::Range(0, 65535));
+  c.read->add_option("len", a.read_len)->required()->check(CLI::Range(1, 4));
+  c.write = app.add_subcommand("write", "Write VALUE (SIZE bytes, little endian) at ADDR");
+  c.write->add_option("id", a.write_id)->required()->check(CLI::Range(0, 254));
+  c.write->add_option("addr", a.write_addr)->required()->check(CLI::Range(0, 65535));
+  c.write->add_option("value", a.write_value)->required();
+  c.write->add_option("--size", a.write_size, "Bytes to write: 1, 2 or 4")
+      ->check(CLI::IsMember({1, 2, 4}))
+      ->capture_default_str();
+  c.reboot = app.add_subcommand("reboot", "Reboot a servo (clears Hardware Error Status)");
+  c.reboot->add_option("id", a.reboot_id)->required()->check(CLI::Range(0, 252));
+  return c;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -50,92 +160,19 @@ int main(int argc, char** argv) {
   app.add_option("--timeout", timeout_ms, "Reply timeout [ms]")
       ->capture_default_str()
       ->check(CLI::Range(1, 5000));
-
-  auto* scan = app.add_subcommand("scan", "Broadcast Ping: list every servo that answers");
-  int ping_id = 1;
-  auto* ping = app.add_subcommand("ping", "Ping one servo");
-  ping->add_option("id", ping_id, "Servo ID")->required()->check(CLI::Range(0, 252));
-  int rid = 1, raddr = 0, rlen = 1;
-  auto* read =
-      app.add_subcommand("read", "Read LEN bytes at ADDR (prints the value little endian)");
-  read->add_option("id", rid)->required()->check(CLI::Range(0, 252));
-  read->add_option("addr", raddr)->required()->check(CLI::Range(0, 65535));
-  read->add_option("len", rlen)->required()->check(CLI::Range(1, 4));
-  int wid = 1, waddr = 0, wsize = 1;
-  long long wvalue = 0;
-  auto* write = app.add_subcommand("write", "Write VALUE (SIZE bytes, little endian) at ADDR");
-  write->add_option("id", wid)->required()->check(CLI::Range(0, 254));
-  write->add_option("addr", waddr)->required()->check(CLI::Range(0, 65535));
-  write->add_option("value", wvalue)->required();
-  write->add_option("--size", wsize, "Bytes to write: 1, 2 or 4")
-      ->check(CLI::IsMember({1, 2, 4}))
-      ->capture_default_str();
-  int bid = 1;
-  auto* reboot = app.add_subcommand("reboot", "Reboot a servo (clears Hardware Error Status)");
-  reboot->add_option("id", bid)->required()->check(CLI::Range(0, 252));
+  Args a;
+  const Subcommands c = add_subcommands(app, a);
   CLI11_PARSE(app, argc, argv);
 
   try {
     armlab::controller::SerialPort port(port_path, baud);
-    PacketPort bus(port);
-    StatusPacket s;
-    dxl::PacketBuffer pkt;
-    const auto timeout = std::chrono::microseconds(timeout_ms * 1000);
-    if (*scan) {
-      const std::size_t n = dxl::encode_ping(dxl::kBroadcastId, pkt.storage());
-      if (!bus.send(std::span<const std::uint8_t>(pkt.data(), n))) return 3;
-      int found = 0;
-      while (bus.receive(s, PacketPort::Clock::now() + timeout) == RxResult::kOk) {
-        if (s.params().size() < 3) continue;
-        std::cout << "id " << int{s.id} << ": " << model_name(dxl::get_u16(s.params(), 0))
-                  << ", firmware " << int{s.params()[2]} << "\n";
-        ++found;
-      }
-      std::cout << found << " servo(s) answered\n";
-      return found > 0 ? 0 : 2;
-    }
-    if (*ping) {
-      const std::size_t n = dxl::encode_ping(static_cast<std::uint8_t>(ping_id), pkt.storage());
-      const RxResult r = bus.transact(std::span<const std::uint8_t>(pkt.data(), n),
-                                      static_cast<std::uint8_t>(ping_id), s, timeout);
-      const int rc = report(r, s, ping_id);
-      if (rc == 0 && s.params().size() >= 3) {
-        std::cout << "id " << ping_id << ": " << model_name(dxl::get_u16(s.params(), 0))
-                  << ", firmware " << int{s.params()[2]} << "\n";
-      }
-      return rc;
-    }
-    if (*read) {
-      const std::size_t n =
-          dxl::encode_read(static_cast<std::uint8_t>(rid), static_cast<std::uint16_t>(raddr),
-                           static_cast<std::uint16_t>(rlen), pkt.storage());
-      const RxResult r = bus.transact(std::span<const std::uint8_t>(pkt.data(), n),
-                                      static_cast<std::uint8_t>(rid), s, timeout);
-      const int rc = report(r, s, rid);
-      if (rc == 0 && s.params().size() == static_cast<std::size_t>(rlen)) {
-        std::cout << dxl::get_value(s.params(), static_cast<std::size_t>(rlen), true) << "\n";
-      }
-      return rc;
-    }
-    if (*write) {
-      std::array<std::uint8_t, 4> data{};
-      dxl::put_value(data, wvalue, static_cast<std::size_t>(wsize));
-      const std::size_t n = dxl::encode_write(
-          static_cast<std::uint8_t>(wid), static_cast<std::uint16_t>(waddr),
-          std::span<const std::uint8_t>(data.data(), static_cast<std::size_t>(wsize)),
-          pkt.storage());
-      if (wid == dxl::kBroadcastId)
-        return bus.send(std::span<const std::uint8_t>(pkt.data(), n)) ? 0 : 3;
-      return report(bus.transact(std::span<const std::uint8_t>(pkt.data(), n),
-                                 static_cast<std::uint8_t>(wid), s, timeout),
-                    s, wid);
-    }
-    if (*reboot) {
-      const std::size_t n = dxl::encode_reboot(static_cast<std::uint8_t>(bid), pkt.storage());
-      return report(bus.transact(std::span<const std::uint8_t>(pkt.data(), n),
-                                 static_cast<std::uint8_t>(bid), s, timeout),
-                    s, bid);
-    }
+    PacketPort packets(port);
+    Bus bus{packets, std::chrono::microseconds(timeout_ms * 1000)};
+    if (*c.scan) return run_scan(bus);
+    if (*c.ping) return run_ping(bus, a.ping_id);
+    if (*c.read) return run_read(bus, a.read_id, a.read_addr, a.read_len);
+    if (*c.write) return run_write(bus, a.write_id, a.write_addr, a.write_value, a.write_size);
+    if (*c.reboot) return run_reboot(bus, a.reboot_id);
   } catch (const armlab::Error& e) {
     std::cerr << "armlab-dxl: " << e.what() << "\n";
     return 1;

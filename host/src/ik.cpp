@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 
 #include "armlab/common/error.hpp"
 
@@ -28,6 +29,48 @@ std::string fixed(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.4f", v);
   return buf;
+}
+
+// Wrist_rotate and the tool roll it gives at waist angle `waist`. With the cube's four-fold
+// symmetry, of roll + k pi/2 the one whose wrist_rotate is inside its limits and nearest
+// the current one (the requested roll when none is inside).
+struct WristRoll {
+  double q4;    // [rad]
+  double roll;  // [rad]
+};
+WristRoll wrist_roll(const IkTarget& target, double waist, double current, double lower,
+                     double upper) {
+  WristRoll w{wrap(waist + kHalfPi - target.roll), target.roll};
+  if (!target.fold_cube_symmetry) return w;
+  double best = -1;
+  for (int k = 0; k < 4; ++k) {
+    const double roll_k = target.roll + k * kHalfPi;
+    const double q4 = wrap(waist + kHalfPi - roll_k);
+    if (q4 < lower - kLimitTolerance || q4 > upper + kLimitTolerance) continue;
+    const double dist = std::abs(q4 - current);
+    if (best < 0 || dist < best) {
+      best = dist;
+      w = {q4, roll_k};
+    }
+  }
+  return w;
+}
+
+// The first joint outside its limits (beyond the rounding tolerance), if any.
+std::optional<std::size_t> outside_limits(const kin::JointAngles& q,
+                                          const std::array<double, kin::kArmJoints>& lower,
+                                          const std::array<double, kin::kArmJoints>& upper) {
+  for (std::size_t j = 0; j < kin::kArmJoints; ++j)
+    if (q[j] < lower[j] - kLimitTolerance || q[j] > upper[j] + kLimitTolerance) return j;
+  return std::nullopt;
+}
+
+double weighted_distance(const kin::JointAngles& q, const kin::JointAngles& current) {
+  double cost = 0;
+  for (std::size_t j = 0; j < kin::kArmJoints; ++j) {
+    cost += InverseKinematics::kCostWeights[j] * (q[j] - current[j]) * (q[j] - current[j]);
+  }
+  return std::sqrt(cost);
 }
 
 }  // namespace
@@ -143,44 +186,23 @@ bool InverseKinematics::try_solve(const IkTarget& target, const kin::JointAngles
       q[1] = wrap(bend_ - e1);
       q[2] = wrap(gamma - bend_);
       q[3] = wrap(phi - q[1] - q[2]);
-      double roll = target.roll;
-      q[4] = wrap(waist + kHalfPi - roll);
-      if (target.fold_cube_symmetry) {
-        double best = -1;
-        for (int k = 0; k < 4; ++k) {
-          const double roll_k = target.roll + k * kHalfPi;
-          const double q4 = wrap(waist + kHalfPi - roll_k);
-          if (q4 < lower_[4] - kLimitTolerance || q4 > upper_limit_[4] + kLimitTolerance) continue;
-          const double dist = std::abs(q4 - current[4]);
-          if (best < 0 || dist < best) {
-            best = dist;
-            q[4] = q4;
-            roll = roll_k;
-          }
-        }
+      const WristRoll w = wrist_roll(target, waist, current[4], lower_[4], upper_limit_[4]);
+      q[4] = w.q4;
+      if (const std::optional<std::size_t> j = outside_limits(q, lower_, upper_limit_)) {
+        const bool above = q[*j] > upper_limit_[*j];
+        why = {Failure::Kind::kLimit,
+               q[*j],
+               above ? upper_limit_[*j] : lower_[*j],
+               *j,
+               above,
+               flipped,
+               up,
+               this};
+        continue;
       }
-      bool inside = true;
-      for (std::size_t j = 0; j < kin::kArmJoints && inside; ++j) {
-        if (q[j] < lower_[j] - kLimitTolerance || q[j] > upper_limit_[j] + kLimitTolerance) {
-          const bool above = q[j] > upper_limit_[j];
-          why = {Failure::Kind::kLimit,
-                 q[j],
-                 above ? upper_limit_[j] : lower_[j],
-                 j,
-                 above,
-                 flipped,
-                 up,
-                 this};
-          inside = false;
-        }
+      for (std::size_t j = 0; j < kin::kArmJoints; ++j)
         q[j] = std::clamp(q[j], lower_[j], upper_limit_[j]);
-      }
-      if (!inside) continue;
-      double cost = 0;
-      for (std::size_t j = 0; j < kin::kArmJoints; ++j) {
-        cost += kCostWeights[j] * (q[j] - current[j]) * (q[j] - current[j]);
-      }
-      result.solutions.push_back({q, up, flipped, std::sqrt(cost), roll});
+      result.solutions.push_back({q, up, flipped, weighted_distance(q, current), w.roll});
     }
   }
   if (result.solutions.empty()) return false;

@@ -1,13 +1,25 @@
-#include "intrinsics_command.hpp"
-
+// armlab-host calibrate-intrinsics (OpenCV stays in this file).
 #include <algorithm>
 #include <iomanip>
 #include <iostream>
+#include <memory>
 #include <nlohmann/json.hpp>
 
 #include "armlab/host/vision/intrinsics.hpp"
+#include "commands/registry.hpp"
 
 namespace armlab::host {
+
+namespace {
+
+struct IntrinsicsArgs {
+  std::string folder;           // checkerboard images (vision::load_calibration_images)
+  std::string pattern = "9x6";  // inner corners, COLSxROWS
+  double square = 0.025;        // [m] edge of one square
+  std::string output;           // intrinsics YAML to write, or empty
+  bool free_k3 = false;         // fit k3 too
+  bool json = false;
+};
 
 int run_calibrate_intrinsics(const IntrinsicsArgs& a) {
   const vision::PatternSize pattern = vision::parse_pattern(a.pattern);
@@ -70,5 +82,36 @@ int run_calibrate_intrinsics(const IntrinsicsArgs& a) {
   if (!a.output.empty()) std::cout << "saved " << a.output << "\n";
   return 0;
 }
+
+}  // namespace
+
+namespace cli {
+
+void register_intrinsics_command(Registry& r) {
+  const GlobalOptions& g = r.globals();
+  auto a = std::make_shared<IntrinsicsArgs>();
+  auto* c = r.add("calibrate-intrinsics",
+                  "Camera intrinsics (focal lengths, principal point, distortion) from "
+                  "checkerboard images, saved as YAML",
+                  [a, &g] {
+                    a->json = a->json || g.json;  // before or after the subcommand
+                    return run_calibrate_intrinsics(*a);
+                  });
+  c->add_option("--folder", a->folder,
+                "Checkerboard images: every *_colour.png (armlab-hil --render-checkerboards or "
+                "--record), else every .png/.jpg, in name order")
+      ->required();
+  c->add_option("--pattern", a->pattern,
+                "Inner corners per row x per column, COLSxROWS (10 x 7 squares: 9x6)")
+      ->capture_default_str();
+  c->add_option("--square", a->square, "Edge of one square [m]")
+      ->check(CLI::Range(1e-4, 1.0))
+      ->capture_default_str();
+  c->add_option("--out", a->output, "Intrinsics YAML to write");
+  c->add_flag("--k3", a->free_k3, "Fit the radial term k3 too (wide-angle lenses; else k3 = 0)");
+  c->add_flag("--json", a->json, "Print results as JSON");
+}
+
+}  // namespace cli
 
 }  // namespace armlab::host

@@ -235,9 +235,11 @@ std::optional<std::vector<cv::Point2f>> find_checkerboard(const cv::Mat& image,
 
 // ---- calibration --------------------------------------------------------------------------
 
-IntrinsicsCalibration calibrate_intrinsics(const std::vector<CalibrationImage>& images,
-                                           PatternSize pattern, double square,
-                                           const IntrinsicsOptions& options) {
+namespace {
+
+// The inputs calibrate_intrinsics refuses before it looks for the pattern.
+void check_calibration_inputs(const std::vector<CalibrationImage>& images, PatternSize pattern,
+                              double square, const IntrinsicsOptions& options) {
   check_pattern(pattern);
   if (!(square > 0 && square <= 1)) {
     std::ostringstream m;
@@ -255,10 +257,14 @@ IntrinsicsCalibration calibrate_intrinsics(const std::vector<CalibrationImage>& 
                   images.front().name + " is " + size_text(images.front().image) +
                   ": all images must have one size");
   }
+}
 
-  IntrinsicsCalibration out;
-  out.pattern = pattern;
-  out.square = square;
+// The pattern's corners in each image: a view where found, else the image's name in
+// out.not_found. Refuses fewer than options.min_images views.
+std::vector<std::vector<cv::Point2f>> find_views(const std::vector<CalibrationImage>& images,
+                                                 PatternSize pattern,
+                                                 const IntrinsicsOptions& options,
+                                                 IntrinsicsCalibration& out) {
   std::vector<std::vector<cv::Point2f>> image_points;
   for (const CalibrationImage& im : images) {
     auto corners =
@@ -283,23 +289,15 @@ IntrinsicsCalibration calibrate_intrinsics(const std::vector<CalibrationImage>& 
                                          "meet: a board of 10 x 7 squares is 9x6)")
                            : std::string()));
   }
+  return image_points;
+}
 
-  const std::vector<std::vector<cv::Point3f>> object(image_points.size(),
-                                                     object_points(pattern, square));
-  const cv::Size size = images.front().image.size();
-  int flags = 0;
-  if (options.fix_k3) flags |= cv::CALIB_FIX_K3;
-  if (options.zero_tangential) flags |= cv::CALIB_ZERO_TANGENT_DIST;
-  cv::Mat k, dist, std_intrinsic, std_extrinsic, per_view;
-  std::vector<cv::Mat> rvecs, tvecs;
-  try {
-    out.rms = cv::calibrateCamera(
-        object, image_points, size, k, dist, rvecs, tvecs, std_intrinsic, std_extrinsic, per_view,
-        flags, cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 100, DBL_EPSILON));
-  } catch (const cv::Exception& e) {
-    throw Error("intrinsic calibration: cv::calibrateCamera failed on " +
-                std::to_string(image_points.size()) + " views: " + e.what());
-  }
+// cv::calibrateCamera's results into out: the intrinsics, their standard deviations, and
+// each view's error and board pose.
+void take_results(const cv::Size& size, const cv::Mat& k, const cv::Mat& dist,
+                  const cv::Mat& std_intrinsic, const cv::Mat& per_view,
+                  const std::vector<cv::Mat>& rvecs, const std::vector<cv::Mat>& tvecs,
+                  IntrinsicsCalibration& out) {
   Intrinsics& in = out.intrinsics;
   in.width = size.width;
   in.height = size.height;
@@ -326,6 +324,37 @@ IntrinsicsCalibration calibrate_intrinsics(const std::vector<CalibrationImage>& 
       t.translation()(i) = tvecs[v].at<double>(i);
     }
   }
+}
+
+}  // namespace
+
+IntrinsicsCalibration calibrate_intrinsics(const std::vector<CalibrationImage>& images,
+                                           PatternSize pattern, double square,
+                                           const IntrinsicsOptions& options) {
+  check_calibration_inputs(images, pattern, square, options);
+  IntrinsicsCalibration out;
+  out.pattern = pattern;
+  out.square = square;
+  const std::vector<std::vector<cv::Point2f>> image_points =
+      find_views(images, pattern, options, out);
+
+  const std::vector<std::vector<cv::Point3f>> object(image_points.size(),
+                                                     object_points(pattern, square));
+  const cv::Size size = images.front().image.size();
+  int flags = 0;
+  if (options.fix_k3) flags |= cv::CALIB_FIX_K3;
+  if (options.zero_tangential) flags |= cv::CALIB_ZERO_TANGENT_DIST;
+  cv::Mat k, dist, std_intrinsic, std_extrinsic, per_view;
+  std::vector<cv::Mat> rvecs, tvecs;
+  try {
+    out.rms = cv::calibrateCamera(
+        object, image_points, size, k, dist, rvecs, tvecs, std_intrinsic, std_extrinsic, per_view,
+        flags, cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 100, DBL_EPSILON));
+  } catch (const cv::Exception& e) {
+    throw Error("intrinsic calibration: cv::calibrateCamera failed on " +
+                std::to_string(image_points.size()) + " views: " + e.what());
+  }
+  take_results(size, k, dist, std_intrinsic, per_view, rvecs, tvecs, out);
   return out;
 }
 

@@ -1,0 +1,47 @@
+// What the arm's subcommands share: the arm description, a connection to armlab-controller
+// and a time-optimal joint move with its report.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "armlab/common/arm_config.hpp"
+#include "armlab/common/kinematics.hpp"
+#include "armlab/host/controller_client.hpp"
+#include "registry.hpp"
+
+namespace armlab::host::cli {
+
+[[nodiscard]] inline double deg(double rad) {
+  return rad * 180.0 / kPi;
+}
+
+// The arm description named by --config.
+[[nodiscard]] ArmConfig load_config(const GlobalOptions& g);
+
+// The first five of q (the rest zero) as kinematics' joint angles.
+[[nodiscard]] kin::JointAngles to_angles(const std::vector<double>& q);
+
+// The arm description and a client of the --controller: with the command lock unless
+// `command` is false (an observer). Loads the description first, then connects.
+struct ArmSession {
+  explicit ArmSession(const GlobalOptions& g, const std::string& client_name = "armlab-host",
+                      bool command = true);
+
+  const ArmConfig config;
+  ControllerClient client;
+};
+
+// Present arm joint angles from the controller's stream: measured, or the commanded
+// setpoint (what a new trajectory starts from) with `commanded`.
+[[nodiscard]] std::vector<double> present_joints(ControllerClient& c, std::size_t n,
+                                                 bool commanded = false);
+
+// Torque on when the controller has it off (a move or the gripper needs it).
+void torque_on_if_off(ControllerClient& c);
+
+// Moves the arm to `goal` [rad] in the shortest time the limits allow and prints the result
+// ("WHAT: SUCCEEDED in ..." or JSON); returns 0 when it succeeded, else 3.
+int move_to(ArmSession& s, const std::vector<double>& goal, bool as_json, const std::string& what);
+
+}  // namespace armlab::host::cli
