@@ -85,6 +85,14 @@ struct InverseKinematics::Failure {
   bool flipped = false, elbow_up = false;
   const InverseKinematics* ik = nullptr;
 
+  // Candidate q has joint j outside its limits.
+  static Failure limit(const InverseKinematics& k, const kin::JointAngles& q, std::size_t j,
+                       bool flipped, bool elbow_up) {
+    const bool above = q[j] > k.upper_limit_[j];
+    return {Kind::kLimit, q[j], above ? k.upper_limit_[j] : k.lower_[j], j, above, flipped,
+            elbow_up,     &k};
+  }
+
   [[nodiscard]] std::string message() const {
     switch (kind) {
       case Kind::kNone:
@@ -189,15 +197,7 @@ bool InverseKinematics::try_solve(const IkTarget& target, const kin::JointAngles
       const WristRoll w = wrist_roll(target, waist, current[4], lower_[4], upper_limit_[4]);
       q[4] = w.q4;
       if (const std::optional<std::size_t> j = outside_limits(q, lower_, upper_limit_)) {
-        const bool above = q[*j] > upper_limit_[*j];
-        why = {Failure::Kind::kLimit,
-               q[*j],
-               above ? upper_limit_[*j] : lower_[*j],
-               *j,
-               above,
-               flipped,
-               up,
-               this};
+        why = Failure::limit(*this, q, *j, flipped, up);
         continue;
       }
       for (std::size_t j = 0; j < kin::kArmJoints; ++j)

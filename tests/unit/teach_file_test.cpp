@@ -62,14 +62,14 @@ TEST(TeachFile, WhatIsFormattedParsesBackBitForBit) {
 }
 
 TEST(TeachFile, SavedFileLoadsBack) {
-  TempDir dir;
+  test::TempDir dir;
   const std::string path = dir.path() + "/taught.yaml";
   save_teach(path, config(), sample_steps());
   expect_same(load_teach(path, config()), sample_steps());
 }
 
 TEST(TeachFile, AFileThatCannotBeReadIsNamed) {
-  TempDir dir;
+  test::TempDir dir;
   const std::string path = dir.path() + "/missing.yaml";
   try {
     (void)load_teach(path, config());
@@ -99,7 +99,7 @@ TEST(TeachFile, AMalformedRecordingIsRefusedNamingTheLineAndTheRule) {
       {joints + "steps:\n  - {waypoint: [0, 0, 0, 0]}\n",
        "taught.yaml:3: steps[0]: 4 angles, expected 5"},
       {joints + "steps:\n  - waypoint:\n      - 0\n      - 0\n      - .nan\n      - 0\n      - 0\n",
-       "taught.yaml:7: steps[0]: elbow nan rad is outside -1.88496..1.62316 rad"},
+       "taught.yaml:6: steps[0]: elbow nan rad is outside -1.88496..1.62316 rad"},
       {joints + "steps:\n  - {waypoint: [0, zero, 0, 0, 0]}\n",
        "taught.yaml:3: steps[0]: shoulder 'zero' is not a number"},
       {joints + "steps:\n  - {waypoint: 0.5}\n",
