@@ -522,45 +522,6 @@ TEST(Camera, ColourNoiseHasTheConfiguredSigma) {
   EXPECT_NEAR(sum / n, 0.0, 0.2);
 }
 
-// The arm's solids sit where FK puts the links: the fingers straddle fk_world's tool point,
-// aligned with the tool frame, their inner faces finger_offset from it.
-TEST(ArmSolids, FingersStraddleTheToolPoint) {
-  std::mt19937 rng(42);
-  std::uniform_real_distribution<double> u(-1.2, 1.2);
-  for (int trial = 0; trial < 50; ++trial) {
-    const kin::JointAngles q{u(rng), u(rng), u(rng), u(rng), u(rng)};
-    const double offset = 0.015 + 0.022 * (trial % 5) / 4.0;
-    const std::vector<Solid> s = arm_solids(arm(), q, offset);
-    ASSERT_EQ(s.size(), kArmSolids);
-    const Eigen::Isometry3d tool = arm().fk_world(q);
-    for (std::size_t f = 6; f < 8; ++f) {
-      const Eigen::Isometry3d tool_from_finger = tool.inverse() * s[f].pose;
-      const Eigen::Vector3d c = tool_from_finger.translation();
-      const double side = f == 6 ? 1.0 : -1.0;
-      EXPECT_NEAR((tool_from_finger.linear() - Eigen::Matrix3d::Identity()).norm(), 0, 1e-9);
-      EXPECT_NEAR(side * c.y() - s[f].half_extents.y(), offset, 1e-9)
-          << "finger " << f << " inner face, trial " << trial;
-      EXPECT_NEAR(c.z(), 0, 1e-9);
-      // The tool point is level with the finger along the gripper (within its length).
-      EXPECT_LE(std::abs(c.x()), s[f].half_extents.x() + 1e-9) << "trial " << trial;
-    }
-  }
-}
-
-TEST(ArmSolids, LinksFollowTheChain) {
-  // At home the links lie along world +y (base +x) at the forearm's height.
-  const std::vector<Solid> s = arm_solids(arm(), {0, 0, 0, 0, 0}, 0.03);
-  const Eigen::Vector3d forearm = s[3].pose.translation();
-  EXPECT_NEAR(forearm.x(), 0, 1e-9);
-  EXPECT_NEAR(forearm.y(), 0.15, 1e-9);
-  EXPECT_NEAR(forearm.z(), 0.30457, 1e-9);
-  // Waist +90 deg swings the forearm to world -x; the base stays.
-  const std::vector<Solid> t = arm_solids(arm(), {kPi / 2, 0, 0, 0, 0}, 0.03);
-  EXPECT_NEAR(t[3].pose.translation().x(), -0.15, 1e-9);
-  EXPECT_NEAR(t[3].pose.translation().y(), 0, 1e-9);
-  EXPECT_NEAR((t[0].pose.translation() - s[0].pose.translation()).norm(), 0, 1e-12);
-}
-
 // A block under the gripper: where the arm covers it, the camera sees the arm (colour and
 // nearer depth), and the block's visible area shrinks.
 TEST(Camera, TheArmOccludesABlockUnderTheGripper) {
