@@ -12,23 +12,6 @@
 
 namespace armlab::workspace {
 
-namespace {
-
-std::array<std::uint8_t, 3> bgr(const YamlReader& r, const YAML::Node& node,
-                                const std::string& path, const std::string& key) {
-  const std::vector<double> v = r.numbers(node, path, key);
-  if (v.size() != 3) r.fail(YamlReader::join(path, key), "expected [b, g, r]");
-  std::array<std::uint8_t, 3> out{};
-  for (std::size_t i = 0; i < 3; ++i) {
-    if (v[i] < 0 || v[i] > 255 || v[i] != static_cast<double>(static_cast<int>(v[i])))
-      r.fail(YamlReader::join(path, key), "channel " + std::to_string(v[i]) + " is not 0..255");
-    out[i] = static_cast<std::uint8_t>(v[i]);
-  }
-  return out;
-}
-
-}  // namespace
-
 Board parse_board(const std::string& yaml_text, const std::string& source_name) {
   const YamlReader r(source_name);
   const YAML::Node root = parse_yaml(yaml_text, source_name);
@@ -39,8 +22,8 @@ Board parse_board(const std::string& yaml_text, const std::string& source_name) 
   b.x_min = x[0], b.x_max = x[1], b.y_min = y[0], b.y_max = y[1];
   b.grid = r.number_in(board, "board", "grid", 0.005, 1.0);
   b.grid_line_width = r.number_in(board, "board", "grid_line_width", 0.0, b.grid / 2);
-  b.surface_bgr = bgr(r, board, "board", "surface_bgr");
-  b.grid_bgr = bgr(r, board, "board", "grid_bgr");
+  b.surface_bgr = r.bgr(board, "board", "surface_bgr");
+  b.grid_bgr = r.bgr(board, "board", "grid_bgr");
   const YAML::Node plate = r.child(board, "board", "base_plate");
   const auto px = r.interval(plate, "board.base_plate", "x");
   const auto py = r.interval(plate, "board.base_plate", "y");

@@ -16,22 +16,6 @@ namespace armlab::hil {
 
 namespace {
 
-std::array<std::uint8_t, 3> read_bgr(const YamlReader& r, const YAML::Node& node,
-                                     const std::string& path, const std::string& key) {
-  const std::vector<double> v = r.numbers(node, path, key);
-  if (v.size() != 3) r.fail(YamlReader::join(path, key), "expected [b, g, r]");
-  std::array<std::uint8_t, 3> out{};
-  for (std::size_t i = 0; i < 3; ++i) {
-    if (!(v[i] >= 0 && v[i] <= 255) || std::floor(v[i]) != v[i]) {
-      std::ostringstream s;
-      s << "channel " << v[i] << " is not an integer 0..255";
-      r.fail(YamlReader::join(path, key), s.str());
-    }
-    out[i] = static_cast<std::uint8_t>(v[i]);
-  }
-  return out;
-}
-
 bool read_bool(const YamlReader& r, const YAML::Node& node, const std::string& path,
                const std::string& key) {
   const YAML::Node n = r.child(node, path, key);
@@ -125,10 +109,10 @@ CameraConfig parse_camera_config(const std::string& yaml_text, const std::string
   c.source = source_name;
   read_camera(r, root, c);
   const YAML::Node env = r.child(root, "", "environment");
-  c.table_bgr = read_bgr(r, env, "environment", "table_bgr");
-  c.base_plate_bgr = read_bgr(r, env, "environment", "base_plate_bgr");
-  c.tag_white_bgr = read_bgr(r, env, "environment", "tag_white_bgr");
-  c.tag_black_bgr = read_bgr(r, env, "environment", "tag_black_bgr");
+  c.table_bgr = r.bgr(env, "environment", "table_bgr");
+  c.base_plate_bgr = r.bgr(env, "environment", "base_plate_bgr");
+  c.tag_white_bgr = r.bgr(env, "environment", "tag_white_bgr");
+  c.tag_black_bgr = r.bgr(env, "environment", "tag_black_bgr");
   read_lighting(r, root, c.lighting);
   read_noise(r, root, c.noise);
   return c;

@@ -7,6 +7,7 @@
 
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -137,6 +138,22 @@ class YamlReader {
     if (v.size() != 2) fail(join(path, key), "expected [min, max], got " + text(node[key]));
     if (!(v[0] < v[1])) fail(join(path, key), "min " + text(node[key]) + " must be below max");
     return {v[0], v[1]};
+  }
+  // An 8-bit colour [b, g, r]: three integers 0..255.
+  std::array<std::uint8_t, 3> bgr(const YAML::Node& node, const std::string& path,
+                                  const std::string& key) const {
+    const std::vector<double> v = numbers(node, path, key);
+    if (v.size() != 3) fail(join(path, key), "expected [b, g, r]");
+    std::array<std::uint8_t, 3> out{};
+    for (std::size_t i = 0; i < 3; ++i) {
+      if (!(v[i] >= 0 && v[i] <= 255) || std::floor(v[i]) != v[i]) {
+        std::ostringstream s;
+        s << "channel " << v[i] << " is not an integer 0..255";
+        fail(join(path, key), s.str());
+      }
+      out[i] = static_cast<std::uint8_t>(v[i]);
+    }
+    return out;
   }
 
  private:
