@@ -27,12 +27,6 @@ double wrap(double a) {
   return std::remainder(a, 2 * kPi);
 }
 
-kin::JointAngles to_angles(const std::vector<double>& v) {
-  kin::JointAngles q{};
-  for (std::size_t j = 0; j < q.size() && j < v.size(); ++j) q[j] = v[j];
-  return q;
-}
-
 std::vector<double> to_vector(const kin::JointAngles& q) {
   return {q.begin(), q.end()};
 }
@@ -87,7 +81,8 @@ void PickPlacePlanner::append_line(kin::JointAngles& q, const IkTarget& target, 
     throw Error(std::string(label) + " to " + mm(fk_.world_from_base() * target.position) + ": " +
                 e.what());
   }
-  if (!s.move.trajectory.points.empty()) q = to_angles(s.move.trajectory.points.back().positions);
+  if (!s.move.trajectory.points.empty())
+    q = kin::to_joint_angles(s.move.trajectory.points.back().positions);
   s.end = q;
   plan.motion_time += s.move.duration;
   plan.steps.push_back(std::move(s));

@@ -31,12 +31,6 @@ ArmConfig load_config(const GlobalOptions& g) {
   return load_arm_config(g.config_path);
 }
 
-kin::JointAngles to_angles(const std::vector<double>& q) {
-  kin::JointAngles a{};
-  for (std::size_t i = 0; i < a.size() && i < q.size(); ++i) a[i] = q[i];
-  return a;
-}
-
 ArmSession::ArmSession(const GlobalOptions& g, const std::string& client_name, bool command)
     : config(load_config(g)), client(connect(g, client_name, command)) {}
 

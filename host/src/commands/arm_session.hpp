@@ -19,9 +19,6 @@ namespace armlab::host::cli {
 // The arm description named by --config.
 [[nodiscard]] ArmConfig load_config(const GlobalOptions& g);
 
-// The first five of q (the rest zero) as kinematics' joint angles.
-[[nodiscard]] kin::JointAngles to_angles(const std::vector<double>& q);
-
 // The arm description and a client of the --controller: with the command lock unless
 // `command` is false (an observer). Loads the description first, then connects.
 struct ArmSession {

@@ -64,9 +64,9 @@ IkResult solve_pose(const ArmConfig& config, const std::vector<double>& pose,
   const kin::ArmKinematics k(config);
   const InverseKinematics ik(config);
   const IkTarget t = world_target(k, pose);
-  return pitch_range_deg > 0
-             ? ik.solve_nearest_pitch(t, to_angles(current), pitch_range_deg * kPi / 180.0)
-             : ik.solve(t, to_angles(current));
+  return pitch_range_deg > 0 ? ik.solve_nearest_pitch(t, kin::to_joint_angles(current),
+                                                      pitch_range_deg * kPi / 180.0)
+                             : ik.solve(t, kin::to_joint_angles(current));
 }
 
 void add_fk(Registry& r) {
@@ -75,7 +75,7 @@ void add_fk(Registry& r) {
   auto* fk = r.add("fk", "Forward kinematics: tool pose for five joint angles (radians)", [q, &g] {
     const ArmConfig config = load_config(g);
     const kin::ArmKinematics k(config);
-    const auto a = to_angles(*q);
+    const auto a = kin::to_joint_angles(*q);
     const json p = pose_json(k.fk_world(a), k.fk(a));
     if (g.json) {
       json out = p;
@@ -107,7 +107,7 @@ int run_state(const GlobalOptions& g) {
       j["joints"][joint.name()] = {{"position", joint.position()},
                                    {"velocity", joint.velocity()},
                                    {"effort", joint.effort()}};
-    j["tool"] = pose_json(k.fk_world(to_angles(q)), k.fk(to_angles(q)));
+    j["tool"] = pose_json(k.fk_world(kin::to_joint_angles(q)), k.fk(kin::to_joint_angles(q)));
     std::cout << j.dump() << "\n";
   } else {
     std::cout << "controller " << pb::ControllerStatus::Lifecycle_Name(st.lifecycle())
@@ -117,7 +117,7 @@ int run_state(const GlobalOptions& g) {
                 << std::setprecision(4) << std::setw(9) << joint.position() << " rad "
                 << std::setw(8) << joint.velocity() << " rad/s\n";
     }
-    print_pose(pose_json(k.fk_world(to_angles(q)), k.fk(to_angles(q))));
+    print_pose(pose_json(k.fk_world(kin::to_joint_angles(q)), k.fk(kin::to_joint_angles(q))));
   }
   return 0;
 }
@@ -169,7 +169,8 @@ int move_line(ArmSession& s, const MoveArgs& a, const std::vector<double>& curre
   IkTarget t = world_target(k, a.pose);
   // Keep the roll the arm has (the cube fold picked it when it got there).
   const IkResult here = InverseKinematics(s.config).solve(
-      {k.fk(to_angles(current)).translation(), t.pitch, t.roll, true}, to_angles(current));
+      {k.fk(kin::to_joint_angles(current)).translation(), t.pitch, t.roll, true},
+      kin::to_joint_angles(current));
   t.roll = here.solutions.front().roll;
   t.fold_cube_symmetry = false;
   const CartesianPlanner planner(s.config);

@@ -46,7 +46,7 @@ int run_pick_place(const GlobalOptions& g, bool pick, const PickPlaceArgs& a) {
   torque_on_if_off(s.client);
   const PickPlacePlanner planner(config);
   const kin::JointAngles current =
-      to_angles(present_joints(s.client, config.arm_joint_count(), true));
+      kin::to_joint_angles(present_joints(s.client, config.arm_joint_count(), true));
   const PickPlacePlan plan = plan_for(planner, current, pick, a);
   const char* what = pick ? "pick" : "place";
   spdlog::debug("{}: {} steps, {:.3f} s of motion at pitch {:.1f} deg", what, plan.steps.size(),

@@ -22,6 +22,13 @@ inline constexpr std::size_t kArmJoints = 5;
 using JointAngles =
     std::array<double, kArmJoints>;  // [rad] waist, shoulder, elbow, wrist_angle, wrist_rotate
 
+// The first kArmJoints values of `v` as joint angles; missing ones are 0 [rad].
+[[nodiscard]] inline JointAngles to_joint_angles(std::span<const double> v) noexcept {
+  JointAngles q{};
+  for (std::size_t j = 0; j < q.size() && j < v.size(); ++j) q[j] = v[j];
+  return q;
+}
+
 // One standard DH row: T = Rz(theta + theta_offset) * Tz(d) * Tx(a) * Rx(alpha).
 struct DhRow {
   double theta_offset = 0;  // [rad]
