@@ -1,5 +1,7 @@
 #include "armlab/controller/bus_master.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <thread>
 
 #include "armlab/common/error.hpp"
@@ -12,6 +14,11 @@ namespace reg = dxl::reg;
 namespace {
 constexpr std::uint16_t kReadAddress = reg::kPresentCurrent;  // 126: current, velocity, position
 constexpr std::uint16_t kReadLength = 10;
+// Setup exchanges are outside the loop: a servo answers within a millisecond, but a busy
+// adapter or emulator may take longer, and a generous wait costs time only when a servo is
+// really absent.
+constexpr auto kSetupTimeout = std::chrono::milliseconds(50);
+constexpr int kSetupAttempts = 5;
 }  // namespace
 
 BusMaster::BusMaster(BusPort& port, const ArmConfig& config) : config_(config), port_(port) {
@@ -28,6 +35,41 @@ BusMaster::BusMaster(BusPort& port, const ArmConfig& config) : config_(config), 
       if (ids_[i] == driver) joint_servo_[j] = i;
     }
   }
+  // Bus time of each exchange, from the packets themselves.
+  const std::size_t read = dxl::encode_fast_sync_read(
+      kReadAddress, kReadLength, std::span<const std::uint8_t>(ids_.data(), servo_count_),
+      tx_.storage());
+  const std::size_t read_reply = dxl::kPrefixSize + 1 + servo_count_ * (kReadLength + 4);
+  wire_.state_read = wire(read + read_reply, 1);
+  std::array<std::int32_t, kMaxServos> goals{};
+  wire_.goal_write = wire(encode_goals(goals, 0), 0);
+  wire_.torque_write = wire(dxl::kPrefixSize + 2 + 3 + 2 * servo_count_ + 2, 0);
+  // A one-register write (or a read of up to 4 bytes) and its status.
+  wire_.small_exchange = wire(dxl::kPrefixSize + 2 + 2 + 4 + 2 + dxl::kPrefixSize + 2 + 4 + 2, 1);
+}
+
+std::chrono::nanoseconds BusMaster::wire(std::size_t bytes, std::size_t replies) const noexcept {
+  // 10 bits a byte (8N1), plus Return Delay Time (2 us units) before each status.
+  const double seconds = static_cast<double>(bytes) * 10.0 / config_.bus.baud_rate +
+                         static_cast<double>(replies) * config_.bus.return_delay_time * 2e-6;
+  return std::chrono::nanoseconds(static_cast<std::int64_t>(std::ceil(seconds * 1e9)));
+}
+
+BusMaster::Clock::time_point BusMaster::reply_deadline(std::size_t bytes,
+                                                       Clock::time_point cap) const noexcept {
+  return std::min(cap, Clock::now() + reply_timeout(bytes));
+}
+
+double max_loop_rate(const ArmConfig& config) {
+  // The sizes do not depend on the port: measure them on a port that is never used.
+  struct Unused final : BusPort {
+    bool write(std::span<const std::uint8_t>, Clock::time_point) noexcept override { return false; }
+    long read(std::span<std::uint8_t>, std::chrono::microseconds) noexcept override { return -1; }
+    void flush_input() noexcept override {}
+  } unused;
+  const BusMaster bus(unused, config);
+  const auto& w = bus.wire_times();
+  return 1e9 / static_cast<double>((w.state_read + w.goal_write).count());
 }
 
 std::chrono::microseconds BusMaster::reply_timeout(std::size_t reply_bytes) const noexcept {
@@ -36,15 +78,16 @@ std::chrono::microseconds BusMaster::reply_timeout(std::size_t reply_bytes) cons
       static_cast<long>((wire + config_.controller.read_timeout) * 1e6));
 }
 
-bool BusMaster::write_register(std::uint8_t id, std::uint16_t address, std::int64_t value,
+bool BusMaster::setup_register(std::uint8_t id, std::uint16_t address, std::int64_t value,
                                std::size_t size) {
   std::array<std::uint8_t, 4> data{};
   dxl::put_value(data, value, size);
   const std::size_t n = dxl::encode_write(
       id, address, std::span<const std::uint8_t>(data.data(), size), tx_.storage());
-  for (int attempt = 0; attempt < 3; ++attempt) {
+  for (int attempt = 0; attempt < kSetupAttempts; ++attempt) {
     if (port_.transact(std::span<const std::uint8_t>(tx_.data(), n), id, status_,
-                       reply_timeout(11)) == RxResult::kOk) {
+                       std::max<std::chrono::microseconds>(reply_timeout(11), kSetupTimeout)) ==
+        RxResult::kOk) {
       const auto e = dxl::decode_status_error(status_.error);
       if (!e.ok()) {
         const dxl::ControlItem* item = dxl::find_item(*config_.servo(id)->model, address);
@@ -67,7 +110,8 @@ void BusMaster::configure(int ping_retries) {
     bool answered = false;
     for (int attempt = 0; attempt <= ping_retries && !answered; ++attempt) {
       answered = port_.transact(std::span<const std::uint8_t>(tx_.data(), n), sc.id, status_,
-                                reply_timeout(14) * 4) == RxResult::kOk &&
+                                std::max<std::chrono::microseconds>(
+                                    reply_timeout(14), kSetupTimeout)) == RxResult::kOk &&
                  status_.params().size() >= 3;
       if (!answered) std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
@@ -99,32 +143,32 @@ void BusMaster::configure(int ping_retries) {
         throw Error("servo " + std::to_string(sc.id) + " (" + sc.name +
                     "): no answer while writing " + what);
     };
-    check(write_register(sc.id, reg::kTorqueEnable, 0, 1), "Torque Enable");
-    check(write_register(sc.id, reg::kReturnDelayTime, config_.bus.return_delay_time, 1),
+    check(setup_register(sc.id, reg::kTorqueEnable, 0, 1), "Torque Enable");
+    check(setup_register(sc.id, reg::kReturnDelayTime, config_.bus.return_delay_time, 1),
           "Return Delay Time");
     // Velocity-based profile with both values 0: the servo follows each goal at once; the
     // controller's interpolation shapes the motion.
     check(
-        write_register(sc.id, reg::kDriveMode, sc.drive_mode & ~dxl::kDriveModeTimeBasedProfile, 1),
+        setup_register(sc.id, reg::kDriveMode, sc.drive_mode & ~dxl::kDriveModeTimeBasedProfile, 1),
         "Drive Mode");
     check(
-        write_register(sc.id, reg::kOperatingMode, static_cast<std::uint8_t>(sc.operating_mode), 1),
+        setup_register(sc.id, reg::kOperatingMode, static_cast<std::uint8_t>(sc.operating_mode), 1),
         "Operating Mode");
-    check(write_register(sc.id, reg::kSecondaryId, sc.secondary_id, 1), "Secondary ID");
-    check(write_register(sc.id, reg::kVelocityLimit, config_.bus.velocity_limit, 4),
+    check(setup_register(sc.id, reg::kSecondaryId, sc.secondary_id, 1), "Secondary ID");
+    check(setup_register(sc.id, reg::kVelocityLimit, config_.bus.velocity_limit, 4),
           "Velocity Limit");
-    check(write_register(sc.id, reg::kProfileAcceleration, 0, 4), "Profile Acceleration");
-    check(write_register(sc.id, reg::kProfileVelocity, 0, 4), "Profile Velocity");
+    check(setup_register(sc.id, reg::kProfileAcceleration, 0, 4), "Profile Acceleration");
+    check(setup_register(sc.id, reg::kProfileVelocity, 0, 4), "Profile Velocity");
   }
 }
 
-bool BusMaster::fast_read(std::span<ServoReading> out) noexcept {
+bool BusMaster::fast_read(std::span<ServoReading> out, Clock::time_point cap) noexcept {
   const std::size_t n = dxl::encode_fast_sync_read(
       kReadAddress, kReadLength, std::span<const std::uint8_t>(ids_.data(), servo_count_),
       tx_.storage());
-  if (!port_.send(std::span<const std::uint8_t>(tx_.data(), n))) return false;
+  if (!port_.send(std::span<const std::uint8_t>(tx_.data(), n), cap)) return false;
   const std::size_t reply = dxl::kPrefixSize + 1 + servo_count_ * (kReadLength + 4);
-  const auto deadline = PacketPort::Clock::now() + reply_timeout(n + reply);
+  const auto deadline = reply_deadline(n + reply, cap);
   std::array<std::uint16_t, kMaxServos> lengths{};
   for (std::size_t i = 0; i < servo_count_; ++i) lengths[i] = kReadLength;
   for (;;) {
@@ -150,14 +194,14 @@ bool BusMaster::fast_read(std::span<ServoReading> out) noexcept {
   }
 }
 
-bool BusMaster::sync_read(std::span<ServoReading> out) noexcept {
+bool BusMaster::sync_read(std::span<ServoReading> out, Clock::time_point cap) noexcept {
   const std::size_t n = dxl::encode_sync_read(
       kReadAddress, kReadLength, std::span<const std::uint8_t>(ids_.data(), servo_count_),
       tx_.storage());
-  if (!port_.send(std::span<const std::uint8_t>(tx_.data(), n))) return false;
+  if (!port_.send(std::span<const std::uint8_t>(tx_.data(), n), cap)) return false;
   const std::size_t each =
       dxl::kPrefixSize + 2 + kReadLength + 2;  // INST ERR DATA CRC after the prefix
-  const auto deadline = PacketPort::Clock::now() + reply_timeout(n + servo_count_ * each);
+  const auto deadline = reply_deadline(n + servo_count_ * each, cap);
   std::size_t got = 0;
   while (got < servo_count_) {
     if (port_.receive(status_, deadline, servo_count_ * each) != RxResult::kOk) break;
@@ -176,12 +220,12 @@ bool BusMaster::sync_read(std::span<ServoReading> out) noexcept {
   return got == servo_count_;
 }
 
-bool BusMaster::read_state(std::span<ServoReading> out) noexcept {
+bool BusMaster::read_state(std::span<ServoReading> out, Clock::time_point deadline) noexcept {
   ++stats_.reads;
   for (std::size_t k = 0; k < servo_count_; ++k) out[k].fresh = false;
   bool ok = false;
   if (use_fast_) {
-    ok = fast_read(out);
+    ok = fast_read(out, deadline);
     if (ok) {
       fast_failures_ = 0;
     } else if (++fast_failures_ >= config_.controller.fast_read_failures_to_fallback) {
@@ -189,7 +233,7 @@ bool BusMaster::read_state(std::span<ServoReading> out) noexcept {
       ++stats_.fast_read_fallbacks;
     }
   } else {
-    ok = sync_read(out);
+    ok = sync_read(out, deadline);
     // Try the Fast form again now and then: the failures may have been passing noise.
     if (++slow_reads_ >= kFastRetryInterval) {
       slow_reads_ = 0;
@@ -206,8 +250,8 @@ bool BusMaster::read_state(std::span<ServoReading> out) noexcept {
   return ok;
 }
 
-bool BusMaster::write_goals(std::span<const std::int32_t> joint_goal_counts,
-                            std::int16_t gripper_pwm) noexcept {
+std::size_t BusMaster::encode_goals(std::span<const std::int32_t> joint_goal_counts,
+                                    std::int16_t gripper_pwm) noexcept {
   std::array<std::array<std::uint8_t, 4>, kMaxServos> data{};
   std::array<dxl::BulkWriteItem, kMaxServos> items{};
   std::size_t n = 0;
@@ -221,27 +265,46 @@ bool BusMaster::write_goals(std::span<const std::int32_t> joint_goal_counts,
   items[n] = {ids_[joint_servo_[arm_joints_]], reg::kGoalPwm,
               std::span<const std::uint8_t>(data[n].data(), 2)};
   ++n;
-  const std::size_t len =
-      dxl::encode_bulk_write(std::span<const dxl::BulkWriteItem>(items.data(), n), tx_.storage());
-  const bool ok = len > 0 && port_.port().write(std::span<const std::uint8_t>(tx_.data(), len));
+  return dxl::encode_bulk_write(std::span<const dxl::BulkWriteItem>(items.data(), n),
+                                tx_.storage());
+}
+
+bool BusMaster::write_goals(std::span<const std::int32_t> joint_goal_counts,
+                            std::int16_t gripper_pwm, Clock::time_point deadline) noexcept {
+  const std::size_t len = encode_goals(joint_goal_counts, gripper_pwm);
+  const bool ok =
+      len > 0 && port_.port().write(std::span<const std::uint8_t>(tx_.data(), len), deadline);
   if (!ok) ++stats_.write_failures;
   return ok;
 }
 
-bool BusMaster::set_torque(bool enable) noexcept {
+bool BusMaster::set_torque(bool enable, Clock::time_point deadline) noexcept {
   std::array<std::uint8_t, kMaxServos> data{};
   for (std::size_t i = 0; i < servo_count_; ++i) data[i] = enable ? 1 : 0;
   const std::size_t len = dxl::encode_sync_write(
       reg::kTorqueEnable, 1, std::span<const std::uint8_t>(ids_.data(), servo_count_),
       std::span<const std::uint8_t>(data.data(), servo_count_), tx_.storage());
-  return len > 0 && port_.port().write(std::span<const std::uint8_t>(tx_.data(), len));
+  return len > 0 && port_.port().write(std::span<const std::uint8_t>(tx_.data(), len), deadline);
 }
 
-bool BusMaster::read_hardware_error(std::size_t index, std::uint8_t& bits) noexcept {
+bool BusMaster::write_register(std::size_t index, std::uint16_t address, std::int64_t value,
+                               std::size_t size, Clock::time_point deadline) noexcept {
+  std::array<std::uint8_t, 4> data{};
+  dxl::put_value(data, value, size);
+  const std::size_t n = dxl::encode_write(
+      ids_[index], address, std::span<const std::uint8_t>(data.data(), size), tx_.storage());
+  constexpr std::size_t kReply = dxl::kPrefixSize + 2 + 2;
+  return port_.transact_until(std::span<const std::uint8_t>(tx_.data(), n), ids_[index], status_,
+                              reply_deadline(n + kReply, deadline), kReply) == RxResult::kOk &&
+         dxl::decode_status_error(status_.error).ok();
+}
+
+bool BusMaster::read_hardware_error(std::size_t index, std::uint8_t& bits,
+                                    Clock::time_point deadline) noexcept {
   const std::size_t n = dxl::encode_read(ids_[index], reg::kHardwareErrorStatus, 1, tx_.storage());
   constexpr std::size_t kReply = dxl::kPrefixSize + 2 + 1 + 2;
-  if (port_.transact(std::span<const std::uint8_t>(tx_.data(), n), ids_[index], status_,
-                     reply_timeout(n + kReply), kReply) != RxResult::kOk ||
+  if (port_.transact_until(std::span<const std::uint8_t>(tx_.data(), n), ids_[index], status_,
+                           reply_deadline(n + kReply, deadline), kReply) != RxResult::kOk ||
       status_.params().size() != 1) {
     return false;
   }
@@ -249,12 +312,12 @@ bool BusMaster::read_hardware_error(std::size_t index, std::uint8_t& bits) noexc
   return true;
 }
 
-bool BusMaster::read_health(std::size_t index, std::uint16_t& voltage,
-                            std::uint8_t& temperature) noexcept {
+bool BusMaster::read_health(std::size_t index, std::uint16_t& voltage, std::uint8_t& temperature,
+                            Clock::time_point deadline) noexcept {
   const std::size_t n = dxl::encode_read(ids_[index], reg::kPresentInputVoltage, 3, tx_.storage());
   constexpr std::size_t kReply = dxl::kPrefixSize + 2 + 3 + 2;
-  if (port_.transact(std::span<const std::uint8_t>(tx_.data(), n), ids_[index], status_,
-                     reply_timeout(n + kReply), kReply) != RxResult::kOk ||
+  if (port_.transact_until(std::span<const std::uint8_t>(tx_.data(), n), ids_[index], status_,
+                           reply_deadline(n + kReply, deadline), kReply) != RxResult::kOk ||
       status_.params().size() != 3) {
     return false;
   }
@@ -263,10 +326,11 @@ bool BusMaster::read_health(std::size_t index, std::uint16_t& voltage,
   return true;
 }
 
-bool BusMaster::reboot(std::uint8_t id) noexcept {
-  const std::size_t n = dxl::encode_reboot(id, tx_.storage());
-  return port_.transact(std::span<const std::uint8_t>(tx_.data(), n), id, status_,
-                        reply_timeout(n + 11)) == RxResult::kOk;
+bool BusMaster::reboot(std::size_t index, Clock::time_point deadline) noexcept {
+  const std::size_t n = dxl::encode_reboot(ids_[index], tx_.storage());
+  constexpr std::size_t kReply = dxl::kPrefixSize + 2 + 2;
+  return port_.transact_until(std::span<const std::uint8_t>(tx_.data(), n), ids_[index], status_,
+                              reply_deadline(n + kReply, deadline), kReply) == RxResult::kOk;
 }
 
 }  // namespace armlab::controller

@@ -284,9 +284,22 @@ std::string result_message(const ArmConfig& config, const CommandResult& r) {
       return servo_label(config, r.servo_id) + " has a hardware error (" +
              dxl::describe_hardware_error(r.hardware_bits) +
              "): turn torque off and send RebootServo";
-    case CommandResult::Why::kRebootNeedsTorqueOff:
-      return "reboot a servo with torque off (SetTorque{enable: false}): it comes back with "
-             "torque off";
+    case CommandResult::Why::kRebootWhileMoving:
+      return "a servo lets go of its joint while it reboots: stop the arm first";
+    case CommandResult::Why::kRebootNoAnswer:
+      return servo_label(config, r.servo_id) + " did not answer the reboot instruction";
+    case CommandResult::Why::kRebootNotBack:
+      return servo_label(config, r.servo_id) + " did not answer again within 3 s of its reboot";
+    case CommandResult::Why::kRestoreFailed: {
+      const ServoConfig* sc = config.servo(r.servo_id);
+      const dxl::ControlItem* item =
+          sc != nullptr ? dxl::find_item(*sc->model, r.address) : nullptr;
+      return servo_label(config, r.servo_id) + " rebooted, but writing its " +
+             (item != nullptr ? std::string(item->name) : "address " + std::to_string(r.address)) +
+             " back failed";
+    }
+    case CommandResult::Why::kInterrupted:
+      return "interrupted by an emergency stop";
   }
   return "";
 }
@@ -373,13 +386,13 @@ void fill_joint_state(const ArmConfig& config, const StateSnapshot& x, pb::Joint
   }
 }
 
-void fill_controller_status(const LoopState& st, const std::string& command_client,
-                            pb::ControllerStatus& out) {
+void fill_controller_status(const ArmConfig& config, const LoopState& st,
+                            const std::string& command_client, pb::ControllerStatus& out) {
   const StateSnapshot& x = st.state;
   out.set_lifecycle(to_pb(x.lifecycle));
   if (x.fault == StateSnapshot::FaultReason::kReadFailures) {
-    out.set_fault_reason("no complete bus read for " +
-                         std::to_string(st.consecutive_read_failures) + " cycles");
+    out.set_fault_reason(servo_label(config, x.fault_servo) + ": no answer for " +
+                         std::to_string(x.fault_misses) + " cycles");
   }
   pb::LoopStatistics* l = out.mutable_loop();
   l->set_rate(st.rate);

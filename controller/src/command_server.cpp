@@ -223,7 +223,7 @@ struct CommandServer::Impl {
     fill_joint_state(config, st.state, *js.mutable_joint_state());
     c.send(js);
     pb::ServerMessage cs;
-    fill_controller_status(st, commander_name(), *cs.mutable_controller_status());
+    fill_controller_status(config, st, commander_name(), *cs.mutable_controller_status());
     c.send(cs);
   }
 

@@ -5,6 +5,7 @@
 #include <thread>
 
 #include "armlab/common/error.hpp"
+#include "armlab/dxl/control_table.hpp"
 
 namespace armlab::controller {
 
@@ -15,6 +16,15 @@ constexpr double kXmStallCurrentUnits = 2300.0 / 2.69;
 constexpr double kXlFullLoadUnits = 1000.0;
 constexpr double kGripperGain = 4.0;  // [1/rad] PWM share per radian of gripper error
 constexpr double kFullPwm = 885.0;
+// What the adapter and the operating system add to an exchange's wire time before its reply
+// is in hand (a U2D2 in low-latency mode, or a pty): an extra exchange is begun only when
+// this much is left after its wire time.
+constexpr auto kTurnaround = std::chrono::microseconds(150);
+// The bus work of a cycle ends this share of the period before the next one begins.
+constexpr double kPeriodMargin = 0.05;
+constexpr auto kRebootTime = std::chrono::seconds(3);  // [s] for a servo to answer again
+constexpr int kProcedureTries = 5;                     // cycles a failing step is tried
+constexpr int kHardwareEventWait = 100;                // cycles an abort waits for the error bits
 }  // namespace
 
 ControlCore::ControlCore(const ArmConfig& config, BusMaster& bus)
@@ -23,6 +33,16 @@ ControlCore::ControlCore(const ArmConfig& config, BusMaster& bus)
       limits_(JointLimits::from(config)),
       dt_(1.0 / config.controller.rate),
       arm_joints_(std::min(config.arm_joint_count(), kMaxJoints - 1)) {
+  const auto& w = bus.wire_times();
+  const double wire_ms = static_cast<double>((w.state_read + w.goal_write).count()) * 1e-6;
+  if (config.controller.rate * wire_ms > 1000.0) {
+    throw ConfigError("controller.rate " + std::to_string(std::lround(config.controller.rate)) +
+                      " Hz is above what the bus carries: at " +
+                      std::to_string(config.bus.baud_rate) + " bit/s a cycle's state read and " +
+                      "goal write for " + std::to_string(config.servos.size()) + " servos take " +
+                      std::to_string(wire_ms).substr(0, 4) + " ms, so at most " +
+                      std::to_string(static_cast<long>(1000.0 / wire_ms)) + " Hz");
+  }
   state_.joints = config.joints.size();
   state_.servos = config.servos.size();
   for (std::size_t i = 0; i < state_.servos; ++i) state_.servo_id[i] = config.servos[i].id;
@@ -31,9 +51,9 @@ ControlCore::ControlCore(const ArmConfig& config, BusMaster& bus)
 void ControlCore::configure() {
   bus_.configure();
   // A first complete read, so that torque on holds where the arm really is.
-  for (int attempt = 0; attempt < 20; ++attempt) {
-    consecutive_failures_ = 0;
-    read(Clock::now());
+  for (int attempt = 0; attempt < 50; ++attempt) {
+    read(Clock::now(), Clock::now() + std::chrono::milliseconds(50));
+    count_misses(Clock::now());
     if (consecutive_failures_ == 0) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
@@ -70,15 +90,20 @@ bool ControlCore::pop_event(TrajectoryEvent& out) noexcept {
   return true;
 }
 
+TrajectoryEvent ControlCore::event(TrajectoryEvent::State state,
+                                   TrajectoryEvent::Reason reason) const noexcept {
+  TrajectoryEvent e;
+  e.id = executor_ != nullptr ? executor_->trajectory().id : 0;
+  e.state = state;
+  e.reason = reason;
+  e.max_tracking_error = max_tracking_error_;
+  return e;
+}
+
 void ControlCore::end_trajectory(TrajectoryEvent::State st,
                                  TrajectoryEvent::Reason reason) noexcept {
   if (!trajectory_running_) return;
-  TrajectoryEvent e;
-  e.id = executors_[active_executor_].trajectory().id;
-  e.state = st;
-  e.reason = reason;
-  e.max_tracking_error = max_tracking_error_;
-  push_event(e);
+  push_event(event(st, reason));
   trajectory_running_ = false;
 }
 
@@ -90,8 +115,73 @@ void ControlCore::begin_stop(Clock::time_point now, TrajectoryEvent::Reason reas
   motion_ = Motion::kStopping;
 }
 
-void ControlCore::read(Clock::time_point now) noexcept {
-  const bool complete = bus_.read_state(std::span<ServoReading>(readings_.data(), state_.servos));
+// --- the cycle -------------------------------------------------------------------------
+
+void ControlCore::cycle(Clock::time_point now, Clock::time_point bus_deadline) noexcept {
+  bus_end_ = bus_deadline - std::chrono::duration_cast<Clock::duration>(
+                                std::chrono::duration<double>(kPeriodMargin * dt_));
+  const auto& wire = bus_.wire_times();
+  // 1. Read: over in time for the goal write to follow within the period; a cycle that
+  // began late still gives the replies their wire time (it overruns rather than reading
+  // nothing).
+  const Clock::time_point start = Clock::now();
+  read(now, std::max(bus_end_ - wire.goal_write, start + wire.state_read + kTurnaround));
+  count_misses(now);
+  watch_hardware_errors(now);
+  if (procedure_.step == Step::kRebootWait) {
+    if (readings_[procedure_.servo].fresh) {
+      procedure_.step = Step::kRestoreProfile;
+      procedure_.restore_index = 0;
+      procedure_.tries = 0;
+    } else if (now > procedure_.until) {
+      finish_procedure(CommandResult::Code::kBusError, CommandResult::Why::kRebootNotBack);
+    }
+  }
+  const auto health_every =
+      static_cast<std::uint64_t>(std::max(1.0, config_.controller.rate / 10.0));
+  if (++cycles_ % health_every == 0 && state_.lifecycle != Lifecycle::kFault) health_due_ = true;
+
+  // 2. Update: the next setpoint.
+  if (state_.lifecycle == Lifecycle::kTorqueOff) {
+    // The arm is free: the setpoint follows it so that torque on holds it there.
+    hold_here();
+  }
+  const bool torque_coming = procedure_.step == Step::kTorque && torque_target_;
+  const bool driving = state_.lifecycle == Lifecycle::kActive || torque_coming;
+
+  // 3. Write, then at most one extra exchange where the period has room for it. An
+  // unchanged goal write gives way to the extra exchange when both do not fit.
+  const Extra extra = wanted_extra();
+  busy_until_ = Clock::now();
+  if (driving) {
+    Setpoint next = state_.lifecycle == Lifecycle::kActive ? update(now) : setpoint_;
+    busy_until_ += wire.goal_write;
+    const bool make_room = extra != Extra::kNone && !fits(extra);
+    busy_until_ -= wire.goal_write;
+    write(now, next, make_room);
+  }
+  if (extra != Extra::kNone) {
+    if (fits(extra)) {
+      run_extra(extra, now);
+    } else {
+      ++extra_deferred_;
+    }
+  }
+  if (hw_event_pending_ && ++hw_event_wait_ > kHardwareEventWait) {
+    push_event(hw_event_);  // the error bits could not be read: the abort goes without them
+    hw_event_pending_ = false;
+  }
+
+  for (std::size_t j = 0; j < arm_joints_; ++j) state_.commanded[j] = setpoint_.position[j];
+  state_.commanded[arm_joints_] = gripper_target_;
+  last_cycle_ = now;
+  state_.motion = motion_;
+  state_.active_trajectory = trajectory_running_ ? executor_->trajectory().id : 0;
+  state_.max_tracking_error = max_tracking_error_;
+}
+
+void ControlCore::read(Clock::time_point now, Clock::time_point deadline) noexcept {
+  (void)bus_.read_state(std::span<ServoReading>(readings_.data(), state_.servos), deadline);
   state_.stamp_ns =
       std::chrono::duration_cast<std::chrono::nanoseconds>(now.time_since_epoch()).count();
   for (std::size_t i = 0; i < state_.servos; ++i) state_.responding[i] = readings_[i].fresh;
@@ -105,10 +195,15 @@ void ControlCore::read(Clock::time_point now) noexcept {
     const bool xm = config_.servos[k].model->has_current_sensing;
     state_.effort[j] = jc.direction * r.current / (xm ? kXmStallCurrentUnits : kXlFullLoadUnits);
   }
+}
+
+void ControlCore::count_misses(Clock::time_point now) noexcept {
   // A servo that misses a read keeps its last values, and they age; the fault comes when
-  // one servo has missed read_failures_to_fault cycles in a row.
-  (void)complete;
+  // one servo has missed read_failures_to_fault cycles in a row. A servo that is rebooting
+  // is expected to be silent.
+  const bool rebooting = procedure_.step == Step::kRebootWait;
   int worst_misses = 0;
+  std::size_t worst = 0;
   double oldest = 0;
   for (std::size_t i = 0; i < state_.servos; ++i) {
     if (readings_[i].fresh) {
@@ -118,7 +213,11 @@ void ControlCore::read(Clock::time_point now) noexcept {
       ++misses_[i];
     }
     state_.misses[i] = static_cast<std::uint32_t>(misses_[i]);
-    worst_misses = std::max(worst_misses, misses_[i]);
+    if (rebooting && i == procedure_.servo) continue;
+    if (misses_[i] > worst_misses) {
+      worst_misses = misses_[i];
+      worst = i;
+    }
     oldest = std::max(oldest,
                       last_fresh_[i] == Clock::time_point{} ? 1e9 : seconds(now, last_fresh_[i]));
   }
@@ -130,33 +229,106 @@ void ControlCore::read(Clock::time_point now) noexcept {
     motion_ = Motion::kHold;
     state_.lifecycle = Lifecycle::kFault;
     state_.fault = StateSnapshot::FaultReason::kReadFailures;
+    state_.fault_servo = state_.servo_id[worst];
+    state_.fault_misses = static_cast<std::uint32_t>(worst_misses);
   }
-  // Hardware errors: the alert bit says one is latched; read which.
+}
+
+void ControlCore::watch_hardware_errors(Clock::time_point now) noexcept {
+  // The alert bit of a status says an error is latched; which one is read when the period
+  // has room (the extra exchange). The motion stops at once.
   for (std::size_t i = 0; i < state_.servos; ++i) {
     const ServoReading& r = readings_[i];
     if (!r.fresh) continue;
-    const bool alert = (r.error & dxl::kAlertBit) != 0;
-    if (!alert) {
+    if ((r.error & dxl::kAlertBit) == 0) {
       known_hw_error_[i] = 0;
-    } else if (known_hw_error_[i] == 0) {
-      std::uint8_t bits = 0;
-      if (!bus_.read_hardware_error(i, bits) || bits == 0) continue;  // try again next cycle
-      known_hw_error_[i] = bits;
-      if (trajectory_running_) {
-        TrajectoryEvent e;
-        e.id = executors_[active_executor_].trajectory().id;
-        e.state = TrajectoryEvent::State::kAborted;
-        e.reason = TrajectoryEvent::Reason::kHardwareError;
-        e.servo_id = state_.servo_id[i];
-        e.hardware_bits = bits;
-        e.max_tracking_error = max_tracking_error_;
-        push_event(e);
-        trajectory_running_ = false;
-      }
-      if (motion_ != Motion::kHold) begin_stop(now, TrajectoryEvent::Reason::kHardwareError);
+      alert_[i] = false;
+      state_.hardware_error[i] = 0;
+      continue;
     }
-    state_.hardware_error[i] = known_hw_error_[i];
+    if (known_hw_error_[i] != 0 || alert_[i]) continue;
+    alert_[i] = true;
+    if (trajectory_running_) {
+      hw_event_ = event(TrajectoryEvent::State::kAborted, TrajectoryEvent::Reason::kHardwareError);
+      hw_event_.servo_id = state_.servo_id[i];
+      hw_event_pending_ = true;
+      hw_event_wait_ = 0;
+      trajectory_running_ = false;
+    }
+    if (motion_ != Motion::kHold) begin_stop(now, TrajectoryEvent::Reason::kHardwareError);
   }
+}
+
+ControlCore::Extra ControlCore::wanted_extra() const noexcept {
+  switch (procedure_.step) {
+    case Step::kTorque:
+    case Step::kReboot:
+    case Step::kRestoreProfile:
+    case Step::kRestoreTorque:
+      return Extra::kProcedure;
+    case Step::kNone:
+    case Step::kRebootWait:
+      break;
+  }
+  for (std::size_t i = 0; i < state_.servos; ++i) {
+    if (alert_[i] && readings_[i].fresh) return Extra::kHardwareError;
+  }
+  return health_due_ ? Extra::kHealth : Extra::kNone;
+}
+
+bool ControlCore::fits(Extra e) const noexcept {
+  const auto& wire = bus_.wire_times();
+  // A Sync Write has no reply to wait for; the others do.
+  if (e == Extra::kProcedure && procedure_.step == Step::kTorque)
+    return busy_until_ + wire.torque_write <= bus_end_;
+  return busy_until_ + wire.small_exchange + kTurnaround <= bus_end_;
+}
+
+void ControlCore::run_extra(Extra e, Clock::time_point now) noexcept {
+  ++extra_done_;
+  switch (e) {
+    case Extra::kProcedure:
+      run_procedure(now);
+      break;
+    case Extra::kHardwareError:
+      read_hardware_error(now);
+      break;
+    case Extra::kHealth:
+      read_health();
+      break;
+    case Extra::kNone:
+      break;
+  }
+}
+
+void ControlCore::read_hardware_error(Clock::time_point now) noexcept {
+  (void)now;
+  for (std::size_t i = 0; i < state_.servos; ++i) {
+    if (!alert_[i] || !readings_[i].fresh) continue;
+    std::uint8_t bits = 0;
+    if (!bus_.read_hardware_error(i, bits, bus_end_) || bits == 0) return;  // again next cycle
+    known_hw_error_[i] = bits;
+    alert_[i] = false;
+    state_.hardware_error[i] = bits;
+    if (hw_event_pending_ && hw_event_.servo_id == state_.servo_id[i]) {
+      hw_event_.hardware_bits = bits;
+      push_event(hw_event_);
+      hw_event_pending_ = false;
+    }
+    return;
+  }
+}
+
+void ControlCore::read_health() noexcept {
+  // Voltage and temperature change slowly: one servo every tenth of a second.
+  health_due_ = false;
+  std::uint16_t volts = 0;
+  std::uint8_t temp = 0;
+  if (bus_.read_health(health_next_, volts, temp, bus_end_)) {
+    state_.voltage[health_next_] = volts;
+    state_.temperature[health_next_] = temp;
+  }
+  health_next_ = (health_next_ + 1) % state_.servos;
 }
 
 std::int16_t ControlCore::gripper_pwm() noexcept {
@@ -180,38 +352,6 @@ std::int16_t ControlCore::gripper_pwm() noexcept {
     }
   }
   return static_cast<std::int16_t>(std::lround(pwm));
-}
-
-void ControlCore::cycle(Clock::time_point now) noexcept {
-  read(now);
-  read_health();
-  if (state_.lifecycle == Lifecycle::kTorqueOff) {
-    // The arm is free: the setpoint follows it so that torque on holds it there.
-    hold_here();
-  } else if (state_.lifecycle == Lifecycle::kActive) {
-    Setpoint next = update(now);
-    write(now, next);
-  }
-  for (std::size_t j = 0; j < arm_joints_; ++j) state_.commanded[j] = setpoint_.position[j];
-  state_.commanded[arm_joints_] = gripper_target_;
-  last_cycle_ = now;
-  state_.motion = motion_;
-  state_.active_trajectory = trajectory_running_ ? executors_[active_executor_].trajectory().id : 0;
-  state_.max_tracking_error = max_tracking_error_;
-}
-
-void ControlCore::read_health() noexcept {
-  // Voltage and temperature change slowly: one servo every tenth of a second.
-  const auto health_every =
-      static_cast<std::uint64_t>(std::max(1.0, config_.controller.rate / 10.0));
-  if (++cycles_ % health_every != 0 || state_.lifecycle == Lifecycle::kFault) return;
-  std::uint16_t volts = 0;
-  std::uint8_t temp = 0;
-  if (bus_.read_health(health_next_, volts, temp)) {
-    state_.voltage[health_next_] = volts;
-    state_.temperature[health_next_] = temp;
-  }
-  health_next_ = (health_next_ + 1) % state_.servos;
 }
 
 Setpoint ControlCore::update(Clock::time_point now) noexcept {
@@ -243,7 +383,7 @@ Setpoint ControlCore::update(Clock::time_point now) noexcept {
 }
 
 void ControlCore::follow_trajectory(Clock::time_point now, Setpoint& next) noexcept {
-  const TrajectoryExecutor& ex = executors_[active_executor_];
+  const TrajectoryExecutor& ex = *executor_;
   const Trajectory& t = ex.trajectory();
   const double elapsed = seconds(now, trajectory_start_);
   ex.sample(elapsed, next);
@@ -262,12 +402,9 @@ void ControlCore::follow_trajectory(Clock::time_point now, Setpoint& next) noexc
     }
   }
   if (broke && trajectory_running_) {
-    TrajectoryEvent e;
-    e.id = t.id;
-    e.state = TrajectoryEvent::State::kAborted;
-    e.reason = TrajectoryEvent::Reason::kPathTolerance;
+    TrajectoryEvent e =
+        event(TrajectoryEvent::State::kAborted, TrajectoryEvent::Reason::kPathTolerance);
     e.joint = broke_joint;
-    e.max_tracking_error = max_tracking_error_;
     push_event(e);
     trajectory_running_ = false;
     begin_stop(now, TrajectoryEvent::Reason::kPathTolerance);
@@ -277,7 +414,7 @@ void ControlCore::follow_trajectory(Clock::time_point now, Setpoint& next) noexc
 }
 
 void ControlCore::finish_if_at_goal(double elapsed) noexcept {
-  const TrajectoryExecutor& ex = executors_[active_executor_];
+  const TrajectoryExecutor& ex = *executor_;
   const Trajectory& t = ex.trajectory();
   const double goal_tol =
       t.goal_tolerance > 0 ? t.goal_tolerance : config_.controller.goal_tolerance;
@@ -289,20 +426,17 @@ void ControlCore::finish_if_at_goal(double elapsed) noexcept {
       worst = std::max(worst, std::abs(t.points[t.size - 1].position[j] - state_.position[j]));
   }
   if (worst > goal_tol && elapsed <= ex.duration() + goal_time) return;
-  TrajectoryEvent e;
-  e.id = t.id;
-  e.state =
-      worst <= goal_tol ? TrajectoryEvent::State::kSucceeded : TrajectoryEvent::State::kAborted;
-  e.reason =
-      worst <= goal_tol ? TrajectoryEvent::Reason::kNone : TrajectoryEvent::Reason::kGoalTolerance;
-  e.max_tracking_error = max_tracking_error_;
+  const bool ok = worst <= goal_tol;
+  TrajectoryEvent e =
+      event(ok ? TrajectoryEvent::State::kSucceeded : TrajectoryEvent::State::kAborted,
+            ok ? TrajectoryEvent::Reason::kNone : TrajectoryEvent::Reason::kGoalTolerance);
   e.final_error = worst;
-  push_event(e);
+  if (trajectory_running_) push_event(e);
   trajectory_running_ = false;
   motion_ = Motion::kHold;
 }
 
-void ControlCore::write(Clock::time_point now, Setpoint& next) noexcept {
+void ControlCore::write(Clock::time_point now, Setpoint& next, bool skip_if_unchanged) noexcept {
   // Safety: a finite setpoint inside the limits that never steps faster than the velocity
   // limit over the time since the last cycle.
   const double interval = last_cycle_ == Clock::time_point{}
@@ -315,8 +449,7 @@ void ControlCore::write(Clock::time_point now, Setpoint& next) noexcept {
   }
   if (!finite) {
     // Cannot happen for a validated trajectory; if it does, hold the last good setpoint.
-    if (trajectory_running_)
-      end_trajectory(TrajectoryEvent::State::kAborted, TrajectoryEvent::Reason::kHeld);
+    end_trajectory(TrajectoryEvent::State::kAborted, TrajectoryEvent::Reason::kHeld);
     next = setpoint_;
     for (std::size_t j = 0; j < arm_joints_; ++j) next.velocity[j] = next.acceleration[j] = 0;
     motion_ = Motion::kHold;
@@ -330,7 +463,13 @@ void ControlCore::write(Clock::time_point now, Setpoint& next) noexcept {
     goals[j] = goal_counts(j, p);
   }
   setpoint_ = next;
-  (void)bus_.write_goals(std::span<const std::int32_t>(goals.data(), arm_joints_), gripper_pwm());
+  const std::int16_t pwm = gripper_pwm();
+  if (skip_if_unchanged && goals_written_ && pwm == last_pwm_ && goals == last_goals_) return;
+  goals_written_ =
+      bus_.write_goals(std::span<const std::int32_t>(goals.data(), arm_joints_), pwm, bus_end_);
+  last_goals_ = goals;
+  last_pwm_ = pwm;
+  busy_until_ = Clock::now() + bus_.wire_times().goal_write;
 }
 
 std::int32_t ControlCore::goal_counts(std::size_t joint, double position) const noexcept {
@@ -338,9 +477,92 @@ std::int32_t ControlCore::goal_counts(std::size_t joint, double position) const 
   return static_cast<std::int32_t>(std::clamp(std::lround(counts), 0L, 4095L));
 }
 
-CommandResult ControlCore::command(const Command& c, const Trajectory* trajectory,
-                                   Clock::time_point now) noexcept {
-  CommandResult r;
+// --- procedures over cycles ------------------------------------------------------------
+
+void ControlCore::run_procedure(Clock::time_point now) noexcept {
+  using Code = CommandResult::Code;
+  using Why = CommandResult::Why;
+  Procedure& p = procedure_;
+  switch (p.step) {
+    case Step::kTorque:
+      if (!bus_.set_torque(torque_target_, bus_end_)) {
+        finish_procedure(Code::kBusError, Why::kNoAnswer);
+        break;
+      }
+      torque_on_ = torque_target_;
+      if (state_.lifecycle != Lifecycle::kFault)
+        state_.lifecycle = torque_target_ ? Lifecycle::kActive : Lifecycle::kTorqueOff;
+      finish_procedure(Code::kOk, Why::kNone);
+      break;
+    case Step::kReboot:
+      if (bus_.reboot(p.servo, bus_end_)) {
+        p.step = Step::kRebootWait;
+        p.until = now + kRebootTime;
+        state_.rebooting = state_.servo_id[p.servo];
+      } else if (++p.tries >= kProcedureTries) {
+        finish_procedure(Code::kBusError, Why::kRebootNoAnswer);
+      }
+      break;
+    case Step::kRestoreProfile: {
+      // RAM settings are back at their defaults after a reboot; the EEPROM ones persist.
+      const std::uint16_t address =
+          p.restore_index == 0 ? dxl::reg::kProfileAcceleration : dxl::reg::kProfileVelocity;
+      if (bus_.write_register(p.servo, address, 0, 4, bus_end_)) {
+        p.tries = 0;
+        if (++p.restore_index < 2) break;
+        if (!p.torque_after) {
+          finish_procedure(Code::kOk, Why::kNone);
+          break;
+        }
+        // Torque back on where the arm is now, its goal written first.
+        hold_here();
+        goals_written_ = false;
+        p.step = Step::kRestoreTorque;
+      } else if (++p.tries >= kProcedureTries) {
+        p.result.address = address;
+        finish_procedure(Code::kBusError, Why::kRestoreFailed);
+      }
+      break;
+    }
+    case Step::kRestoreTorque:
+      if (!goals_written_) break;  // the goal first (a skipped or failed write: next cycle)
+      if (bus_.write_register(p.servo, dxl::reg::kTorqueEnable, 1, 1, bus_end_)) {
+        finish_procedure(Code::kOk, Why::kNone);
+      } else if (++p.tries >= kProcedureTries) {
+        p.result.address = dxl::reg::kTorqueEnable;
+        finish_procedure(Code::kBusError, Why::kRestoreFailed);
+      }
+      break;
+    case Step::kNone:
+    case Step::kRebootWait:
+      break;
+  }
+}
+
+void ControlCore::finish_procedure(CommandResult::Code code, CommandResult::Why why) noexcept {
+  CommandResult r = procedure_.result;
+  r.code = code;
+  r.why = why;
+  r.lifecycle = state_.lifecycle;
+  if (result_count_ < results_.size())
+    results_[(result_head_ + result_count_++) % results_.size()] = r;
+  procedure_ = Procedure{};
+  state_.rebooting = 0;
+}
+
+bool ControlCore::pop_result(CommandResult& out) noexcept {
+  if (result_count_ == 0) return false;
+  out = results_[result_head_];
+  result_head_ = (result_head_ + 1) % results_.size();
+  --result_count_;
+  return true;
+}
+
+// --- commands --------------------------------------------------------------------------
+
+bool ControlCore::command(const Command& c, TrajectoryExecutor* prepared, Clock::time_point now,
+                          CommandResult& r) noexcept {
+  r = CommandResult{};
   r.sequence = c.sequence;
   r.session = c.session;
   const bool active = state_.lifecycle == Lifecycle::kActive;
@@ -352,19 +574,18 @@ CommandResult ControlCore::command(const Command& c, const Trajectory* trajector
   Refusal refusal;
   switch (c.kind) {
     case K::kTrajectory:
-      if (!active || trajectory == nullptr) {
+      if (!active || prepared == nullptr) {
         refusal = {Code::kNotAllowed, not_active};
         break;
       }
-      refusal = start_trajectory(*trajectory, now, r);
+      refusal = start_trajectory(*prepared, now, r);
       break;
     case K::kHold:
       if (!active) {
         refusal = {Code::kNotAllowed, not_active};
         break;
       }
-      if (trajectory_running_)
-        end_trajectory(TrajectoryEvent::State::kPreempted, TrajectoryEvent::Reason::kHeld);
+      end_trajectory(TrajectoryEvent::State::kPreempted, TrajectoryEvent::Reason::kHeld);
       motion_ = Motion::kHold;
       break;
     case K::kStop:
@@ -372,18 +593,17 @@ CommandResult ControlCore::command(const Command& c, const Trajectory* trajector
         refusal = {Code::kNotAllowed, not_active};
         break;
       }
-      if (trajectory_running_)
-        end_trajectory(TrajectoryEvent::State::kPreempted, TrajectoryEvent::Reason::kStopped);
+      end_trajectory(TrajectoryEvent::State::kPreempted, TrajectoryEvent::Reason::kStopped);
       begin_stop(now, TrajectoryEvent::Reason::kStopped);
       break;
     case K::kEmergencyStop:
-      refusal = emergency_stop();
+      refusal = emergency_stop(r);
       break;
     case K::kTorqueOn:
-      refusal = fault ? Refusal{Code::kNotAllowed, CommandResult::Why::kInFault} : torque_on();
+      refusal = fault ? Refusal{Code::kNotAllowed, CommandResult::Why::kInFault} : torque_on(r);
       break;
     case K::kTorqueOff:
-      refusal = fault ? Refusal{Code::kNotAllowed, CommandResult::Why::kInFault} : torque_off();
+      refusal = fault ? Refusal{Code::kNotAllowed, CommandResult::Why::kInFault} : torque_off(r);
       break;
     case K::kGripperOpen:
     case K::kGripperClose:
@@ -399,7 +619,7 @@ CommandResult ControlCore::command(const Command& c, const Trajectory* trajector
       gripper_target_ = c.position;
       break;
     case K::kRebootServo:
-      refusal = reboot_servo(c.servo_id);
+      refusal = reboot_servo(c.servo_id, r);
       break;
     case K::kClearFault:
       if (fault) refusal = clear_fault(now);
@@ -408,108 +628,111 @@ CommandResult ControlCore::command(const Command& c, const Trajectory* trajector
   if (refusal.refused) {
     r.code = refusal.code;
     r.why = refusal.why;
+  } else if (busy()) {
+    return false;  // a procedure: the result comes when it is done
   }
   r.lifecycle = state_.lifecycle;
-  return r;
+  return true;
 }
 
-ControlCore::Refusal ControlCore::start_trajectory(const Trajectory& trajectory,
+ControlCore::Refusal ControlCore::start_trajectory(TrajectoryExecutor& prepared,
                                                    Clock::time_point now,
                                                    CommandResult& r) noexcept {
   for (std::size_t i = 0; i < state_.servos; ++i) {
-    if (known_hw_error_[i] != 0) {
+    if (known_hw_error_[i] != 0 || alert_[i]) {
       r.servo_id = state_.servo_id[i];
       r.hardware_bits = known_hw_error_[i];
       return {CommandResult::Code::kNotAllowed, CommandResult::Why::kHardwareError};
     }
   }
-  const std::size_t spare = 1 - active_executor_;
-  const Rejection rej = executors_[spare].start(trajectory, setpoint_, limits_, dt_);
+  const Rejection rej = prepared.begin(setpoint_, limits_);
   if (!rej.ok()) {
     r.rejection = rej;
     return {CommandResult::Code::kInvalid, CommandResult::Why::kTrajectoryRejected};
   }
-  if (trajectory_running_)
-    end_trajectory(TrajectoryEvent::State::kPreempted, TrajectoryEvent::Reason::kReplaced);
-  active_executor_ = spare;
+  end_trajectory(TrajectoryEvent::State::kPreempted, TrajectoryEvent::Reason::kReplaced);
+  executor_ = &prepared;
   // The setpoint it starts from belongs to the last cycle: time runs from there, so the
   // next cycle continues the motion instead of repeating that setpoint.
   trajectory_start_ = last_cycle_ == Clock::time_point{} ? now : std::min(now, last_cycle_);
   motion_ = Motion::kTrajectory;
   trajectory_running_ = true;
   max_tracking_error_ = 0;
-  TrajectoryEvent e;
-  e.id = trajectory.id;
-  e.state = TrajectoryEvent::State::kAccepted;
-  push_event(e);
-  e.state = TrajectoryEvent::State::kExecuting;
-  push_event(e);
+  push_event(event(TrajectoryEvent::State::kAccepted, TrajectoryEvent::Reason::kNone));
+  push_event(event(TrajectoryEvent::State::kExecuting, TrajectoryEvent::Reason::kNone));
   return {};
 }
 
-ControlCore::Refusal ControlCore::emergency_stop() noexcept {
-  if (trajectory_running_)
-    end_trajectory(TrajectoryEvent::State::kAborted, TrajectoryEvent::Reason::kStopped);
+ControlCore::Refusal ControlCore::emergency_stop(const CommandResult& r) noexcept {
+  if (busy()) {
+    // The command in progress ends here, and says so.
+    finish_procedure(CommandResult::Code::kNotAllowed, CommandResult::Why::kInterrupted);
+  }
+  end_trajectory(TrajectoryEvent::State::kAborted, TrajectoryEvent::Reason::kStopped);
   motion_ = Motion::kHold;
   gripper_mode_ = GripperMode::kIdle;
   if (config_.controller.emergency_stop == EmergencyStopMode::kTorqueOff) {
-    if (!bus_.set_torque(false))
-      return {CommandResult::Code::kBusError, CommandResult::Why::kNoAnswer};
-    torque_on_ = false;
-    if (state_.lifecycle != Lifecycle::kFault) state_.lifecycle = Lifecycle::kTorqueOff;
+    torque_target_ = false;
+    procedure_ = Procedure{};
+    procedure_.step = Step::kTorque;
+    procedure_.result = r;
   }
   return {};
 }
 
-ControlCore::Refusal ControlCore::torque_on() noexcept {
-  if (trajectory_running_)
-    end_trajectory(TrajectoryEvent::State::kAborted, TrajectoryEvent::Reason::kHeld);
+ControlCore::Refusal ControlCore::torque_on(const CommandResult& r) noexcept {
+  end_trajectory(TrajectoryEvent::State::kAborted, TrajectoryEvent::Reason::kHeld);
   hold_here();
-  std::array<std::int32_t, kMaxJoints> goals{};
-  for (std::size_t j = 0; j < arm_joints_; ++j) goals[j] = goal_counts(j, setpoint_.position[j]);
   gripper_mode_ = GripperMode::kIdle;
-  if (!bus_.write_goals(std::span<const std::int32_t>(goals.data(), arm_joints_), 0) ||
-      !bus_.set_torque(true)) {
-    return {CommandResult::Code::kBusError, CommandResult::Why::kNoAnswer};
-  }
-  torque_on_ = true;
-  state_.lifecycle = Lifecycle::kActive;
+  goals_written_ = false;
+  torque_target_ = true;
+  procedure_ = Procedure{};
+  procedure_.step = Step::kTorque;
+  procedure_.result = r;
   return {};
 }
 
-ControlCore::Refusal ControlCore::torque_off() noexcept {
+ControlCore::Refusal ControlCore::torque_off(const CommandResult& r) noexcept {
   // The arm would drop mid-motion: stop it first.
   if (motion_ != Motion::kHold)
     return {CommandResult::Code::kNotAllowed, CommandResult::Why::kTorqueOffNotStopped};
-  if (trajectory_running_)
-    end_trajectory(TrajectoryEvent::State::kAborted, TrajectoryEvent::Reason::kTorqueOff);
-  if (!bus_.set_torque(false))
-    return {CommandResult::Code::kBusError, CommandResult::Why::kNoAnswer};
-  torque_on_ = false;
-  motion_ = Motion::kHold;
+  end_trajectory(TrajectoryEvent::State::kAborted, TrajectoryEvent::Reason::kTorqueOff);
   gripper_mode_ = GripperMode::kIdle;
-  state_.lifecycle = Lifecycle::kTorqueOff;
+  torque_target_ = false;
+  procedure_ = Procedure{};
+  procedure_.step = Step::kTorque;
+  procedure_.result = r;
   return {};
 }
 
-ControlCore::Refusal ControlCore::reboot_servo(std::uint8_t id) noexcept {
-  bool known = false;
-  for (std::size_t i = 0; i < state_.servos; ++i) known = known || state_.servo_id[i] == id;
-  if (!known) return {CommandResult::Code::kInvalid, CommandResult::Why::kUnknownServo};
-  // A rebooting servo comes back with torque off and misses reads while it boots.
-  if (state_.lifecycle == Lifecycle::kActive)
-    return {CommandResult::Code::kNotAllowed, CommandResult::Why::kRebootNeedsTorqueOff};
-  if (!bus_.reboot(id)) return {CommandResult::Code::kBusError, CommandResult::Why::kNoAnswer};
+ControlCore::Refusal ControlCore::reboot_servo(std::uint8_t id, const CommandResult& r) noexcept {
+  std::size_t index = state_.servos;
+  for (std::size_t i = 0; i < state_.servos; ++i) {
+    if (state_.servo_id[i] == id) index = i;
+  }
+  if (index == state_.servos)
+    return {CommandResult::Code::kInvalid, CommandResult::Why::kUnknownServo};
+  // A rebooting servo lets go of its joint: only while the arm holds still.
+  if (motion_ != Motion::kHold)
+    return {CommandResult::Code::kNotAllowed, CommandResult::Why::kRebootWhileMoving};
+  procedure_ = Procedure{};
+  procedure_.step = Step::kReboot;
+  procedure_.result = r;
+  procedure_.result.servo_id = id;
+  procedure_.servo = index;
+  procedure_.torque_after = torque_on_ && state_.lifecycle == Lifecycle::kActive;
   return {};
 }
 
 ControlCore::Refusal ControlCore::clear_fault(Clock::time_point now) noexcept {
-  consecutive_failures_ = 0;
-  read(now);
+  (void)now;
+  // The reads go on in the fault state: the last cycle's tells whether the bus answers.
   if (consecutive_failures_ != 0)
     return {CommandResult::Code::kBusError, CommandResult::Why::kNoAnswer};
   hold_here();
   state_.fault = StateSnapshot::FaultReason::kNone;
+  state_.fault_servo = 0;
+  state_.fault_misses = 0;
   // Back to what the servos were doing: torque on (holding here) or off.
   state_.lifecycle = torque_on_ ? Lifecycle::kActive : Lifecycle::kTorqueOff;
   return {};

@@ -23,7 +23,12 @@ void sleep_until(ControlLoop::Clock::time_point t) noexcept {
 }
 }  // namespace
 
-ControlLoop::ControlLoop(ControlCore& core, LoopOptions options) : core_(core), options_(options) {}
+ControlLoop::ControlLoop(ControlCore& core, LoopOptions options)
+    : core_(core),
+      options_(options),
+      slots_(std::make_unique<std::array<TrajectoryExecutor, kSlots>>()) {
+  for (std::size_t i = 0; i < kSlots; ++i) (void)free_slots_.push(static_cast<std::uint8_t>(i));
+}
 
 ControlLoop::~ControlLoop() {
   stop();
@@ -77,15 +82,57 @@ void ControlLoop::setup_realtime() {
   }
 }
 
+Trajectory* ControlLoop::prepare_trajectory() noexcept {
+  if (filling_ < 0) {
+    std::uint8_t slot = 0;
+    if (!free_slots_.pop(slot)) return nullptr;
+    filling_ = slot;
+  }
+  return &(*slots_)[static_cast<std::size_t>(filling_)].edit();
+}
+
 bool ControlLoop::send(const Command& c, bool with_trajectory, Clock::time_point arrival) noexcept {
-  Queued* slot = commands_.prepare();
-  if (slot == nullptr) return false;
-  slot->command = c;
-  slot->with_trajectory = with_trajectory;
-  slot->arrival_ns = arrival.time_since_epoch().count();
-  if (with_trajectory) trajectories_.commit();
-  commands_.commit();
+  const bool urgent = c.kind == Command::Kind::kEmergencyStop;
+  Queued* q = urgent ? urgent_.prepare() : commands_.prepare();
+  if (q == nullptr || (with_trajectory && filling_ < 0)) return false;
+  q->command = c;
+  q->slot = -1;
+  q->arrival_ns = arrival.time_since_epoch().count();
+  if (with_trajectory) {
+    (*slots_)[static_cast<std::size_t>(filling_)].prepare();
+    q->slot = filling_;
+    filling_ = -1;
+  }
+  if (urgent) {
+    urgent_.commit();
+  } else {
+    commands_.commit();
+  }
   return true;
+}
+
+void ControlLoop::release(const TrajectoryExecutor* ex) noexcept {
+  if (ex == nullptr) return;
+  const auto index = static_cast<std::size_t>(ex - slots_->data());
+  (void)free_slots_.push(static_cast<std::uint8_t>(index));
+}
+
+void ControlLoop::take_command(Queued& q, Clock::time_point now,
+                               std::int64_t& pending_arrival) noexcept {
+  TrajectoryExecutor* ex = q.slot >= 0 ? &(*slots_)[static_cast<std::size_t>(q.slot)] : nullptr;
+  const TrajectoryExecutor* before = core_.executor();
+  CommandResult r;
+  const bool done = core_.command(q.command, ex, now, r);
+  if (ex != nullptr) {
+    // Accepted: the one it replaced is free; refused: this one is.
+    if (core_.executor() == ex) {
+      if (before != ex) release(before);
+      pending_arrival = q.arrival_ns;
+    } else {
+      release(ex);
+    }
+  }
+  if (done) (void)results_.push(r);
 }
 
 void ControlLoop::run() noexcept {
@@ -103,25 +150,29 @@ void ControlLoop::run() noexcept {
   while (!stop_.load(std::memory_order_relaxed)) {
     sleep_until(next);
     const Clock::time_point wake = Clock::now();
-    // One command per cycle (some take bus transactions), and only when its result has room.
-    if (Queued* q = results_.prepare() != nullptr ? commands_.front() : nullptr) {
-      Trajectory* t = q->with_trajectory ? trajectories_.front() : nullptr;
-      const CommandResult r = core_.command(q->command, t, wake);
-      if (t != nullptr) {
-        trajectories_.pop();
-        if (r.code == CommandResult::Code::kOk) pending_arrival = q->arrival_ns;
+    // One command per cycle, and only when its result has room: an emergency stop first,
+    // else the next one unless a command is still in progress over cycles.
+    if (results_.prepare() != nullptr) {
+      if (Queued* q = urgent_.front()) {
+        take_command(*q, wake, pending_arrival);
+        urgent_.pop();
+      } else if (Queued* c = core_.busy() ? nullptr : commands_.front()) {
+        take_command(*c, wake, pending_arrival);
+        commands_.pop();
       }
-      (void)results_.push(r);
-      commands_.pop();
     }
     core_.client_seen(
         Clock::time_point(Clock::duration(last_client_ns_.load(std::memory_order_relaxed))),
         commander_present_.load(std::memory_order_relaxed));
-    core_.cycle(wake);
+    core_.cycle(wake, next + period);
     const Clock::time_point done = Clock::now();
     if (pending_arrival >= 0) {
       last_latency = done.time_since_epoch().count() - pending_arrival;
       pending_arrival = -1;
+    }
+    for (CommandResult* slot = results_.prepare(); slot != nullptr && core_.pop_result(*slot);
+         slot = results_.prepare()) {
+      results_.commit();
     }
     // Events stay in the core's ring until the server's queue has room for them.
     for (TrajectoryEvent* slot = events_.prepare(); slot != nullptr && core_.pop_event(*slot);
@@ -137,28 +188,34 @@ void ControlLoop::run() noexcept {
                    std::chrono::duration<double>(done - wake).count(), overrun);
     }
     prev_wake = wake;
-
-    LoopState& s = state_.back();
-    s.state = core_.state();
-    s.cycles = timer.cycles();
-    s.overruns = timer.overruns();
-    s.rate = 1.0 / core_.period();
-    s.period_mean = timer.mean_period();
-    if (timer.cycles() % 50 == 1) {  // a scan of the histogram: not every cycle
-      p50 = timer.percentile(0.50);
-      p99 = timer.percentile(0.99);
-    }
-    s.jitter_p50 = p50;
-    s.jitter_p99 = p99;
-    s.consecutive_read_failures = static_cast<std::uint64_t>(core_.consecutive_failures());
-    s.jitter_max = timer.jitter_max();
-    s.work_max = timer.work_max();
-    s.bus = core_.bus().statistics();
-    s.parser = core_.bus().parser_statistics();
-    s.fast_read = core_.bus().using_fast_read();
-    s.first_goal_latency_ns = last_latency;
-    state_.publish();
+    publish(timer, p50, p99, last_latency);
   }
+}
+
+void ControlLoop::publish(const LoopTimer& timer, double& p50, double& p99,
+                          std::int64_t last_latency) noexcept {
+  LoopState& s = state_.back();
+  s.state = core_.state();
+  s.cycles = timer.cycles();
+  s.overruns = timer.overruns();
+  s.rate = 1.0 / core_.period();
+  s.period_mean = timer.mean_period();
+  if (timer.cycles() % 50 == 1) {  // a scan of the histogram: not every cycle
+    p50 = timer.percentile(0.50);
+    p99 = timer.percentile(0.99);
+  }
+  s.jitter_p50 = p50;
+  s.jitter_p99 = p99;
+  s.consecutive_read_failures = static_cast<std::uint64_t>(core_.consecutive_failures());
+  s.jitter_max = timer.jitter_max();
+  s.work_max = timer.work_max();
+  s.bus = core_.bus().statistics();
+  s.parser = core_.bus().parser_statistics();
+  s.fast_read = core_.bus().using_fast_read();
+  s.first_goal_latency_ns = last_latency;
+  s.extra_done = core_.extra_done();
+  s.extra_deferred = core_.extra_deferred();
+  state_.publish();
 }
 
 }  // namespace armlab::controller

@@ -14,12 +14,13 @@ dxl::Packet StatusPacket::view() const noexcept {
   return p;
 }
 
-bool PacketPort::send(std::span<const std::uint8_t> instruction) noexcept {
+bool PacketPort::send(std::span<const std::uint8_t> instruction,
+                      Clock::time_point deadline) noexcept {
   port_.flush_input();
   parser_.reset();
   rx_size_ = rx_at_ = 0;
   received_ = 0;
-  return port_.write(instruction);
+  return port_.write(instruction, deadline);
 }
 
 RxResult PacketPort::receive(StatusPacket& out, Clock::time_point deadline,
@@ -60,8 +61,13 @@ RxResult PacketPort::receive(StatusPacket& out, Clock::time_point deadline,
 RxResult PacketPort::transact(std::span<const std::uint8_t> instruction, std::uint8_t expect_id,
                               StatusPacket& out, std::chrono::microseconds timeout,
                               std::size_t byte_budget) noexcept {
-  if (!send(instruction)) return RxResult::kIoError;
-  const auto deadline = Clock::now() + timeout;
+  return transact_until(instruction, expect_id, out, Clock::now() + timeout, byte_budget);
+}
+
+RxResult PacketPort::transact_until(std::span<const std::uint8_t> instruction,
+                                    std::uint8_t expect_id, StatusPacket& out,
+                                    Clock::time_point deadline, std::size_t byte_budget) noexcept {
+  if (!send(instruction, deadline)) return RxResult::kIoError;
   for (;;) {
     const RxResult r = receive(out, deadline, byte_budget);
     if (r != RxResult::kOk || out.id == expect_id) return r;

@@ -84,18 +84,21 @@ SerialPort::~SerialPort() {
   if (fd_ >= 0) ::close(fd_);
 }
 
-bool SerialPort::write(std::span<const std::uint8_t> bytes) noexcept {
+bool SerialPort::write(std::span<const std::uint8_t> bytes, Clock::time_point deadline) noexcept {
   std::size_t done = 0;
   while (done < bytes.size()) {
     const ssize_t n = ::write(fd_, bytes.data() + done, bytes.size() - done);
     if (n < 0) {
       if (errno == EINTR) continue;
-      if (errno == EAGAIN) {
-        pollfd p{fd_, POLLOUT, 0};
-        if (::poll(&p, 1, 10) <= 0) return false;
-        continue;
-      }
-      return false;
+      if (errno != EAGAIN) return false;
+      // The output buffer is full: wait for room, but not past the deadline.
+      const auto left = deadline - Clock::now();
+      if (left <= Clock::duration::zero()) return false;
+      const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(left).count();
+      const timespec ts{static_cast<time_t>(ns / 1000000000), static_cast<long>(ns % 1000000000)};
+      pollfd p{fd_, POLLOUT, 0};
+      if (::ppoll(&p, 1, &ts, nullptr) < 0 && errno != EINTR) return false;
+      continue;
     }
     done += static_cast<std::size_t>(n);
   }

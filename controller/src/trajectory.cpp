@@ -234,50 +234,175 @@ Rejection validate_waypoints(const Trajectory& t, const JointLimits& limits, dou
   return {};
 }
 
-void TrajectoryExecutor::prepare_velocities() noexcept {
+void TrajectoryExecutor::derive_velocity(std::size_t k, std::size_t j) noexcept {
   const Trajectory& t = trajectory_;
-  for (std::size_t k = 0; k < t.size; ++k) {
-    for (std::size_t j = 0; j < t.joints; ++j) {
-      if (t.interpolation == Interpolation::kCubic || t.interpolation == Interpolation::kLinear) {
-        vel_[k][j] = derived_velocity(t, k, j, start_.position[j], 0.0);
-        acc_[k][j] = 0;
-      } else {
-        vel_[k][j] = t.points[k].velocity[j];
-        acc_[k][j] = t.interpolation == Interpolation::kQuintic ? t.points[k].acceleration[j] : 0.0;
-      }
-    }
+  if (t.interpolation == Interpolation::kCubic || t.interpolation == Interpolation::kLinear) {
+    vel_[k][j] = derived_velocity(t, k, j, start_.position[j], 0.0);
+    acc_[k][j] = 0;
+  } else {
+    vel_[k][j] = t.points[k].velocity[j];
+    acc_[k][j] = t.interpolation == Interpolation::kQuintic ? t.points[k].acceleration[j] : 0.0;
   }
 }
 
-Rejection TrajectoryExecutor::start(const Trajectory& t, const Setpoint& from,
-                                    const JointLimits& limits, double dt) noexcept {
+void TrajectoryExecutor::prepare() noexcept {
   active_ = false;
-  trajectory_ = t;
+  const std::size_t n = std::min(trajectory_.size, kMaxWaypoints);
+  for (std::size_t k = 1; k < n; ++k) {
+    for (std::size_t j = 0; j < trajectory_.joints; ++j) derive_velocity(k, j);
+  }
+}
+
+void TrajectoryExecutor::load(const Trajectory& t) noexcept {
+  edit() = t;
+  prepare();
+}
+
+namespace {
+
+// The first violation along `p` (position) over [0, T], at the instants where the position,
+// velocity or acceleration can be extreme: the ends and the sign changes of the next
+// derivative. `offset`: the segment's start on the trajectory's clock.
+Rejection check_extremes(const Polynomial& p, double T, bool check_acceleration,
+                         std::size_t waypoint, std::size_t j, double offset,
+                         const JointLimits& limits) {
+  const Polynomial v = p.derivative();
+  const Polynomial a = v.derivative();
+  std::array<double, 17> at{};
+  std::size_t n = 0;
+  at[n++] = 0;
+  at[n++] = T;
+  // Position extremes where v changes sign, velocity extremes where a does, acceleration
+  // extremes where the jerk does.
+  const Polynomial jerk = a.derivative();
+  for (const Polynomial* f : {&v, &a, check_acceleration ? &jerk : nullptr}) {
+    if (f == nullptr) continue;
+    std::array<double, 5> roots{};
+    const std::size_t m = sign_changes(*f, T, roots);
+    for (std::size_t i = 0; i < m; ++i) at[n++] = roots[i];
+  }
+  std::sort(at.begin(), at.begin() + static_cast<std::ptrdiff_t>(n));
+  for (std::size_t i = 0; i < n; ++i) {
+    Rejection r =
+        check_sample(v(at[i]), a(at[i]), check_acceleration, waypoint, j, offset + at[i], limits);
+    if (r.ok()) r = check_position(p(at[i]), waypoint, j, offset + at[i], limits);
+    if (!r.ok()) return r;
+  }
+  return {};
+}
+
+}  // namespace
+
+Rejection TrajectoryExecutor::check_start(std::size_t j, const JointLimits& limits) const noexcept {
+  const Trajectory& t = trajectory_;
+  const Waypoint& w0 = t.points[0];
+  const bool quintic_shape = t.interpolation == Interpolation::kQuintic;
+  // The segment from the present state to waypoint 0.
+  const Polynomial first =
+      quintic_shape
+          ? Polynomial::quintic(start_.position[j], start_.velocity[j], start_.acceleration[j],
+                                w0.position[j], vel_[0][j], acc_[0][j], w0.time)
+          : Polynomial::cubic_hermite(start_.position[j], start_.velocity[j], w0.position[j],
+                                      vel_[0][j], w0.time);
+  Rejection bad = check_extremes(first, w0.time, true, 0, j, 0.0, limits);
+  if (!bad.ok() || t.size < 2) return bad;
+  // Waypoint 0 -> 1: its start velocity may come from the start state.
+  const Waypoint& w1 = t.points[1];
+  const double T = w1.time - w0.time;
+  if (t.interpolation == Interpolation::kLinear) {
+    return check_sample((w1.position[j] - w0.position[j]) / T, 0, false, 1, j, w0.time, limits);
+  }
+  const Polynomial second =
+      quintic_shape
+          ? Polynomial::quintic(w0.position[j], vel_[0][j], acc_[0][j], w1.position[j], vel_[1][j],
+                                acc_[1][j], T)
+          : Polynomial::cubic_hermite(w0.position[j], vel_[0][j], w1.position[j], vel_[1][j], T);
+  return check_extremes(second, T, true, 1, j, w0.time, limits);
+}
+
+Rejection TrajectoryExecutor::begin(const Setpoint& from, const JointLimits& limits) noexcept {
+  active_ = false;
   start_ = from;
   brake_acceleration_ = limits.acceleration;
-  prepare_velocities();
-  Rejection bad;
-  for (std::size_t j = 0; j < t.joints && bad.ok(); ++j) {
+  const Trajectory& t = trajectory_;
+  if (t.size == 0 || t.size > kMaxWaypoints) return {Rejection::Rule::kEmpty};
+  for (std::size_t j = 0; j < t.joints; ++j) derive_velocity(0, j);
+  for (std::size_t j = 0; j < t.joints; ++j) {
     if (!t.active[j]) continue;
-    // The segment from the present state to waypoint 0.
-    const double T = t.points[0].time;
-    const int steps = sample_count(T, dt);
-    const double step = T / steps;
-    for (int i = 0; i <= steps && bad.ok(); ++i) {
-      // Just after 0 rather than at it: at 0 eval() gives the start state, not the curve.
-      const double s = i == 0 ? 1e-9 : std::min(T, i * step);
-      double p = 0, v = 0, a = 0;
-      eval(j, s, p, v, a);
-      bad = check_sample(v, a, true, 0, j, s, limits);
-      if (bad.ok()) bad = check_position(p, 0, j, s, limits);
-    }
-    if (bad.ok() && t.size > 1) {
-      bad = check_segment(t, 1, j, vel_[0][j], acc_[0][j], vel_[1][j], acc_[1][j], limits, dt);
-    }
+    const Rejection bad = check_start(j, limits);
+    if (!bad.ok()) return bad;
   }
-  if (!bad.ok()) return bad;
   active_ = true;
   return {};
+}
+
+double Polynomial::operator()(double t) const noexcept {
+  double r = 0;
+  for (int i = degree; i >= 0; --i) r = r * t + c[static_cast<std::size_t>(i)];
+  return r;
+}
+
+Polynomial Polynomial::derivative() const noexcept {
+  Polynomial d;
+  d.degree = std::max(0, degree - 1);
+  for (int i = 1; i <= degree; ++i)
+    d.c[static_cast<std::size_t>(i - 1)] = i * c[static_cast<std::size_t>(i)];
+  return d;
+}
+
+Polynomial Polynomial::cubic_hermite(double p0, double v0, double p1, double v1,
+                                     double T) noexcept {
+  const double d = p1 - p0;
+  Polynomial p;
+  p.degree = 3;
+  p.c = {p0, v0, (3 * d - (2 * v0 + v1) * T) / (T * T), (-2 * d + (v0 + v1) * T) / (T * T * T),
+         0,  0};
+  return p;
+}
+
+Polynomial Polynomial::quintic(double p0, double v0, double a0, double p1, double v1, double a1,
+                               double T) noexcept {
+  const double T2 = T * T;
+  const double d = p1 - p0;
+  Polynomial p;
+  p.degree = 5;
+  p.c = {p0,
+         v0,
+         a0 / 2,
+         (20 * d - (8 * v1 + 12 * v0) * T - (3 * a0 - a1) * T2) / (2 * T2 * T),
+         (-30 * d + (14 * v1 + 16 * v0) * T + (3 * a0 - 2 * a1) * T2) / (2 * T2 * T2),
+         (12 * d - 6 * (v1 + v0) * T + (a1 - a0) * T2) / (2 * T2 * T2 * T)};
+  return p;
+}
+
+std::size_t sign_changes(const Polynomial& p, double T, std::array<double, 5>& out) noexcept {
+  if (p.degree <= 0) return 0;
+  // Between consecutive roots of the derivative the polynomial is monotone: at most one
+  // sign change in each piece, found by bisection.
+  std::array<double, 7> edge{};
+  std::size_t edges = 0;
+  edge[edges++] = 0;
+  std::array<double, 5> inner{};
+  const std::size_t m = p.degree > 1 ? sign_changes(p.derivative(), T, inner) : 0;
+  for (std::size_t i = 0; i < m; ++i) edge[edges++] = inner[i];
+  edge[edges++] = T;
+  std::size_t n = 0;
+  for (std::size_t i = 0; i + 1 < edges && n < out.size(); ++i) {
+    double lo = edge[i];
+    double hi = edge[i + 1];
+    const double flo = p(lo);
+    if (!(flo * p(hi) < 0)) continue;
+    for (int it = 0; it < 200 && hi - lo > 1e-15 * std::max(1.0, T); ++it) {
+      const double mid = 0.5 * (lo + hi);
+      if ((p(mid) < 0) == (flo < 0)) {
+        lo = mid;
+      } else {
+        hi = mid;
+      }
+    }
+    out[n++] = 0.5 * (lo + hi);
+  }
+  return n;
 }
 
 double TrajectoryExecutor::duration() const noexcept {

@@ -55,7 +55,7 @@ TEST_F(ControllerTest, GroundTruthFollowsATrajectoryAndEndsAtTheGoal) {
   controller::Setpoint start;
   for (std::size_t j = 0; j < config_.arm_joint_count(); ++j) start.position[j] = q0[j];
   auto ex = std::make_unique<controller::TrajectoryExecutor>();
-  ASSERT_TRUE(ex->start(*planned, start, controller::JointLimits::from(config_), 0.005).ok());
+  ASSERT_TRUE(ex->start(*planned, start, controller::JointLimits::from(config_)).ok());
 
   const auto t0 = std::chrono::steady_clock::now();
   const std::uint64_t id = client->send_trajectory(t);

@@ -247,7 +247,7 @@ TEST_F(HilTest, RandomBytesOnTheBusDoNotStopTheEmulator) {
   while (sent < 65536) {
     std::vector<std::uint8_t> chunk(static_cast<std::size_t>(len(rng)));
     for (auto& b : chunk) b = static_cast<std::uint8_t>(byte(rng));
-    ASSERT_TRUE(serial_->write(chunk));
+    ASSERT_TRUE(serial_->write(chunk, std::chrono::steady_clock::now() + 1s));
     sent += chunk.size();
     if (sent % 4096 < 200) std::this_thread::sleep_for(1ms);
   }

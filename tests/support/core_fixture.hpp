@@ -38,10 +38,26 @@ class CoreTest : public ::testing::Test {
       core_->cycle(at(t_));
     }
   }
+  // A command as the loop gives it: a trajectory is loaded into an executor the core is not
+  // running, and a command that goes on over cycles is run (cycles and physics in step)
+  // until its result comes.
   CommandResult send(Command::Kind kind, const Trajectory* t = nullptr) {
     Command c;
     c.kind = kind;
-    return core_->command(c, t, at(t_));
+    return send(c, t);
+  }
+  CommandResult send(const Command& c, const Trajectory* t = nullptr) {
+    TrajectoryExecutor* ex = nullptr;
+    if (t != nullptr) {
+      for (auto& slot : executors_) {
+        if (slot.get() != core_->executor()) ex = slot.get();
+      }
+      ex->load(*t);
+    }
+    CommandResult r;
+    if (core_->command(c, ex, at(t_), r)) return r;
+    for (int i = 0; i < 2000 && !core_->pop_result(r); ++i) run(1);
+    return r;
   }
   // A trajectory moving the elbow (and waist) from where they are.
   std::unique_ptr<Trajectory> move(double elbow, double waist, double time, std::uint64_t id = 7) {
@@ -64,6 +80,8 @@ class CoreTest : public ::testing::Test {
   test::EmulatedPort port_;
   BusMaster bus_;
   std::unique_ptr<ControlCore> core_;
+  std::array<std::unique_ptr<TrajectoryExecutor>, 2> executors_{
+      std::make_unique<TrajectoryExecutor>(), std::make_unique<TrajectoryExecutor>()};
   double t_ = 0;
 };
 

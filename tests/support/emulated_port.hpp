@@ -23,7 +23,7 @@ class EmulatedPort final : public controller::BusPort {
   void (*enter)() = nullptr;
   void (*leave)() = nullptr;
 
-  bool write(std::span<const std::uint8_t> bytes) noexcept override {
+  bool write(std::span<const std::uint8_t> bytes, Clock::time_point) noexcept override {
     if (enter != nullptr) enter();
     out_.clear();
     bus_.receive(bytes, now_, out_);

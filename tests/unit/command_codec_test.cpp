@@ -230,6 +230,8 @@ TEST(CommandCodec, StateAndStatusCarryTheLoopsNumbers) {
   st.state.voltage[0] = 121;  // [0.1 V]
   st.state.lifecycle = Lifecycle::kFault;
   st.state.fault = StateSnapshot::FaultReason::kReadFailures;
+  st.state.fault_servo = 4;
+  st.state.fault_misses = 25;
   st.state.motion = Motion::kTrajectory;
   st.consecutive_read_failures = 25;
   st.first_goal_latency_ns = 2'500'000;
@@ -243,14 +245,14 @@ TEST(CommandCodec, StateAndStatusCarryTheLoopsNumbers) {
   EXPECT_EQ(js.servos(0).id(), 2U);
   EXPECT_NEAR(js.servos(0).voltage(), 12.1, 1e-12);
   pb::ControllerStatus cs;
-  fill_controller_status(st, "planner", cs);
+  fill_controller_status(config(), st, "planner", cs);
   EXPECT_EQ(cs.lifecycle(), pb::ControllerStatus::FAULT);
-  EXPECT_EQ(cs.fault_reason(), "no complete bus read for 25 cycles");
+  EXPECT_EQ(cs.fault_reason(), "servo 4 (elbow): no answer for 25 cycles");
   EXPECT_DOUBLE_EQ(cs.loop().command_latency(), 0.0025);
   EXPECT_EQ(cs.command_client(), "planner");
   EXPECT_TRUE(cs.moving());
   st.first_goal_latency_ns = -1;
-  fill_controller_status(st, "", cs);
+  fill_controller_status(config(), st, "", cs);
   EXPECT_DOUBLE_EQ(cs.loop().command_latency(), -1.0);
 }
 

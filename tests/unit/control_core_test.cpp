@@ -195,17 +195,79 @@ TEST_F(CoreTest, AServoWithAHardwareErrorBlocksTrajectoriesUntilRebooted) {
   EXPECT_EQ(r.why, CommandResult::Why::kHardwareError);
   EXPECT_EQ(r.servo_id, 2);
   EXPECT_EQ(r.hardware_bits, dxl::hw_error::kOverheating);
-  // Reboot needs torque off; then torque on again and the trajectory goes.
   Command reboot;
   reboot.kind = Command::Kind::kRebootServo;
   reboot.servo_id = 2;
-  EXPECT_EQ(core_->command(reboot, nullptr, at(t_)).why, CommandResult::Why::kRebootNeedsTorqueOff);
-  ASSERT_EQ(send(Command::Kind::kTorqueOff).code, CommandResult::Code::kOk);
-  ASSERT_EQ(core_->command(reboot, nullptr, at(t_)).code, CommandResult::Code::kOk);
-  run(5);
-  ASSERT_EQ(send(Command::Kind::kTorqueOn).code, CommandResult::Code::kOk);
+  // Holding still, the reboot runs over cycles: the instruction, the servo's boot, its
+  // profile registers written back, and torque on again where the arm is.
+  ASSERT_EQ(core_->state().motion, Motion::kHold);
+  const std::size_t index = 1;  // servo 2 is the second in the arm description
+  ASSERT_EQ(core_->state().servo_id[index], 2);
+  EXPECT_FALSE(hil_.servos()[index].torque_enabled());  // overheating shuts torque off
+  r = send(reboot);
+  EXPECT_EQ(r.code, CommandResult::Code::kOk) << static_cast<int>(r.why);
+  EXPECT_EQ(r.servo_id, 2);
+  EXPECT_EQ(r.lifecycle, Lifecycle::kActive);
+  EXPECT_EQ(core_->state().hardware_error[index], 0);
+  EXPECT_EQ(core_->state().rebooting, 0);
+  EXPECT_TRUE(hil_.servos()[index].torque_enabled());
+  EXPECT_EQ(hil_.servos()[index].value(dxl::reg::kProfileVelocity), 0);
+  EXPECT_EQ(hil_.servos()[index].value(dxl::reg::kProfileAcceleration), 0);
+  EXPECT_EQ(core_->state().lifecycle, Lifecycle::kActive);
   r = send(Command::Kind::kTrajectory, traj.get());
   EXPECT_EQ(r.code, CommandResult::Code::kOk) << static_cast<int>(r.why);
+  // A reboot while moving is refused: the servo would let go of its joint.
+  run(2);
+  EXPECT_EQ(send(reboot).why, CommandResult::Why::kRebootWhileMoving);
+}
+
+TEST_F(CoreTest, ARebootOfAServoThatNeverComesBackFailsNamingIt) {
+  core_->configure();
+  ASSERT_EQ(send(Command::Kind::kTorqueOn).code, CommandResult::Code::kOk);
+  Command reboot;
+  reboot.kind = Command::Kind::kRebootServo;
+  reboot.servo_id = 4;
+  hil_.set_silent(4, true);  // servo 4 answers nothing, the reboot included
+  const CommandResult r = send(reboot);
+  EXPECT_EQ(r.code, CommandResult::Code::kBusError);
+  EXPECT_EQ(r.why, CommandResult::Why::kRebootNoAnswer);
+  EXPECT_EQ(r.servo_id, 4);
+  EXPECT_FALSE(core_->busy());
+}
+
+TEST_F(CoreTest, AFaultNamesTheServoThatStoppedAnsweringAndHowLong) {
+  core_->configure();
+  ASSERT_EQ(send(Command::Kind::kTorqueOn).code, CommandResult::Code::kOk);
+  hil_.set_silent(4, true);
+  run(config_.controller.read_failures_to_fault);
+  EXPECT_EQ(core_->state().lifecycle, Lifecycle::kFault);
+  EXPECT_EQ(core_->state().fault_servo, 4);
+  EXPECT_EQ(core_->state().fault_misses,
+            static_cast<std::uint32_t>(config_.controller.read_failures_to_fault));
+}
+
+TEST_F(CoreTest, AnEmergencyStopInterruptsACommandInProgress) {
+  core_->configure();
+  ASSERT_EQ(send(Command::Kind::kTorqueOn).code, CommandResult::Code::kOk);
+  Command reboot;
+  reboot.kind = Command::Kind::kRebootServo;
+  reboot.servo_id = 4;
+  CommandResult r;
+  ASSERT_FALSE(core_->command(reboot, nullptr, at(t_), r));
+  ASSERT_TRUE(core_->busy());
+  run(1);
+  Command stop;
+  stop.kind = Command::Kind::kEmergencyStop;
+  const bool done = core_->command(stop, nullptr, at(t_), r);
+  CommandResult interrupted;
+  ASSERT_TRUE(core_->pop_result(interrupted));
+  EXPECT_EQ(interrupted.why, CommandResult::Why::kInterrupted);
+  EXPECT_EQ(interrupted.servo_id, 4);
+  if (!done) {
+    for (int i = 0; i < 10 && !core_->pop_result(r); ++i) run(1);
+  }
+  EXPECT_EQ(r.code, CommandResult::Code::kOk);
+  EXPECT_FALSE(core_->busy());
 }
 
 TEST_F(CoreTest, AHugeTimeIsRejectedNotTurnedIntoNaN) {
@@ -237,7 +299,7 @@ TEST_F(CoreTest, AnOvershootBetweenWaypointsIsRejected) {
   auto ex = std::make_unique<TrajectoryExecutor>();
   Setpoint from;
   from.position[2] = 0.6;
-  const Rejection r = ex->start(*t, from, JointLimits::from(config_), 0.005);
+  const Rejection r = ex->start(*t, from, JointLimits::from(config_));
   EXPECT_EQ(r.rule, Rejection::Rule::kAboveUpperLimit) << describe(r, config_);
   EXPECT_NE(describe(r, config_).find("exceeds upper limit"), std::string::npos)
       << describe(r, config_);

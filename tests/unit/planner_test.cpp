@@ -46,7 +46,7 @@ void check_in_controller(const TimedMove& m, const std::vector<double>& from, do
   controller::Setpoint start;
   for (std::size_t j = 0; j < t->joints; ++j) start.position[j] = from[j];
   auto ex = std::make_unique<controller::TrajectoryExecutor>();
-  const auto r = ex->start(*t, start, limits, 0.005);
+  const auto r = ex->start(*t, start, limits);
   ASSERT_TRUE(r.ok()) << controller::describe(r, config());
   controller::Setpoint prev;
   constexpr double kDt = 0.001;
@@ -193,7 +193,7 @@ TEST(CartesianPlanner, ADescentStaysOnTheStraightLineWithinHalfAMillimetre) {
   controller::Setpoint s0;
   for (std::size_t j = 0; j < t->joints; ++j) s0.position[j] = from[j];
   auto ex = std::make_unique<controller::TrajectoryExecutor>();
-  ASSERT_TRUE(ex->start(*t, s0, controller::JointLimits::from(config()), 0.005).ok());
+  ASSERT_TRUE(ex->start(*t, s0, controller::JointLimits::from(config())).ok());
   const kin::ArmKinematics fk(config());
   double worst = 0;
   for (double time = 0; time <= m.duration; time += 0.001) {

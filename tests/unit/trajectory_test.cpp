@@ -184,7 +184,7 @@ TEST(TrajectoryContinuity, EachInterpolationIsContinuousWhereItPromisesAndHitsIt
       const auto t = random_trajectory(rng, interpolation, from, kGentle);
       const Rejection v = validate_waypoints(*t, limits(), loop_dt());
       ASSERT_TRUE(v.ok()) << at << ": " << describe(v, config());
-      const Rejection r = ex->start(*t, from, limits(), loop_dt());
+      const Rejection r = ex->start(*t, from, limits());
       ASSERT_TRUE(r.ok()) << at << ": " << describe(r, config());
       ASSERT_TRUE(ex->active()) << at;
       const bool c1 = interpolation != Interpolation::kLinear;
@@ -268,7 +268,7 @@ TEST(TrajectoryReplacement, StartingFromAMidTrajectorySetpointDoesNotJump) {
         const Setpoint from = random_start(rng, kGentle);
         const auto a = random_trajectory(rng, ia, from, kGentle);
         ASSERT_TRUE(validate_waypoints(*a, limits(), dt).ok()) << at;
-        ASSERT_TRUE(first->start(*a, from, limits(), dt).ok()) << at;
+        ASSERT_TRUE(first->start(*a, from, limits()).ok()) << at;
         const double t1 = uniform(rng, 0.01, first->duration() - 0.01);
         Setpoint at_t1;
         first->sample(t1, at_t1);
@@ -276,7 +276,7 @@ TEST(TrajectoryReplacement, StartingFromAMidTrajectorySetpointDoesNotJump) {
         const auto b = random_trajectory(rng, ib, at_t1, kGentle);
         const Rejection vb = validate_waypoints(*b, limits(), dt);
         ASSERT_TRUE(vb.ok()) << at << ": " << describe(vb, config());
-        const Rejection rb = second->start(*b, at_t1, limits(), dt);
+        const Rejection rb = second->start(*b, at_t1, limits());
         ASSERT_TRUE(rb.ok()) << at << " t1 " << t1 << ": " << describe(rb, config());
         // Then B at 0 is A at t1, and a moment later it is still close
         Setpoint b0, b_small, b_tick;
@@ -323,7 +323,7 @@ TEST(TrajectoryLimits, AcceptedTrajectoriesStayWithinLimitsAtTheLoopRate) {
       const Shape shape = scaled(kBold, uniform(rng, 0.05, 1.0));
       const Setpoint from = random_start(rng, shape);
       const auto t = random_trajectory(rng, interpolation, from, shape);
-      if (!validate_waypoints(*t, limits(), dt).ok() || !ex->start(*t, from, limits(), dt).ok()) {
+      if (!validate_waypoints(*t, limits(), dt).ok() || !ex->start(*t, from, limits()).ok()) {
         ++rejected;
         continue;
       }
@@ -379,7 +379,7 @@ TEST(TrajectoryInactiveJoints, BrakeFromTheirStartVelocityToRestThenHold) {
   const Rejection v = validate_waypoints(*t, limits(), loop_dt());
   ASSERT_TRUE(v.ok()) << describe(v, config());
   auto ex = std::make_unique<TrajectoryExecutor>();
-  const Rejection r = ex->start(*t, from, limits(), loop_dt());
+  const Rejection r = ex->start(*t, from, limits());
   ASSERT_TRUE(r.ok()) << describe(r, config());
 
   // When sampled every loop period until well after the end

@@ -203,7 +203,7 @@ TEST(TrajectoryValidation, TooSoonFirstWaypointIsRejectedByStart) {
   t->points[0].time = 2.5;
   const Rejection v = validate_waypoints(*t, limits(), loop_dt());
   ASSERT_TRUE(v.ok()) << describe(v, config());
-  const Rejection r = ex->start(*t, from, limits(), loop_dt());
+  const Rejection r = ex->start(*t, from, limits());
   EXPECT_STREQ(name(r.rule), name(Rule::kVelocityLimit)) << describe(r, config());
   EXPECT_EQ(r.waypoint, 0U);
   EXPECT_EQ(r.joint, kWaist);
@@ -222,7 +222,7 @@ TEST(TrajectoryValidation, TooSoonFirstWaypointIsRejectedByStart) {
   soon->points[0].time = 0.1;
   Setpoint rest;
   ASSERT_TRUE(validate_waypoints(*soon, limits(), loop_dt()).ok());
-  const Rejection ra = ex->start(*soon, rest, limits(), loop_dt());
+  const Rejection ra = ex->start(*soon, rest, limits());
   EXPECT_STREQ(name(ra.rule), name(Rule::kAccelerationLimit)) << describe(ra, config());
   EXPECT_EQ(ra.waypoint, 0U);
   EXPECT_EQ(ra.joint, kWaist);
@@ -267,7 +267,7 @@ TEST(TrajectoryValidation, RejectedStartLeavesTheRunningExecutorUntouched) {
   const Setpoint from = random_start(rng, kGentle);
   const auto a = random_trajectory(rng, Interpolation::kQuintic, from, kGentle);
   auto running = std::make_unique<TrajectoryExecutor>();
-  ASSERT_TRUE(running->start(*a, from, limits(), loop_dt()).ok());
+  ASSERT_TRUE(running->start(*a, from, limits()).ok());
   const double times[] = {0.0, 0.3, a->points[0].time, running->duration() / 2,
                           running->duration() + 1};
   std::array<Setpoint, 5> before{};
@@ -281,7 +281,7 @@ TEST(TrajectoryValidation, RejectedStartLeavesTheRunningExecutorUntouched) {
   auto spare = std::make_unique<TrajectoryExecutor>();
   Setpoint now;
   running->sample(0.3, now);
-  const Rejection r = spare->start(*bad, now, limits(), loop_dt());
+  const Rejection r = spare->start(*bad, now, limits());
 
   // Then it is refused, the spare is inactive and A runs on unchanged
   EXPECT_FALSE(r.ok());
@@ -302,7 +302,7 @@ TEST(TrajectoryValidation, RejectedStartLeavesTheRunningExecutorUntouched) {
   }
 
   // And the same rejection in the running executor itself stops it (hence the spare)
-  EXPECT_FALSE(running->start(*bad, now, limits(), loop_dt()).ok());
+  EXPECT_FALSE(running->start(*bad, now, limits()).ok());
   EXPECT_FALSE(running->active());
 }
 
@@ -322,7 +322,7 @@ TEST(TrajectoryValidation, NonzeroFinalVelocityIsRejectedOrReachedContinuously) 
   const Rejection r = validate_waypoints(*t, limits(), loop_dt());
   EXPECT_EQ(r.rule, Rejection::Rule::kFinalNotAtRest);
   if (!r.ok()) return;  // rejecting it is an answer
-  if (!ex->start(*t, Setpoint{}, limits(), loop_dt()).ok()) return;
+  if (!ex->start(*t, Setpoint{}, limits()).ok()) return;
   // When accepted, then its velocity must not jump at the end
   Setpoint before, after;
   ex->sample(2.0 - 1e-9, before);
@@ -348,7 +348,7 @@ TEST(TrajectoryValidation, FirstSegmentAccelerationIsCheckedRightAfterTheStart) 
   t->points[1].position[kWaist] = 0.112;
   auto ex = std::make_unique<TrajectoryExecutor>();
   if (!validate_waypoints(*t, limits(), loop_dt()).ok()) return;
-  if (!ex->start(*t, Setpoint{}, limits(), loop_dt()).ok()) return;
+  if (!ex->start(*t, Setpoint{}, limits()).ok()) return;
   // When accepted, then right after the start it is within the acceleration limit
   Setpoint s;
   ex->sample(1e-4, s);

@@ -35,6 +35,10 @@ struct BusStatistics {
   std::uint64_t write_failures = 0;
 };
 
+// The highest loop rate [Hz] the bus can carry for `config` (its baud rate and servos): one
+// state read and one goal write per cycle, bytes and return delays only.
+[[nodiscard]] double max_loop_rate(const ArmConfig& config);
+
 class BusMaster {
  public:
   BusMaster(BusPort& port, const ArmConfig& config);
@@ -45,20 +49,44 @@ class BusMaster {
   // Throws Error: "servo 4 (elbow): expected XM430-W350 (model 1020), found model 1060".
   void configure(int ping_retries = 3);
 
+  // Every call below is made from the control cycle: no allocation, no exceptions, and no
+  // wait beyond `deadline` (a point on the steady clock by which the exchange must be over;
+  // the cycle gives each one what is left of its period).
+  using Clock = std::chrono::steady_clock;
+
   // Reads every servo; fills `out` (index = servo index in the arm description). Returns
   // true when all answered.
-  [[nodiscard]] bool read_state(std::span<ServoReading> out) noexcept;
-  // Goal Position of each arm joint's driving servo and Goal PWM of the gripper servo.
+  [[nodiscard]] bool read_state(std::span<ServoReading> out, Clock::time_point deadline) noexcept;
+  // Goal Position of each arm joint's driving servo and Goal PWM of the gripper servo (no
+  // reply).
   [[nodiscard]] bool write_goals(std::span<const std::int32_t> joint_goal_counts,
-                                 std::int16_t gripper_pwm) noexcept;
-  // Torque Enable on every servo (the shadow included); goals should be written first.
-  [[nodiscard]] bool set_torque(bool enable) noexcept;
+                                 std::int16_t gripper_pwm, Clock::time_point deadline) noexcept;
+  // Torque Enable on every servo (the shadow included) in one Sync Write (no reply); goals
+  // should be written first.
+  [[nodiscard]] bool set_torque(bool enable, Clock::time_point deadline) noexcept;
+  // Writes one register of servo `index` and waits for its status: false when it did not
+  // answer or answered with an error.
+  [[nodiscard]] bool write_register(std::size_t index, std::uint16_t address, std::int64_t value,
+                                    std::size_t size, Clock::time_point deadline) noexcept;
   // Reads Hardware Error Status of servo `index`.
-  [[nodiscard]] bool read_hardware_error(std::size_t index, std::uint8_t& bits) noexcept;
-  [[nodiscard]] bool reboot(std::uint8_t id) noexcept;
+  [[nodiscard]] bool read_hardware_error(std::size_t index, std::uint8_t& bits,
+                                         Clock::time_point deadline) noexcept;
+  // Reboot instruction to servo `index` (answered before it restarts).
+  [[nodiscard]] bool reboot(std::size_t index, Clock::time_point deadline) noexcept;
   // Reads Present Input Voltage [0.1 V] and Present Temperature [deg C] of servo `index`.
   [[nodiscard]] bool read_health(std::size_t index, std::uint16_t& voltage,
-                                 std::uint8_t& temperature) noexcept;
+                                 std::uint8_t& temperature, Clock::time_point deadline) noexcept;
+
+  // Bus time of the exchanges above at the configured baud rate: the bytes both ways on the
+  // wire and the servos' return delay (what the bus is busy for, without the adapter's or
+  // the operating system's latency).
+  struct WireTimes {
+    std::chrono::nanoseconds state_read{};  // Fast Sync Read of every servo (or Sync Read)
+    std::chrono::nanoseconds goal_write{};  // the Bulk Write of goals
+    std::chrono::nanoseconds torque_write{};
+    std::chrono::nanoseconds small_exchange{};  // one register read or write and its status
+  };
+  [[nodiscard]] const WireTimes& wire_times() const noexcept { return wire_; }
 
   [[nodiscard]] const BusStatistics& statistics() const noexcept { return stats_; }
   [[nodiscard]] const dxl::ParserStats& parser_statistics() const noexcept { return port_.stats(); }
@@ -71,10 +99,17 @@ class BusMaster {
 
  private:
   [[nodiscard]] std::chrono::microseconds reply_timeout(std::size_t reply_bytes) const noexcept;
-  [[nodiscard]] bool write_register(std::uint8_t id, std::uint16_t address, std::int64_t value,
+  // Setup: with retries and a generous wait; throws when the servo answers with an error.
+  [[nodiscard]] bool setup_register(std::uint8_t id, std::uint16_t address, std::int64_t value,
                                     std::size_t size);
-  [[nodiscard]] bool fast_read(std::span<ServoReading> out) noexcept;
-  [[nodiscard]] bool sync_read(std::span<ServoReading> out) noexcept;
+  [[nodiscard]] std::chrono::nanoseconds wire(std::size_t bytes,
+                                              std::size_t replies) const noexcept;
+  [[nodiscard]] Clock::time_point reply_deadline(std::size_t bytes,
+                                                 Clock::time_point cap) const noexcept;
+  [[nodiscard]] bool fast_read(std::span<ServoReading> out, Clock::time_point deadline) noexcept;
+  [[nodiscard]] bool sync_read(std::span<ServoReading> out, Clock::time_point deadline) noexcept;
+  [[nodiscard]] std::size_t encode_goals(std::span<const std::int32_t> joint_goal_counts,
+                                         std::int16_t gripper_pwm) noexcept;
 
   const ArmConfig& config_;
   PacketPort port_;
@@ -88,6 +123,7 @@ class BusMaster {
   int slow_reads_ = 0;
   static constexpr int kFastRetryInterval = 2000;  // [cycles] on Sync Read before trying Fast again
   BusStatistics stats_{};
+  WireTimes wire_{};
   StatusPacket status_{};
   dxl::PacketBuffer tx_{};
 };

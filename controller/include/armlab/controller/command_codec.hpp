@@ -67,7 +67,7 @@ void fill_trajectory_status(const ArmConfig& config, const TrajectoryEvent& e,
 // The loop's published state as JointState and ControllerStatus (`command_client`: the
 // name of the client holding the command lock, "" for none).
 void fill_joint_state(const ArmConfig& config, const StateSnapshot& x, v1::JointState& out);
-void fill_controller_status(const LoopState& st, const std::string& command_client,
-                            v1::ControllerStatus& out);
+void fill_controller_status(const ArmConfig& config, const LoopState& st,
+                            const std::string& command_client, v1::ControllerStatus& out);
 
 }  // namespace armlab::controller

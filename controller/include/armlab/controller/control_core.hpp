@@ -14,6 +14,12 @@
 //     kTorqueOff if torque is off.
 // A servo hardware error (alert bit) aborts motion and holds every other joint; the servo
 // and its named error bits are reported.
+//
+// The cycle's bus time is bounded: one state read, one goal write, and at most one more
+// exchange (a step of a command in progress, a Hardware Error Status read, or a health
+// read) only when what is left of the period holds it. Every exchange has a deadline inside
+// the period. Commands that need the bus (torque on/off, reboot) are procedures over
+// cycles: command() starts them and their result comes out of pop_result() when done.
 #pragma once
 
 #include <array>
@@ -65,9 +71,14 @@ struct CommandResult {
     kTorqueOffNotStopped,  // torque off refused while moving
     kUnknownServo,
     kNoAnswer,
-    kHardwareError,  // a servo has a latched hardware error (servo_id, hardware_bits)
-    kRebootNeedsTorqueOff,
+    kHardwareError,      // a servo has a latched hardware error (servo_id, hardware_bits)
+    kRebootWhileMoving,  // a reboot is refused while a trajectory or a stop runs
+    kRebootNoAnswer,     // the servo did not answer the reboot instruction
+    kRebootNotBack,      // it did not answer again within the boot time
+    kRestoreFailed,      // writing its settings back (`address`) failed
+    kInterrupted,        // an emergency stop interrupted this command
   } why = Why::kNone;
+  std::uint16_t address = 0;  // kRestoreFailed: the register
   Rejection rejection{};
   std::uint8_t servo_id = 0;
   std::uint8_t hardware_bits = 0;
@@ -126,7 +137,9 @@ struct StateSnapshot {
     kReadFailures,
     kHardwareError
   } fault = FaultReason::kNone;
-  std::uint8_t fault_servo = 0;
+  std::uint8_t fault_servo = 0;    // the servo that stopped answering (ID)
+  std::uint32_t fault_misses = 0;  // its reads missed in a row when the fault came
+  std::uint8_t rebooting = 0;      // the servo being rebooted (ID), 0 = none
   std::uint64_t active_trajectory = 0;
   double max_tracking_error = 0;  // [rad] of the active trajectory
 };
@@ -140,14 +153,27 @@ class ControlCore {
   // Outside the loop: bus configuration, first read. Throws Error.
   void configure();
 
-  // One control cycle at time `now` (dt = the nominal period). Events land in the ring
-  // the caller drains with pop_event().
-  void cycle(Clock::time_point now) noexcept;
+  // One control cycle at time `now` (the trajectory clock; dt = the nominal period), its
+  // bus exchanges over by `bus_deadline` on the steady clock (the loop's next wake-up).
+  // Events land in the ring the caller drains with pop_event().
+  void cycle(Clock::time_point now, Clock::time_point bus_deadline) noexcept;
+  void cycle(Clock::time_point now) noexcept {
+    cycle(now, Clock::now() +
+                   std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(dt_)));
+  }
 
-  // Applies a command (between cycles). For kTrajectory, `trajectory` is the validated
-  // waypoint list. Returns the result to acknowledge.
-  [[nodiscard]] CommandResult command(const Command& c, const Trajectory* trajectory,
-                                      Clock::time_point now) noexcept;
+  // Applies a command (between cycles). For kTrajectory, `prepared` is an executor loaded
+  // and prepared outside the loop (validate_waypoints passed); when accepted it becomes the
+  // running one (executor()) and the previous one is free again. Returns true with `out`
+  // when the command is done; false when it goes on over the next cycles (torque, reboot):
+  // its result then comes from pop_result(), and only an emergency stop may be given
+  // before that.
+  [[nodiscard]] bool command(const Command& c, TrajectoryExecutor* prepared, Clock::time_point now,
+                             CommandResult& out) noexcept;
+  [[nodiscard]] bool busy() const noexcept { return procedure_.step != Step::kNone; }
+  [[nodiscard]] bool pop_result(CommandResult& out) noexcept;
+  // The executor of the trajectory running or last run (nullptr before the first).
+  [[nodiscard]] const TrajectoryExecutor* executor() const noexcept { return executor_; }
 
   // The commanding client's last message (for the watchdog), and whether one holds the lock.
   void client_seen(Clock::time_point when, bool commander_present) noexcept {
@@ -161,8 +187,31 @@ class ControlCore {
   [[nodiscard]] double period() const noexcept { return dt_; }
   [[nodiscard]] const JointLimits& limits() const noexcept { return limits_; }
   [[nodiscard]] int consecutive_failures() const noexcept { return consecutive_failures_; }
+  // Cycles whose extra exchange was wanted but had no room, and extra exchanges made.
+  [[nodiscard]] std::uint64_t extra_deferred() const noexcept { return extra_deferred_; }
+  [[nodiscard]] std::uint64_t extra_done() const noexcept { return extra_done_; }
 
  private:
+  // A command that needs the bus, one exchange per cycle.
+  enum class Step : std::uint8_t {
+    kNone,
+    kTorque,          // Sync Write of Torque Enable (torque_target_)
+    kReboot,          // the Reboot instruction
+    kRebootWait,      // until the servo answers the state read again
+    kRestoreProfile,  // Profile Acceleration and Velocity back to 0 (restore_index_ says which)
+    kRestoreTorque,   // Torque Enable 1 on the rebooted servo, goals written first
+  };
+  struct Procedure {
+    Step step = Step::kNone;
+    CommandResult result{};
+    std::size_t servo = 0;  // index of the servo a reboot is for
+    bool torque_after = false;
+    int restore_index = 0;
+    int tries = 0;
+    Clock::time_point until{};  // kRebootWait: give up then
+  };
+  // What the cycle's extra exchange will be.
+  enum class Extra : std::uint8_t { kNone, kProcedure, kHardwareError, kHealth };
   // A command's refusal, when there is one.
   struct Refusal {
     Refusal() = default;
@@ -174,20 +223,31 @@ class ControlCore {
 
   // The cycle's steps: read the bus, the occasional health read, the next setpoint from
   // the motion (update), and the limits enforced and goals written (write).
-  void read(Clock::time_point now) noexcept;
-  void read_health() noexcept;
+  void read(Clock::time_point now, Clock::time_point deadline) noexcept;
+  void count_misses(Clock::time_point now) noexcept;
+  void watch_hardware_errors(Clock::time_point now) noexcept;
   [[nodiscard]] Setpoint update(Clock::time_point now) noexcept;
   void follow_trajectory(Clock::time_point now, Setpoint& next) noexcept;
   void finish_if_at_goal(double elapsed) noexcept;
-  void write(Clock::time_point now, Setpoint& next) noexcept;
+  void write(Clock::time_point now, Setpoint& next, bool skip_if_unchanged) noexcept;
   [[nodiscard]] std::int32_t goal_counts(std::size_t joint, double position) const noexcept;
+  // The extra exchange: what is wanted, whether it fits, and doing it.
+  [[nodiscard]] Extra wanted_extra() const noexcept;
+  [[nodiscard]] bool fits(Extra e) const noexcept;
+  void run_extra(Extra e, Clock::time_point now) noexcept;
+  void run_procedure(Clock::time_point now) noexcept;
+  void read_hardware_error(Clock::time_point now) noexcept;
+  void read_health() noexcept;
+  void finish_procedure(CommandResult::Code code, CommandResult::Why why) noexcept;
+  [[nodiscard]] TrajectoryEvent event(TrajectoryEvent::State state,
+                                      TrajectoryEvent::Reason reason) const noexcept;
   // Commands.
-  [[nodiscard]] Refusal start_trajectory(const Trajectory& trajectory, Clock::time_point now,
+  [[nodiscard]] Refusal start_trajectory(TrajectoryExecutor& prepared, Clock::time_point now,
                                          CommandResult& r) noexcept;
-  [[nodiscard]] Refusal emergency_stop() noexcept;
-  [[nodiscard]] Refusal torque_on() noexcept;
-  [[nodiscard]] Refusal torque_off() noexcept;
-  [[nodiscard]] Refusal reboot_servo(std::uint8_t id) noexcept;
+  [[nodiscard]] Refusal emergency_stop(const CommandResult& r) noexcept;
+  [[nodiscard]] Refusal torque_on(const CommandResult& r) noexcept;
+  [[nodiscard]] Refusal torque_off(const CommandResult& r) noexcept;
+  [[nodiscard]] Refusal reboot_servo(std::uint8_t id, const CommandResult& r) noexcept;
   [[nodiscard]] Refusal clear_fault(Clock::time_point now) noexcept;
   void begin_stop(Clock::time_point now, TrajectoryEvent::Reason reason) noexcept;
   void end_trajectory(TrajectoryEvent::State state, TrajectoryEvent::Reason reason) noexcept;
@@ -210,13 +270,35 @@ class ControlCore {
   int consecutive_failures_ = 0;  // the worst servo's misses
   std::uint64_t cycles_ = 0;
   std::size_t health_next_ = 0;  // servo whose voltage and temperature are read next
+  bool health_due_ = false;
   std::array<std::uint8_t, kMaxServos> known_hw_error_{};
+  std::array<bool, kMaxServos> alert_{};  // alert bit seen, the error bits not read yet
+  // A trajectory aborted by a hardware error: its event waits for the error bits.
+  bool hw_event_pending_ = false;
+  TrajectoryEvent hw_event_{};
+  int hw_event_wait_ = 0;
+
+  // This cycle's bus budget (steady clock): the exchanges must be over by bus_end_; the
+  // goal write keeps the bus busy until busy_until_.
+  Clock::time_point bus_end_{};
+  Clock::time_point busy_until_{};
+  std::uint64_t extra_deferred_ = 0;
+  std::uint64_t extra_done_ = 0;
+  Procedure procedure_{};
+  bool torque_target_ = false;
+  // Results of procedures (an interrupted one and the emergency stop's may both be due).
+  std::array<CommandResult, 4> results_{};
+  std::size_t result_head_ = 0;
+  std::size_t result_count_ = 0;
+  // The goals last written, to skip an unchanged write when the extra exchange needs room.
+  std::array<std::int32_t, kMaxJoints> last_goals_{};
+  std::int16_t last_pwm_ = 0;
+  bool goals_written_ = false;
 
   // Commanded state and the motion producing it.
   Setpoint setpoint_{};
   Motion motion_ = Motion::kHold;
-  std::array<TrajectoryExecutor, 2> executors_{};
-  std::size_t active_executor_ = 0;
+  TrajectoryExecutor* executor_ = nullptr;
   Clock::time_point trajectory_start_{};
   Clock::time_point last_cycle_{};   // time of the last cycle (its setpoint's time)
   bool trajectory_running_ = false;  // a trajectory counts as in progress (for events)

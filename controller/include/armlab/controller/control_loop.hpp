@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <memory>
 #include <string>
 #include <thread>
 #include <vector>
@@ -35,6 +36,8 @@ struct LoopState {
   bool fast_read = true;
   std::uint64_t consecutive_read_failures = 0;
   std::int64_t first_goal_latency_ns = -1;  // last trajectory: arrival to first goal written
+  std::uint64_t extra_done = 0;      // extra exchanges (health, error bits, command steps) made
+  std::uint64_t extra_deferred = 0;  // cycles an extra exchange waited for room
 };
 
 class ControlLoop {
@@ -52,9 +55,12 @@ class ControlLoop {
   [[nodiscard]] std::vector<std::string> warnings() const;
 
   // --- producer side (the socket thread) ---
-  // A trajectory: fill the slot from prepare_trajectory(), then send its Command.
-  Trajectory* prepare_trajectory() noexcept { return trajectories_.prepare(); }
-  // `arrival`: when the command's bytes were read (for the command-latency figure).
+  // A trajectory: fill the slot from prepare_trajectory() (nullptr when every slot is in
+  // use), then send its Command; send() prepares the slot (derived velocities) on this
+  // thread, so the loop only starts it. A slot not sent is handed out again next time.
+  Trajectory* prepare_trajectory() noexcept;
+  // `arrival`: when the command's bytes were read (for the command-latency figure). An
+  // emergency stop overtakes the commands queued before it.
   bool send(const Command& c, bool with_trajectory,
             Clock::time_point arrival = Clock::now()) noexcept;
   void client_seen(Clock::time_point when, bool commander_present) noexcept {
@@ -73,6 +79,12 @@ class ControlLoop {
  private:
   void run() noexcept;
   void setup_realtime();
+  struct Queued;
+  // One queued command into the core; returns false when it must wait.
+  void take_command(Queued& q, Clock::time_point now, std::int64_t& pending_arrival) noexcept;
+  void release(const TrajectoryExecutor* ex) noexcept;
+  void publish(const LoopTimer& timer, double& p50, double& p99,
+               std::int64_t last_latency) noexcept;
 
   ControlCore& core_;
   LoopOptions options_;
@@ -83,11 +95,17 @@ class ControlLoop {
 
   struct Queued {
     Command command;
-    bool with_trajectory = false;
+    int slot = -1;  // the trajectory's executor, for kTrajectory
     std::int64_t arrival_ns = 0;
   };
   SpscQueue<Queued, 64> commands_;
-  SpscQueue<Trajectory, 2> trajectories_;
+  SpscQueue<Queued, 8> urgent_;  // emergency stops
+  // Trajectory executors: one running in the core, the others queued or being filled. The
+  // loop hands free ones back to the socket thread through free_slots_.
+  static constexpr std::size_t kSlots = 4;
+  std::unique_ptr<std::array<TrajectoryExecutor, kSlots>> slots_;
+  SpscQueue<std::uint8_t, kSlots> free_slots_;
+  int filling_ = -1;  // the slot the socket thread holds (its side only)
   SpscQueue<CommandResult, 64> results_;
   SpscQueue<TrajectoryEvent, 256> events_;
   LatestValue<LoopState> state_;

@@ -41,8 +41,9 @@ class PacketPort {
 
   explicit PacketPort(BusPort& port) : port_(port) {}
 
-  // Discards stale input, then writes the instruction.
-  [[nodiscard]] bool send(std::span<const std::uint8_t> instruction) noexcept;
+  // Discards stale input, then writes the instruction (giving up at `deadline`).
+  [[nodiscard]] bool send(std::span<const std::uint8_t> instruction,
+                          Clock::time_point deadline = Clock::time_point::max()) noexcept;
   // The next status packet, waiting until `deadline`. With `byte_budget`, gives up early
   // once that many bytes came since send() without a valid packet (a corrupted reply).
   [[nodiscard]] RxResult receive(StatusPacket& out, Clock::time_point deadline,
@@ -51,6 +52,11 @@ class PacketPort {
   [[nodiscard]] RxResult transact(std::span<const std::uint8_t> instruction, std::uint8_t expect_id,
                                   StatusPacket& out, std::chrono::microseconds timeout,
                                   std::size_t byte_budget = 0) noexcept;
+  // The same, over by `deadline` whatever happens.
+  [[nodiscard]] RxResult transact_until(std::span<const std::uint8_t> instruction,
+                                        std::uint8_t expect_id, StatusPacket& out,
+                                        Clock::time_point deadline,
+                                        std::size_t byte_budget = 0) noexcept;
 
   [[nodiscard]] const dxl::ParserStats& stats() const noexcept { return parser_.stats(); }
   [[nodiscard]] BusPort& port() noexcept { return port_; }

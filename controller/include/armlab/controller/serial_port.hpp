@@ -18,8 +18,11 @@ namespace armlab::controller {
 class BusPort {
  public:
   virtual ~BusPort() = default;
-  // Writes all bytes; false on an error.
-  [[nodiscard]] virtual bool write(std::span<const std::uint8_t> bytes) noexcept = 0;
+  using Clock = std::chrono::steady_clock;
+  // Writes all bytes, giving up at `deadline` (a full output buffer that does not drain);
+  // false on an error or when the deadline passed.
+  [[nodiscard]] virtual bool write(std::span<const std::uint8_t> bytes,
+                                   Clock::time_point deadline) noexcept = 0;
   // Bytes available now, waiting at most `timeout` for the first: count, 0 on timeout, -1
   // on an error.
   [[nodiscard]] virtual long read(std::span<std::uint8_t> out,
@@ -36,8 +39,10 @@ class SerialPort final : public BusPort {
   SerialPort(const SerialPort&) = delete;
   SerialPort& operator=(const SerialPort&) = delete;
 
-  // Writes all bytes (the tty layer buffers them); false on an OS error.
-  [[nodiscard]] bool write(std::span<const std::uint8_t> bytes) noexcept override;
+  // Writes all bytes (the tty layer buffers them); false on an OS error or when the output
+  // buffer did not take them by `deadline`.
+  [[nodiscard]] bool write(std::span<const std::uint8_t> bytes,
+                           Clock::time_point deadline) noexcept override;
   // Reads what is available, waiting at most `timeout` for the first byte. Returns the
   // byte count (0 on timeout), or -1 on an OS error.
   [[nodiscard]] long read(std::span<std::uint8_t> out,

@@ -105,14 +105,35 @@ struct JointLimits {
 [[nodiscard]] Rejection validate_waypoints(const Trajectory& t, const JointLimits& limits,
                                            double dt) noexcept;
 
-// Samples an accepted trajectory. start() fixes the segment from the present state.
+// Samples an accepted trajectory. Two steps, so that the loop never copies or re-samples:
+// outside the loop the trajectory is written into the executor (edit() or load()) and
+// prepare() derives what does not depend on the state it will start from; inside the loop
+// begin() fixes the segments that do (from the present setpoint to waypoint 0, and 0 -> 1
+// whose waypoint-0 velocity is derived from the start for positions-only trajectories) and
+// checks them in closed form, in time bounded by the joint count.
 class TrajectoryExecutor {
  public:
-  // Begins `t` from `from`; checks the first segments' sampled velocity and acceleration
-  // (the rest was checked by validate_waypoints). On rejection this executor is left
-  // inactive: start into a spare executor to keep a running trajectory going.
+  // The trajectory to fill in place (leaves the executor inactive); then prepare().
+  [[nodiscard]] Trajectory& edit() noexcept {
+    active_ = false;
+    return trajectory_;
+  }
+  // Derived waypoint velocities from waypoint 1 on. Call after edit() and
+  // validate_waypoints(), outside the loop.
+  void prepare() noexcept;
+  // edit() + copy + prepare(), for callers that hold a Trajectory already.
+  void load(const Trajectory& t) noexcept;
+  // Starts the prepared trajectory from `from`: checks the velocity, acceleration and
+  // position limits over the two segments that depend on it at their true extremes (the
+  // rest was checked by validate_waypoints). On rejection this executor is left inactive:
+  // begin a spare executor to keep a running trajectory going.
+  [[nodiscard]] Rejection begin(const Setpoint& from, const JointLimits& limits) noexcept;
+  // load() + begin().
   [[nodiscard]] Rejection start(const Trajectory& t, const Setpoint& from,
-                                const JointLimits& limits, double dt) noexcept;
+                                const JointLimits& limits) noexcept {
+    load(t);
+    return begin(from, limits);
+  }
   // The setpoint at `time` since start; after the end, the last waypoint at rest.
   void sample(double time, Setpoint& out) const noexcept;
   [[nodiscard]] double duration() const noexcept;
@@ -123,7 +144,8 @@ class TrajectoryExecutor {
  private:
   // Position, velocity, acceleration of joint j at `time` (seconds since start).
   void eval(std::size_t j, double time, double& p, double& v, double& a) const noexcept;
-  void prepare_velocities() noexcept;
+  void derive_velocity(std::size_t k, std::size_t j) noexcept;
+  [[nodiscard]] Rejection check_start(std::size_t j, const JointLimits& limits) const noexcept;
 
   Trajectory trajectory_{};
   Setpoint start_{};
@@ -144,5 +166,19 @@ struct SegmentSample {
 [[nodiscard]] SegmentSample brake(double p0, double v0, double a_max, double t) noexcept;
 [[nodiscard]] SegmentSample quintic(double p0, double v0, double a0, double p1, double v1,
                                     double a1, double T, double t) noexcept;
+
+// A polynomial of degree <= 5 in time, c[0] + c[1] t + ... + c[5] t^5, on [0, T].
+struct Polynomial {
+  std::array<double, 6> c{};
+  int degree = 0;
+  [[nodiscard]] double operator()(double t) const noexcept;
+  [[nodiscard]] Polynomial derivative() const noexcept;
+  static Polynomial cubic_hermite(double p0, double v0, double p1, double v1, double T) noexcept;
+  static Polynomial quintic(double p0, double v0, double a0, double p1, double v1, double a1,
+                            double T) noexcept;
+};
+// Where `p` changes sign inside (0, T), in increasing order (bisection between the roots of
+// its derivative; at most `degree` of them). Returns how many were written to `out`.
+std::size_t sign_changes(const Polynomial& p, double T, std::array<double, 5>& out) noexcept;
 
 }  // namespace armlab::controller
