@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <thread>
 
 #include "armlab/common/error.hpp"
@@ -76,6 +77,18 @@ std::chrono::microseconds BusMaster::reply_timeout(std::size_t reply_bytes) cons
   const double wire = static_cast<double>(reply_bytes) * 10.0 / config_.bus.baud_rate;
   return std::chrono::microseconds(
       static_cast<long>((wire + config_.controller.read_timeout) * 1e6));
+}
+
+std::string rate_limit_error(const ArmConfig& config, double rate, const std::string& what) {
+  const double limit = max_loop_rate(config);
+  if (rate <= limit) return "";
+  char text[256];
+  std::snprintf(text, sizeof text,
+                "%s %.0f Hz is above what the bus carries: at %u bit/s a cycle's state read and "
+                "goal write for %zu servos take %.2f ms, so at most %.0f Hz",
+                what.c_str(), rate, config.bus.baud_rate, config.servos.size(), 1000.0 / limit,
+                std::floor(limit));
+  return text;
 }
 
 bool BusMaster::setup_register(std::uint8_t id, std::uint16_t address, std::int64_t value,

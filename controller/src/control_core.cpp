@@ -33,16 +33,8 @@ ControlCore::ControlCore(const ArmConfig& config, BusMaster& bus)
       limits_(JointLimits::from(config)),
       dt_(1.0 / config.controller.rate),
       arm_joints_(std::min(config.arm_joint_count(), kMaxJoints - 1)) {
-  const auto& w = bus.wire_times();
-  const double wire_ms = static_cast<double>((w.state_read + w.goal_write).count()) * 1e-6;
-  if (config.controller.rate * wire_ms > 1000.0) {
-    throw ConfigError("controller.rate " + std::to_string(std::lround(config.controller.rate)) +
-                      " Hz is above what the bus carries: at " +
-                      std::to_string(config.bus.baud_rate) + " bit/s a cycle's state read and " +
-                      "goal write for " + std::to_string(config.servos.size()) + " servos take " +
-                      std::to_string(wire_ms).substr(0, 4) + " ms, so at most " +
-                      std::to_string(static_cast<long>(1000.0 / wire_ms)) + " Hz");
-  }
+  const std::string too_fast = rate_limit_error(config, config.controller.rate, "controller.rate");
+  if (!too_fast.empty()) throw ConfigError(too_fast);
   state_.joints = config.joints.size();
   state_.servos = config.servos.size();
   for (std::size_t i = 0; i < state_.servos; ++i) state_.servo_id[i] = config.servos[i].id;

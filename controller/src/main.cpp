@@ -42,11 +42,14 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--baud", baud,
                  "Bus baud rate in bit/s, e.g. 1000000, 2000000, 3000000, 4000000 or any rate the "
-                 "adapter takes (default: the config's bus.baud_rate)");
+                 "adapter takes (default: the config's bus.baud_rate)")
+      ->check(CLI::Range(1200U, 10000000U));
   app.add_option("--listen", listen,
                  "Command server address HOST:PORT; port 0 picks a free port (printed)")
       ->capture_default_str();
-  app.add_option("--rate", rate, "Control loop rate in Hz (default: the config's controller.rate)")
+  app.add_option("--rate", rate,
+                 "Control loop rate in Hz (default: the config's controller.rate); at most what "
+                 "the bus carries at its baud rate (one state read and one goal write a cycle)")
       ->check(CLI::Range(1.0, 5000.0));
   app.add_flag("--no-realtime", no_realtime,
                "Do not ask for SCHED_FIFO priority, memory locking and CPU pinning (by default "
@@ -57,7 +60,11 @@ int main(int argc, char** argv) {
   try {
     armlab::ArmConfig config = armlab::load_arm_config(config_path);
     if (baud != 0) config.bus.baud_rate = baud;
-    if (rate > 0) config.controller.rate = rate;
+    if (rate > 0) {
+      const std::string too_fast = armlab::controller::rate_limit_error(config, rate, "--rate");
+      if (!too_fast.empty()) throw armlab::ConfigError(too_fast);
+      config.controller.rate = rate;
+    }
     const armlab::Endpoint ep = armlab::parse_endpoint(listen, "--listen", true);
 
     armlab::controller::SerialPort serial(port_path, config.bus.baud_rate);

@@ -9,6 +9,7 @@
 #include <map>
 #include <thread>
 
+#include "armlab/controller/bus_master.hpp"
 #include "armlab/controller/trajectory.hpp"
 #include "controller_fixture.hpp"
 
@@ -402,6 +403,37 @@ TEST(ControllerCommandLine, ABadPortIsAClearError) {
   ChildProcess p(ARMLAB_CONTROLLER_EXE, {"--port", dir.path() + "/nothing"});
   (void)p.wait_for_line("@@never@@", 2s);
   EXPECT_EQ(p.stop(), 1);
+}
+
+TEST(ControllerCommandLine, ARateAboveTheBusLimitIsRefusedNamingTheLimit) {
+  // Given the arm description at 1 Mbps, whose wire limit the bus master computes
+  const ArmConfig config = load_arm_config(std::string(ARMLAB_SOURCE_DIR) + "/config/rx200.yaml");
+  const double limit = controller::max_loop_rate(config);
+  ASSERT_GT(limit, 500.0);
+  ASSERT_LT(limit, 1000.0);
+  // When the controller is asked for 1000 Hz
+  TempDir dir;
+  ChildProcess p(ARMLAB_CONTROLLER_EXE,
+                 {"--config", std::string(ARMLAB_SOURCE_DIR) + "/config/rx200.yaml", "--port",
+                  dir.path() + "/nothing", "--rate", "1000"},
+                 true);
+  (void)p.wait_for_line("@@never@@", 2s);
+  // Then it refuses before touching the port, naming the value and the computed limit
+  EXPECT_EQ(p.stop(), 1) << p.output();
+  const std::string at_most = "so at most " + std::to_string(static_cast<int>(limit)) + " Hz";
+  EXPECT_NE(p.output().find("--rate 1000 Hz is above what the bus carries"), std::string::npos)
+      << p.output();
+  EXPECT_NE(p.output().find(at_most), std::string::npos) << at_most << "\n" << p.output();
+}
+
+TEST(ControllerCommandLine, BaudZeroIsAnErrorNamingTheValue) {
+  TempDir dir;
+  ChildProcess p(ARMLAB_CONTROLLER_EXE, {"--port", dir.path() + "/nothing", "--baud", "0"}, true);
+  (void)p.wait_for_line("@@never@@", 2s);
+  EXPECT_NE(p.stop(), 0) << p.output();
+  EXPECT_NE(p.output().find("--baud"), std::string::npos) << p.output();
+  EXPECT_NE(p.output().find("Value 0 not in range 1200"), std::string::npos) << p.output();
+  EXPECT_EQ(p.output().find("listening"), std::string::npos) << p.output();
 }
 
 TEST(ControllerBinary, LinksNoOpenCvAndNoHostCode) {

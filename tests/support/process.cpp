@@ -13,7 +13,8 @@
 
 namespace armlab::test {
 
-ChildProcess::ChildProcess(const std::string& program, const std::vector<std::string>& args) {
+ChildProcess::ChildProcess(const std::string& program, const std::vector<std::string>& args,
+                           bool with_stderr) {
   int pipefd[2];
   if (::pipe2(pipefd, O_CLOEXEC) != 0) throw std::runtime_error("pipe failed");
   int infd[2];
@@ -27,6 +28,7 @@ ChildProcess::ChildProcess(const std::string& program, const std::vector<std::st
   if (pid_ < 0) throw std::runtime_error("fork failed");
   if (pid_ == 0) {
     ::dup2(pipefd[1], STDOUT_FILENO);
+    if (with_stderr) ::dup2(pipefd[1], STDERR_FILENO);
     ::dup2(infd[0], STDIN_FILENO);
     ::execv(program.c_str(), argv.data());
     ::_exit(127);

@@ -13,7 +13,9 @@ namespace armlab::test {
 
 class ChildProcess {
  public:
-  ChildProcess(const std::string& program, const std::vector<std::string>& args);
+  // With `with_stderr`, standard error goes into output() too (for error messages).
+  ChildProcess(const std::string& program, const std::vector<std::string>& args,
+               bool with_stderr = false);
   ~ChildProcess();
   ChildProcess(const ChildProcess&) = delete;
   ChildProcess& operator=(const ChildProcess&) = delete;

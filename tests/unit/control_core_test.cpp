@@ -4,6 +4,7 @@
 #include <cmath>
 #include <memory>
 
+#include "armlab/common/error.hpp"
 #include "support/core_fixture.hpp"
 
 namespace armlab::controller {
@@ -303,6 +304,38 @@ TEST_F(CoreTest, AnOvershootBetweenWaypointsIsRejected) {
   EXPECT_EQ(r.rule, Rejection::Rule::kAboveUpperLimit) << describe(r, config_);
   EXPECT_NE(describe(r, config_).find("exceeds upper limit"), std::string::npos)
       << describe(r, config_);
+}
+
+TEST(BusLimits, TheLoopRateLimitFollowsTheWireTimeOfACycle) {
+  ArmConfig config = load_arm_config(std::string(ARMLAB_SOURCE_DIR) + "/config/rx200.yaml");
+  config.bus.return_delay_time = 0;
+  // Given 7 servos at 1 Mbps: a Fast Sync Read of 10 bytes each and a Bulk Write of goals
+  const double at_1m = max_loop_rate(config);
+  EXPECT_GT(at_1m, 500.0);
+  EXPECT_LT(at_1m, 600.0);
+  EXPECT_EQ(rate_limit_error(config, 500, "--rate"), "");
+  const std::string refused = rate_limit_error(config, 1000, "--rate");
+  EXPECT_NE(refused.find("--rate 1000 Hz is above what the bus carries: at 1000000 bit/s"),
+            std::string::npos)
+      << refused;
+  EXPECT_NE(refused.find("for 7 servos"), std::string::npos) << refused;
+  // Then four times the baud rate carries four times the rate
+  config.bus.baud_rate = 4000000;
+  EXPECT_NEAR(max_loop_rate(config), 4 * at_1m, 1e-6 * at_1m);
+  EXPECT_EQ(rate_limit_error(config, 2000, "--rate"), "");
+  // And a return delay of 250 us (125 x 2 us) costs its time once a cycle
+  config.bus.return_delay_time = 125;
+  EXPECT_NEAR(1 / max_loop_rate(config), 1 / (4 * at_1m) + 250e-6, 3e-9);  // ns rounding
+}
+
+TEST_F(CoreTest, AConfiguredRateAboveTheBusLimitIsRefused) {
+  config_.controller.rate = 1000;
+  try {
+    ControlCore core(config_, bus_);
+    FAIL() << "accepted 1000 Hz at 1 Mbps";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("controller.rate 1000 Hz"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

@@ -23,6 +23,7 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "armlab/common/arm_config.hpp"
 #include "support/trajectory_cases.hpp"
@@ -355,6 +356,100 @@ TEST(TrajectoryLimits, AcceptedTrajectoriesStayWithinLimitsAtTheLoopRate) {
     // The shapes must exercise both outcomes, or the test proves nothing
     EXPECT_GT(accepted, cases / 10) << name(interpolation) << " accepted " << accepted;
     EXPECT_GT(rejected, cases / 10) << name(interpolation) << " rejected " << rejected;
+  }
+}
+
+TEST(TrajectoryStart, SignChangesFindEveryRootOfAPolynomialInsideItsInterval) {
+  const std::uint32_t seed = env_or("ARMLAB_RANDOM_SEED", kDefaultSeed) + 11;
+  std::mt19937 rng(seed);
+  for (std::uint32_t c = 0; c < 20 * env_or("ARMLAB_RANDOM_CASES", kDefaultCases); ++c) {
+    // Given k (t - r1) ... (t - rn), n <= 5 distinct roots, some outside (0, T)
+    const double T = uniform(rng, 0.1, 5);
+    const int n = 1 + static_cast<int>(c % 5);
+    std::vector<double> roots;
+    Polynomial p;
+    p.degree = 0;
+    p.c[0] = uniform(rng, 0.5, 3) * (c % 2 == 0 ? 1 : -1);
+    for (int i = 0; i < n; ++i) {
+      const double r = uniform(rng, -0.5 * T, 1.5 * T);
+      roots.push_back(r);
+      Polynomial q;
+      q.degree = p.degree + 1;
+      for (int k = 0; k <= p.degree; ++k) {
+        q.c[static_cast<std::size_t>(k + 1)] += p.c[static_cast<std::size_t>(k)];
+        q.c[static_cast<std::size_t>(k)] -= r * p.c[static_cast<std::size_t>(k)];
+      }
+      p = q;
+    }
+    std::sort(roots.begin(), roots.end());
+    std::vector<double> inside;
+    for (const double r : roots) {
+      if (r > 1e-6 * T && r < T - 1e-6 * T) inside.push_back(r);
+    }
+    // Closely spaced roots make a sign change too small to see: skip those cases
+    bool separated = true;
+    for (std::size_t i = 1; i < roots.size(); ++i) separated &= roots[i] - roots[i - 1] > 1e-3 * T;
+    if (!separated) continue;
+    // When its sign changes on (0, T) are found
+    std::array<double, 5> found{};
+    const std::size_t m = sign_changes(p, T, found);
+    // Then they are exactly the roots inside, in order
+    const std::string at = "seed " + std::to_string(seed) + " case " + std::to_string(c);
+    ASSERT_EQ(m, inside.size()) << at << " T " << T;
+    for (std::size_t i = 0; i < m; ++i) EXPECT_NEAR(found[i], inside[i], 1e-9 * T) << at;
+  }
+}
+
+TEST(TrajectoryStart, TheClosedFormStartCheckAgreesWithDenseSampling) {
+  const std::uint32_t seed = env_or("ARMLAB_RANDOM_SEED", kDefaultSeed) + 13;
+  const std::uint32_t cases = 3 * env_or("ARMLAB_RANDOM_CASES", kDefaultCases);
+  std::mt19937 rng(seed);
+  auto ex = std::make_unique<TrajectoryExecutor>();
+  for (const Interpolation interpolation : kInterpolations) {
+    int accepted = 0;
+    int rejected = 0;
+    for (std::uint32_t c = 0; c < cases && !HasFailure(); ++c) {
+      // Given a bold random start and trajectory
+      const Shape shape = scaled(kBold, uniform(rng, 0.05, 1.0));
+      const Setpoint from = random_start(rng, shape);
+      const auto t = random_trajectory(rng, interpolation, from, shape);
+      if (!validate_waypoints(*t, limits(), loop_dt()).ok()) continue;
+      // When its start is checked in closed form, and sampled 20,000 times over the first
+      // two segments
+      const Rejection r = ex->start(*t, from, limits());
+      const double end = t->size > 1 ? t->points[1].time : t->points[0].time;
+      double worst = 0;  // the largest overshoot of a limit, as a share of it
+      for (int i = 1; i <= 20000; ++i) {
+        const double time = end * i / 20000.0;
+        Setpoint s;
+        ex->sample(time, s);
+        for (std::size_t j = 0; j < t->joints; ++j) {
+          if (!t->active[j]) continue;
+          worst = std::max({worst, std::abs(s.velocity[j]) / limits().velocity[j] - 1,
+                            std::abs(s.acceleration[j]) / limits().acceleration[j] - 1,
+                            (s.position[j] - limits().upper[j]) / limits().upper[j],
+                            (limits().lower[j] - s.position[j]) / -limits().lower[j]});
+        }
+      }
+      const std::string at = where(seed, c, interpolation);
+      // Then an accepted start never exceeds a limit between the samples, and a refused one
+      // does, at the instant and by the value the refusal names
+      if (r.ok()) {
+        ++accepted;
+        EXPECT_LE(worst, 1e-5) << at << ": accepted, yet sampled over a limit by " << worst;
+        continue;
+      }
+      ++rejected;
+      if (r.rule == Rejection::Rule::kNotFinite) continue;
+      EXPECT_GT(std::abs(r.value), std::abs(r.limit)) << at << " " << describe(r, config());
+      EXPECT_LE(r.time, end + 1e-12) << at << " " << describe(r, config());
+      if (worst < -1e-4) {
+        ADD_FAILURE() << at << ": refused (" << describe(r, config())
+                      << ") although dense sampling stays within " << worst;
+      }
+    }
+    EXPECT_GT(accepted, 0) << name(interpolation);
+    EXPECT_GT(rejected, 0) << name(interpolation);
   }
 }
 

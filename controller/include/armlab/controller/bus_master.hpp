@@ -10,6 +10,7 @@
 #include <array>
 #include <chrono>
 #include <cstdint>
+#include <string>
 
 #include "armlab/common/arm_config.hpp"
 #include "armlab/controller/packet_port.hpp"
@@ -38,6 +39,11 @@ struct BusStatistics {
 // The highest loop rate [Hz] the bus can carry for `config` (its baud rate and servos): one
 // state read and one goal write per cycle, bytes and return delays only.
 [[nodiscard]] double max_loop_rate(const ArmConfig& config);
+// "" when `rate` fits the bus, else why not, naming `what` (e.g. "--rate") and the limit:
+// "--rate 1000 Hz is above what the bus carries: at 1000000 bit/s a cycle's state read and
+// goal write for 7 servos take 1.89 ms, so at most 529 Hz".
+[[nodiscard]] std::string rate_limit_error(const ArmConfig& config, double rate,
+                                           const std::string& what);
 
 class BusMaster {
  public:
