@@ -3,34 +3,44 @@
 #include <atomic>
 #include <cstdlib>
 #include <new>
+#include <thread>
 
+#include "armlab/controller/control_loop.hpp"
 #include "support/core_fixture.hpp"
 
 #if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 #endif
 
-// --- a counting allocator: counts operator new while `g_counting` is set on this thread ---
+// --- a counting allocator ---
+// Counts operator new on a thread that counts (t_count), or on every thread but the exempt
+// ones while g_count_others is set; never inside the emulator, which stands in for the
+// servos and may allocate as it likes.
 namespace {
-thread_local bool g_counting = false;
+thread_local bool t_count = false;
+thread_local bool t_exempt = false;
+thread_local int t_in_emulator = 0;
+std::atomic<bool> g_count_others{false};
 std::atomic<std::uint64_t> g_allocations{0};
-thread_local bool g_resume = false;
 void enter_emulator() {
-  g_resume = g_counting;
-  g_counting = false;
+  ++t_in_emulator;
 }
 void leave_emulator() {
-  g_counting = g_resume;
+  --t_in_emulator;
+}
+bool counting() {
+  return t_in_emulator == 0 &&
+         (t_count || (!t_exempt && g_count_others.load(std::memory_order_relaxed)));
 }
 }  // namespace
 
 void* operator new(std::size_t n) {
-  if (g_counting) ++g_allocations;
+  if (counting()) ++g_allocations;
   if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
   throw std::bad_alloc();
 }
 void* operator new[](std::size_t n) {
-  if (g_counting) ++g_allocations;
+  if (counting()) ++g_allocations;
   if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
   throw std::bad_alloc();
 }
@@ -60,7 +70,7 @@ TEST_F(CoreTest, ZeroAllocationsOver10000CyclesWithATrajectory) {
   run(10);
   // When 10,000 cycles run, with trajectories accepted along the way
   g_allocations = 0;
-  g_counting = true;
+  t_count = true;
   for (int k = 0; k < 10; ++k) {
     const CommandResult r = send(Command::Kind::kTrajectory, k % 2 == 0 ? traj.get() : back.get());
     ASSERT_EQ(r.code, CommandResult::Code::kOk);
@@ -69,10 +79,71 @@ TEST_F(CoreTest, ZeroAllocationsOver10000CyclesWithATrajectory) {
     while (core_->pop_event(e)) {
     }
   }
-  g_counting = false;
+  t_count = false;
   // Then none of them allocated
   EXPECT_EQ(g_allocations.load(), 0U) << "heap allocations inside the control cycle";
   EXPECT_GT(hil_.counters().instructions, 20000U) << "the bus was really used";
+}
+
+// The loop thread itself (ControlLoop::run): commands in, results, events and state out
+// through the handoffs, a procedure over cycles and trajectories started from their slots.
+TEST_F(CoreTest, TheLoopThreadAllocatesNothingWhileCommandsAndStateFlow) {
+  port_.enter = enter_emulator;
+  port_.leave = leave_emulator;
+  core_->configure();
+  LoopOptions options;
+  options.realtime = false;
+  ControlLoop loop(*core_, options);
+  loop.start();  // the thread's creation allocates, before counting starts
+  auto traj = move(0.0, 0.5, 3.0);
+  auto back = move(1.2, -0.5, 3.0, 8);
+  // This thread plays the command server: exempt; every other one counts.
+  t_exempt = true;
+  g_allocations = 0;
+  g_count_others = true;
+  std::uint64_t sequence = 0;
+  int results = 0;
+  int events = 0;
+  const auto command = [&](Command::Kind kind, const Trajectory* t) {
+    Command c;
+    c.kind = kind;
+    c.sequence = ++sequence;
+    if (t != nullptr) *loop.prepare_trajectory() = *t;
+    loop.client_seen(Clock::now(), true);
+    ASSERT_TRUE(loop.send(c, t != nullptr));
+    CommandResult r;
+    for (int i = 0; i < 2000; ++i) {
+      TrajectoryEvent e;
+      while (loop.pop_event(e)) ++events;
+      (void)loop.latest();
+      if (loop.pop_result(r) && r.sequence == c.sequence) {
+        ++results;
+        return;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    ADD_FAILURE() << "no result for command " << c.sequence;
+  };
+  command(Command::Kind::kTorqueOn, nullptr);
+  for (int k = 0; k < 6; ++k) {
+    command(Command::Kind::kTrajectory, k % 2 == 0 ? traj.get() : back.get());
+    for (int i = 0; i < 40; ++i) {
+      loop.client_seen(Clock::now(), true);
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  }
+  command(Command::Kind::kStop, nullptr);
+  command(Command::Kind::kHold, nullptr);
+  command(Command::Kind::kTorqueOff, nullptr);
+  const std::uint64_t cycles = loop.latest().cycles;
+  g_count_others = false;
+  t_exempt = false;
+  loop.stop();
+  EXPECT_EQ(g_allocations.load(), 0U) << "heap allocations on the loop thread";
+  EXPECT_EQ(results, 10);
+  EXPECT_GT(events, 6) << "trajectory events came through";
+  EXPECT_GT(cycles, 200U) << "the loop ran";
+  EXPECT_GT(core_->extra_done(), 5U) << "health reads and the torque steps ran as extras";
 }
 
 }  // namespace
