@@ -31,7 +31,7 @@ target_compile_definitions(hil_turnaround PRIVATE
 add_dependencies(hil_turnaround armlab-hil)
 
 add_executable(controller_loop controller_loop.cpp)
-target_link_libraries(controller_loop PRIVATE armlab::host armlab::proto armlab::common armlab::options Threads::Threads)
+target_link_libraries(controller_loop PRIVATE armlab::host armlab::controller armlab::proto armlab::common armlab::options Threads::Threads)
 if(TARGET armlab_test_support)
   target_link_libraries(controller_loop PRIVATE armlab_test_support)
 else()

@@ -1,10 +1,11 @@
 // controller_loop: how fast armlab-controller's loop runs against a paced armlab-hil.
 //
-// For each bus rate (1 Mbps and 4 Mbps, the emulator pacing replies at that rate) it starts
-// the controller at rising loop rates and watches its own statistics for a window: the
-// highest rate with no overrun is reported next to the bus's wire-time limit, with the
-// period jitter at 200 Hz and at that rate. Then it measures the latency from a trajectory
-// command's arrival to its first goal on the bus (the controller's own figure).
+// At 1 Mbps and 500 Hz, and at 4 Mbps and 2 kHz (the emulator pacing the bus at that rate in
+// real time), it runs the controller three times for 10 s each (--quick: once for 2 s) with
+// the waist swinging, and reports the controller's own LoopStatistics over each window:
+// overruns, jitter, read timeouts, extra exchanges made and deferred; then the best and the
+// median. Then it measures the latency from a trajectory command's arrival to its first goal
+// on the bus (the controller's own figure).
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -13,7 +14,9 @@
 #include <thread>
 #include <vector>
 
+#include "armlab/common/arm_config.hpp"
 #include "armlab/common/error.hpp"
+#include "armlab/controller/bus_master.hpp"
 #include "armlab/host/controller_client.hpp"
 #include "controller.pb.h"
 #include "support/process.hpp"
@@ -63,7 +66,21 @@ struct Window {
   std::uint64_t overruns = 0;
   double p50 = 0, p99 = 0, max = 0;  // [s] jitter over the controller's whole run
   double measured_rate = 0;
+  std::uint64_t read_timeouts = 0;
+  std::uint64_t extra = 0;     // extra exchanges (health, error bits, command steps) made
+  std::uint64_t deferred = 0;  // cycles one waited for room
+  [[nodiscard]] double overrun_share() const {
+    return cycles == 0 ? 1.0 : static_cast<double>(overruns) / static_cast<double>(cycles);
+  }
 };
+
+// The waist swinging +-0.4 rad every 2 s while the window runs, so goals change every cycle.
+void swing(armlab::host::ControllerClient& client, int i) {
+  armlab::host::JointTrajectory t;
+  t.joint_names = {"waist"};
+  t.points.push_back({2.0, {0.4 * ((i % 2) != 0 ? 1.0 : -1.0)}, {}, {}});
+  client.send_trajectory(t);
+}
 
 Window run_window(const Hil& hil, std::uint32_t baud, double rate, double seconds) {
   Controller c(hil, baud, rate);
@@ -72,7 +89,14 @@ Window run_window(const Hil& hil, std::uint32_t baud, double rate, double second
   std::this_thread::sleep_for(500ms);
   const pb::ControllerStatus s0 = client.status();
   const auto t0 = std::chrono::steady_clock::now();
-  std::this_thread::sleep_for(std::chrono::duration<double>(seconds));
+  int swings = 0;
+  while (std::chrono::steady_clock::now() - t0 < std::chrono::duration<double>(seconds)) {
+    swing(client, swings++);
+    for (int k = 0; k < 20; ++k) {
+      std::this_thread::sleep_for(100ms);
+      (void)client.status();  // also the watchdog's sign of life
+    }
+  }
   const pb::ControllerStatus s1 = client.status();
   const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   Window w;
@@ -83,55 +107,88 @@ Window run_window(const Hil& hil, std::uint32_t baud, double rate, double second
   w.p99 = s1.loop().jitter_p99();
   w.max = s1.loop().jitter_max();
   w.measured_rate = static_cast<double>(w.cycles) / el;
+  w.read_timeouts = s1.loop().read_timeouts() - s0.loop().read_timeouts();
+  w.extra = s1.loop().extra_exchanges() - s0.loop().extra_exchanges();
+  w.deferred = s1.loop().extra_deferred() - s0.loop().extra_deferred();
   return w;
 }
 
 void print(const Window& w) {
   std::printf(
-      "  %7.0f Hz  measured %7.1f Hz  overruns %5llu of %6llu  jitter p50 %6.1f us  p99 %7.1f us  "
-      "max %7.1f us\n",
+      "  %6.0f Hz  measured %7.1f Hz  overruns %5llu of %6llu (%5.2f %%)  jitter p50 %6.1f us  "
+      "p99 %6.1f us (%4.1f %% of the period)  max %7.1f us  read timeouts %llu  extra %llu, "
+      "deferred %llu\n",
       w.rate, w.measured_rate, static_cast<unsigned long long>(w.overruns),
-      static_cast<unsigned long long>(w.cycles), w.p50 * 1e6, w.p99 * 1e6, w.max * 1e6);
+      static_cast<unsigned long long>(w.cycles), 100 * w.overrun_share(), w.p50 * 1e6, w.p99 * 1e6,
+      100 * w.p99 * w.rate, w.max * 1e6, static_cast<unsigned long long>(w.read_timeouts),
+      static_cast<unsigned long long>(w.extra), static_cast<unsigned long long>(w.deferred));
+}
+
+// Three windows at one rate: each printed, then the best and the median of the overrun
+// share and of the jitter p99.
+void repeat(const Hil& hil, std::uint32_t baud, double rate, double seconds, int runs) {
+  std::vector<Window> ws;
+  for (int r = 0; r < runs; ++r) {
+    std::this_thread::sleep_for(300ms);  // the previous controller is gone for good
+    ws.push_back(run_window(hil, baud, rate, seconds));
+    print(ws.back());
+  }
+  std::vector<double> over;
+  std::vector<double> p99;
+  for (const Window& w : ws) {
+    over.push_back(100 * w.overrun_share());
+    p99.push_back(100 * w.p99 * w.rate);
+  }
+  std::sort(over.begin(), over.end());
+  std::sort(p99.begin(), p99.end());
+  std::printf(
+      "  %.0f Hz over %d runs of %.0f s: overruns best %.2f %%, median %.2f %%; jitter p99 best "
+      "%.1f %%, median %.1f %% of the period\n",
+      rate, runs, seconds, over.front(), over[over.size() / 2], p99.front(), p99[p99.size() / 2]);
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  double seconds = 3.0;
+  double seconds = 10.0;
+  int runs = 3;
+  double rate_1m = 500;
+  double rate_4m = 2000;
   for (int i = 1; i < argc; ++i) {
-    if (std::string(argv[i]) == "--quick") seconds = 1.0;
+    const std::string a = argv[i];
+    if (a == "--quick") {
+      seconds = 2.0;
+      runs = 1;
+    } else if (a == "--rate-1m" && i + 1 < argc) {
+      rate_1m = std::stod(argv[++i]);
+    } else if (a == "--rate-4m" && i + 1 < argc) {
+      rate_4m = std::stod(argv[++i]);
+    } else if (a == "--seconds" && i + 1 < argc) {
+      seconds = std::stod(argv[++i]);
+    } else if (a == "--runs" && i + 1 < argc) {
+      runs = std::stoi(argv[++i]);
+    } else {
+      std::fprintf(stderr,
+                   "usage: controller_loop [--quick] [--rate-1m HZ] [--rate-4m HZ] [--seconds S] "
+                   "[--runs N]\n");
+      return 2;
+    }
   }
   try {
-    // Bytes per cycle: Fast Sync Read 21 + 106, Bulk Write of 5 goals and the gripper's PWM 62.
-    constexpr double kBytesPerCycle = 21 + 106 + 62;
+    armlab::ArmConfig config = armlab::load_arm_config(ARMLAB_SOURCE_DIR "/config/rx200.yaml");
     struct Bus {
       std::uint32_t baud;
-      std::vector<double> rates;
+      double rate;
     };
-    const std::vector<Bus> buses{{1000000, {200, 250, 300, 325, 350, 375, 400, 450}},
-                                 {4000000, {200, 400, 500, 600, 700, 800, 1000, 1200}}};
-    for (const Bus& bus : buses) {
-      const double wire_limit = bus.baud / (kBytesPerCycle * 10.0);
+    for (const Bus& bus : {Bus{1000000, rate_1m}, Bus{4000000, rate_4m}}) {
+      config.bus.baud_rate = bus.baud;
+      const double wire_limit = armlab::controller::max_loop_rate(config);
       std::printf(
-          "\n== controller loop against armlab-hil --pace at %u bit/s (wire-time limit %.0f Hz for "
-          "%.0f bytes a cycle) ==\n",
-          bus.baud, wire_limit, kBytesPerCycle);
+          "\n== controller loop against armlab-hil --pace --realtime at %u bit/s, the waist "
+          "moving (wire-time limit %.0f Hz: %.0f %% of it) ==\n",
+          bus.baud, wire_limit, 100 * bus.rate / wire_limit);
       Hil hil(bus.baud);
-      double best = 0;
-      Window best_window;
-      for (const double rate : bus.rates) {
-        std::this_thread::sleep_for(300ms);  // the previous controller is gone for good
-        const Window w = run_window(hil, bus.baud, rate, seconds);
-        print(w);
-        if (w.overruns == 0) {
-          best = rate;
-          best_window = w;
-        } else if (best > 0 && w.overruns * 100 > w.cycles) {
-          break;  // well past the highest sustained rate
-        }
-      }
-      std::printf("  highest rate without overruns: %.0f Hz = %.2f of the wire-time limit\n", best,
-                  best / wire_limit);
+      repeat(hil, bus.baud, bus.rate, seconds, runs);
     }
     // Latency from a trajectory command's arrival to its first goal on the bus, at 200 Hz.
     Hil hil(1000000);

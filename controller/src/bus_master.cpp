@@ -43,7 +43,7 @@ BusMaster::BusMaster(BusPort& port, const ArmConfig& config) : config_(config), 
   const std::size_t read_reply = dxl::kPrefixSize + 1 + servo_count_ * (kReadLength + 4);
   wire_.state_read = wire(read + read_reply, 1);
   std::array<std::int32_t, kMaxServos> goals{};
-  wire_.goal_write = wire(encode_goals(goals, 0), 0);
+  wire_.goal_write = wire(encode_goals(goals, 0, true), 0);
   wire_.torque_write = wire(dxl::kPrefixSize + 2 + 3 + 2 * servo_count_ + 2, 0);
   // A one-register write (or a read of up to 4 bytes) and its status.
   wire_.small_exchange = wire(dxl::kPrefixSize + 2 + 2 + 4 + 2 + dxl::kPrefixSize + 2 + 4 + 2, 1);
@@ -264,30 +264,45 @@ bool BusMaster::read_state(std::span<ServoReading> out, Clock::time_point deadli
 }
 
 std::size_t BusMaster::encode_goals(std::span<const std::int32_t> joint_goal_counts,
-                                    std::int16_t gripper_pwm) noexcept {
-  std::array<std::array<std::uint8_t, 4>, kMaxServos> data{};
-  std::array<dxl::BulkWriteItem, kMaxServos> items{};
+                                    std::int16_t gripper_pwm, bool with_gripper) noexcept {
+  // Goal Position of the arm joints in one Sync Write (same address and size for each), then
+  // the gripper's Goal PWM in a second one when it is due.
+  std::array<std::uint8_t, kMaxServos * 4> data{};
+  std::array<std::uint8_t, kMaxServos> ids{};
   std::size_t n = 0;
   for (std::size_t j = 0; j < arm_joints_ && j < joint_goal_counts.size(); ++j) {
-    dxl::put_u32(data[n], 0, static_cast<std::uint32_t>(joint_goal_counts[j]));
-    items[n] = {ids_[joint_servo_[j]], reg::kGoalPosition,
-                std::span<const std::uint8_t>(data[n].data(), 4)};
-    ++n;
+    dxl::put_u32(std::span<std::uint8_t>(data.data() + 4 * n, 4), 0,
+                 static_cast<std::uint32_t>(joint_goal_counts[j]));
+    ids[n++] = ids_[joint_servo_[j]];
   }
-  dxl::put_u16(data[n], 0, static_cast<std::uint16_t>(gripper_pwm));
-  items[n] = {ids_[joint_servo_[arm_joints_]], reg::kGoalPwm,
-              std::span<const std::uint8_t>(data[n].data(), 2)};
-  ++n;
-  return dxl::encode_bulk_write(std::span<const dxl::BulkWriteItem>(items.data(), n),
-                                tx_.storage());
+  const auto out = tx_.storage();
+  std::size_t len =
+      dxl::encode_sync_write(reg::kGoalPosition, 4, std::span<const std::uint8_t>(ids.data(), n),
+                             std::span<const std::uint8_t>(data.data(), 4 * n), out);
+  if (len == 0 || !with_gripper) return len;
+  std::array<std::uint8_t, 2> pwm{};
+  dxl::put_u16(pwm, 0, static_cast<std::uint16_t>(gripper_pwm));
+  const std::uint8_t gripper = ids_[joint_servo_[arm_joints_]];
+  const std::size_t more =
+      dxl::encode_sync_write(reg::kGoalPwm, 2, std::span<const std::uint8_t>(&gripper, 1),
+                             std::span<const std::uint8_t>(pwm.data(), 2), out.subspan(len));
+  return more == 0 ? 0 : len + more;
 }
 
 bool BusMaster::write_goals(std::span<const std::int32_t> joint_goal_counts,
                             std::int16_t gripper_pwm, Clock::time_point deadline) noexcept {
-  const std::size_t len = encode_goals(joint_goal_counts, gripper_pwm);
+  // The gripper's PWM goes when it changed, and now and then in case a write was lost.
+  const bool with_gripper =
+      !pwm_written_ || gripper_pwm != last_pwm_ || ++cycles_since_pwm_ >= kPwmRefreshInterval;
+  const std::size_t len = encode_goals(joint_goal_counts, gripper_pwm, with_gripper);
   const bool ok =
       len > 0 && port_.port().write(std::span<const std::uint8_t>(tx_.data(), len), deadline);
   if (!ok) ++stats_.write_failures;
+  if (with_gripper) {
+    pwm_written_ = ok;
+    last_pwm_ = gripper_pwm;
+    cycles_since_pwm_ = 0;
+  }
   return ok;
 }
 

@@ -62,9 +62,18 @@ TEST_F(ControllerTest, GroundTruthFollowsATrajectoryAndEndsAtTheGoal) {
   const std::uint64_t id = client->send_trajectory(t);
   double worst = 0;
   std::string where;
+  int skipped = 0;
   while (std::chrono::steady_clock::now() - t0 < 2.2s) {
+    // The truth's time is known to within the request's round trip: a sample whose round
+    // trip took long (this process descheduled on a busy machine) says nothing.
+    const auto before = std::chrono::steady_clock::now();
     const auto q = truth();
-    const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const auto after = std::chrono::steady_clock::now();
+    if (after - before > 4ms) {
+      ++skipped;
+      continue;
+    }
+    const double el = std::chrono::duration<double>(after - t0).count();
     controller::Setpoint s;
     // Ground truth lags the plan by the loop's delay; take the closest of a few offsets.
     for (std::size_t i = 0; i < 3; ++i) {
@@ -81,6 +90,7 @@ TEST_F(ControllerTest, GroundTruthFollowsATrajectoryAndEndsAtTheGoal) {
     std::this_thread::sleep_for(10ms);
   }
   EXPECT_LT(worst, kFollowTolerance) << "largest gap " << worst << " rad, " << where;
+  EXPECT_LT(skipped, 100) << "too few timely samples";
   const auto r = client->wait_result(id, 3s);
   ASSERT_TRUE(r);
   EXPECT_TRUE(r->succeeded) << r->state << ": " << r->reason;

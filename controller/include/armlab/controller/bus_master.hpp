@@ -1,6 +1,6 @@
 // The controller's side of the servo bus: startup (ping, model check, register setup) and
 // the per-cycle exchange (Fast Sync Read of present current/velocity/position, falling back
-// to Sync Read after repeated failures; Bulk Write of goals).
+// to Sync Read after repeated failures; Sync Write of goals).
 //
 // configure() runs before the loop and throws armlab::Error naming the servo and value.
 // Everything else is called from the control cycle: no allocation, no exceptions, bounded
@@ -63,8 +63,8 @@ class BusMaster {
   // Reads every servo; fills `out` (index = servo index in the arm description). Returns
   // true when all answered.
   [[nodiscard]] bool read_state(std::span<ServoReading> out, Clock::time_point deadline) noexcept;
-  // Goal Position of each arm joint's driving servo and Goal PWM of the gripper servo (no
-  // reply).
+  // Goal Position of each arm joint's driving servo (one Sync Write) and Goal PWM of the
+  // gripper servo (a second one, when it changed or every 20 cycles); no reply.
   [[nodiscard]] bool write_goals(std::span<const std::int32_t> joint_goal_counts,
                                  std::int16_t gripper_pwm, Clock::time_point deadline) noexcept;
   // Torque Enable on every servo (the shadow included) in one Sync Write (no reply); goals
@@ -88,7 +88,7 @@ class BusMaster {
   // the operating system's latency).
   struct WireTimes {
     std::chrono::nanoseconds state_read{};  // Fast Sync Read of every servo (or Sync Read)
-    std::chrono::nanoseconds goal_write{};  // the Bulk Write of goals
+    std::chrono::nanoseconds goal_write{};  // the goals' Sync Writes (arm, and the gripper's)
     std::chrono::nanoseconds torque_write{};
     std::chrono::nanoseconds small_exchange{};  // one register read or write and its status
   };
@@ -115,7 +115,7 @@ class BusMaster {
   [[nodiscard]] bool fast_read(std::span<ServoReading> out, Clock::time_point deadline) noexcept;
   [[nodiscard]] bool sync_read(std::span<ServoReading> out, Clock::time_point deadline) noexcept;
   [[nodiscard]] std::size_t encode_goals(std::span<const std::int32_t> joint_goal_counts,
-                                         std::int16_t gripper_pwm) noexcept;
+                                         std::int16_t gripper_pwm, bool with_gripper) noexcept;
 
   const ArmConfig& config_;
   PacketPort port_;
@@ -130,6 +130,11 @@ class BusMaster {
   static constexpr int kFastRetryInterval = 2000;  // [cycles] on Sync Read before trying Fast again
   BusStatistics stats_{};
   WireTimes wire_{};
+  // The gripper's Goal PWM is written when it changes, and every kPwmRefreshInterval cycles.
+  static constexpr int kPwmRefreshInterval = 20;
+  bool pwm_written_ = false;
+  std::int16_t last_pwm_ = 0;
+  int cycles_since_pwm_ = 0;
   StatusPacket status_{};
   dxl::PacketBuffer tx_{};
 };
