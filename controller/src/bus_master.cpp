@@ -36,14 +36,27 @@ BusMaster::BusMaster(BusPort& port, const ArmConfig& config) : config_(config), 
       if (ids_[i] == driver) joint_servo_[j] = i;
     }
   }
+  // The state read covers the servos that drive a joint; a shadow's position and current
+  // add nothing (it follows its primary's goals), so it is watched through health reads.
+  for (std::size_t i = 0; i < servo_count_; ++i) {
+    for (std::size_t j = 0; j < config.joints.size(); ++j) {
+      if (joint_servo_[j] == i) {
+        in_cycle_[i] = true;
+        cycle_index_[cycle_count_] = i;
+        cycle_ids_[cycle_count_++] = ids_[i];
+        break;
+      }
+    }
+  }
   // Bus time of each exchange, from the packets themselves.
   const std::size_t read = dxl::encode_fast_sync_read(
-      kReadAddress, kReadLength, std::span<const std::uint8_t>(ids_.data(), servo_count_),
+      kReadAddress, kReadLength, std::span<const std::uint8_t>(cycle_ids_.data(), cycle_count_),
       tx_.storage());
-  const std::size_t read_reply = dxl::kPrefixSize + 1 + servo_count_ * (kReadLength + 4);
+  const std::size_t read_reply = dxl::kPrefixSize + 1 + cycle_count_ * (kReadLength + 4);
   wire_.state_read = wire(read + read_reply, 1);
   std::array<std::int32_t, kMaxServos> goals{};
   wire_.goal_write = wire(encode_goals(goals, 0, true), 0);
+  wire_.arm_goal_write = wire(encode_goals(goals, 0, false), 0);
   wire_.torque_write = wire(dxl::kPrefixSize + 2 + 3 + 2 * servo_count_ + 2, 0);
   // A one-register write (or a read of up to 4 bytes) and its status.
   wire_.small_exchange = wire(dxl::kPrefixSize + 2 + 2 + 4 + 2 + dxl::kPrefixSize + 2 + 4 + 2, 1);
@@ -177,26 +190,26 @@ void BusMaster::configure(int ping_retries) {
 
 bool BusMaster::fast_read(std::span<ServoReading> out, Clock::time_point cap) noexcept {
   const std::size_t n = dxl::encode_fast_sync_read(
-      kReadAddress, kReadLength, std::span<const std::uint8_t>(ids_.data(), servo_count_),
+      kReadAddress, kReadLength, std::span<const std::uint8_t>(cycle_ids_.data(), cycle_count_),
       tx_.storage());
   if (!port_.send(std::span<const std::uint8_t>(tx_.data(), n), cap)) return false;
-  const std::size_t reply = dxl::kPrefixSize + 1 + servo_count_ * (kReadLength + 4);
+  const std::size_t reply = dxl::kPrefixSize + 1 + cycle_count_ * (kReadLength + 4);
   const auto deadline = reply_deadline(n + reply, cap);
   std::array<std::uint16_t, kMaxServos> lengths{};
-  for (std::size_t i = 0; i < servo_count_; ++i) lengths[i] = kReadLength;
+  for (std::size_t i = 0; i < cycle_count_; ++i) lengths[i] = kReadLength;
   for (;;) {
     if (port_.receive(status_, deadline, reply) != RxResult::kOk) return false;
     if (status_.id != dxl::kBroadcastId) continue;
     bool all = true;
     const bool shaped = dxl::for_each_fast_slot(
-        status_.view(), std::span<const std::uint16_t>(lengths.data(), servo_count_),
+        status_.view(), std::span<const std::uint16_t>(lengths.data(), cycle_count_),
         [&](std::size_t k, std::uint8_t id, std::uint8_t err, std::span<const std::uint8_t> d,
             bool crc_ok) {
-          if (!crc_ok || id != ids_[k]) {
+          if (!crc_ok || id != cycle_ids_[k]) {
             all = false;
             return;
           }
-          ServoReading& r = out[k];
+          ServoReading& r = out[cycle_index_[k]];
           r.fresh = true;
           r.error = err;
           r.current = static_cast<std::int16_t>(dxl::get_u16(d, 0));
@@ -209,19 +222,19 @@ bool BusMaster::fast_read(std::span<ServoReading> out, Clock::time_point cap) no
 
 bool BusMaster::sync_read(std::span<ServoReading> out, Clock::time_point cap) noexcept {
   const std::size_t n = dxl::encode_sync_read(
-      kReadAddress, kReadLength, std::span<const std::uint8_t>(ids_.data(), servo_count_),
+      kReadAddress, kReadLength, std::span<const std::uint8_t>(cycle_ids_.data(), cycle_count_),
       tx_.storage());
   if (!port_.send(std::span<const std::uint8_t>(tx_.data(), n), cap)) return false;
   const std::size_t each =
       dxl::kPrefixSize + 2 + kReadLength + 2;  // INST ERR DATA CRC after the prefix
-  const auto deadline = reply_deadline(n + servo_count_ * each, cap);
+  const auto deadline = reply_deadline(n + cycle_count_ * each, cap);
   std::size_t got = 0;
-  while (got < servo_count_) {
-    if (port_.receive(status_, deadline, servo_count_ * each) != RxResult::kOk) break;
-    for (std::size_t k = 0; k < servo_count_; ++k) {
-      if (ids_[k] != status_.id || status_.params().size() != kReadLength) continue;
+  while (got < cycle_count_) {
+    if (port_.receive(status_, deadline, cycle_count_ * each) != RxResult::kOk) break;
+    for (std::size_t k = 0; k < cycle_count_; ++k) {
+      if (cycle_ids_[k] != status_.id || status_.params().size() != kReadLength) continue;
       const auto d = status_.params();
-      ServoReading& r = out[k];
+      ServoReading& r = out[cycle_index_[k]];
       if (!r.fresh) ++got;
       r.fresh = true;
       r.error = status_.error;
@@ -230,7 +243,7 @@ bool BusMaster::sync_read(std::span<ServoReading> out, Clock::time_point cap) no
       r.position = static_cast<std::int32_t>(dxl::get_u32(d, 6));
     }
   }
-  return got == servo_count_;
+  return got == cycle_count_;
 }
 
 bool BusMaster::read_state(std::span<ServoReading> out, Clock::time_point deadline) noexcept {
@@ -256,8 +269,8 @@ bool BusMaster::read_state(std::span<ServoReading> out, Clock::time_point deadli
   }
   if (!ok) {
     ++stats_.read_failures;
-    for (std::size_t k = 0; k < servo_count_; ++k) {
-      if (!out[k].fresh) ++stats_.servo_timeouts;
+    for (std::size_t k = 0; k < cycle_count_; ++k) {
+      if (!out[cycle_index_[k]].fresh) ++stats_.servo_timeouts;
     }
   }
   return ok;
@@ -341,7 +354,7 @@ bool BusMaster::read_hardware_error(std::size_t index, std::uint8_t& bits,
 }
 
 bool BusMaster::read_health(std::size_t index, std::uint16_t& voltage, std::uint8_t& temperature,
-                            Clock::time_point deadline) noexcept {
+                            std::uint8_t& error, Clock::time_point deadline) noexcept {
   const std::size_t n = dxl::encode_read(ids_[index], reg::kPresentInputVoltage, 3, tx_.storage());
   constexpr std::size_t kReply = dxl::kPrefixSize + 2 + 3 + 2;
   if (port_.transact_until(std::span<const std::uint8_t>(tx_.data(), n), ids_[index], status_,
@@ -351,6 +364,7 @@ bool BusMaster::read_health(std::size_t index, std::uint16_t& voltage, std::uint
   }
   voltage = dxl::get_u16(status_.params(), 0);
   temperature = status_.params()[2];
+  error = status_.error;
   return true;
 }
 

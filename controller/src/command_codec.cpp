@@ -393,6 +393,9 @@ void fill_controller_status(const ArmConfig& config, const LoopState& st,
   if (x.fault == StateSnapshot::FaultReason::kReadFailures) {
     out.set_fault_reason(servo_label(config, x.fault_servo) + ": no answer for " +
                          std::to_string(x.fault_misses) + " cycles");
+  } else if (x.fault == StateSnapshot::FaultReason::kNoHealthAnswer) {
+    out.set_fault_reason(servo_label(config, x.fault_servo) + ": no answer to " +
+                         std::to_string(x.fault_misses) + " health reads in a row");
   }
   pb::LoopStatistics* l = out.mutable_loop();
   l->set_rate(st.rate);

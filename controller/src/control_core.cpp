@@ -51,6 +51,14 @@ void ControlCore::configure() {
   }
   if (consecutive_failures_ != 0)
     throw Error("the servos answered pings but not the first state read");
+  // The servos outside the state read: a first health read each.
+  for (std::size_t i = 0; i < state_.servos; ++i) {
+    if (bus_.read_each_cycle(i)) continue;
+    bus_end_ = Clock::now() + std::chrono::milliseconds(50);
+    health_next_ = i;
+    read_health(Clock::now());
+  }
+  health_next_ = 0;
   hold_here();
   state_.lifecycle = Lifecycle::kTorqueOff;
 }
@@ -117,10 +125,10 @@ void ControlCore::cycle(Clock::time_point now, Clock::time_point bus_deadline) n
   // began late still gives the replies their wire time (it overruns rather than reading
   // nothing).
   const Clock::time_point start = Clock::now();
-  read(now, std::max(bus_end_ - wire.goal_write, start + wire.state_read + kTurnaround));
+  read(now, std::max(bus_end_ - wire.arm_goal_write, start + wire.state_read + kTurnaround));
   count_misses(now);
   watch_hardware_errors(now);
-  if (procedure_.step == Step::kRebootWait) {
+  if (procedure_.step == Step::kRebootWait && bus_.read_each_cycle(procedure_.servo)) {
     if (readings_[procedure_.servo].fresh) {
       procedure_.step = Step::kRestoreProfile;
       procedure_.restore_index = 0;
@@ -176,7 +184,9 @@ void ControlCore::read(Clock::time_point now, Clock::time_point deadline) noexce
   (void)bus_.read_state(std::span<ServoReading>(readings_.data(), state_.servos), deadline);
   state_.stamp_ns =
       std::chrono::duration_cast<std::chrono::nanoseconds>(now.time_since_epoch()).count();
-  for (std::size_t i = 0; i < state_.servos; ++i) state_.responding[i] = readings_[i].fresh;
+  for (std::size_t i = 0; i < state_.servos; ++i) {
+    if (bus_.read_each_cycle(i)) state_.responding[i] = readings_[i].fresh;
+  }
   for (std::size_t j = 0; j < config_.joints.size() && j < kMaxJoints; ++j) {
     const std::size_t k = bus_.joint_servo(j);
     const ServoReading& r = readings_[k];
@@ -198,6 +208,7 @@ void ControlCore::count_misses(Clock::time_point now) noexcept {
   std::size_t worst = 0;
   double oldest = 0;
   for (std::size_t i = 0; i < state_.servos; ++i) {
+    if (!bus_.read_each_cycle(i)) continue;  // watched by the health reads
     if (readings_[i].fresh) {
       misses_[i] = 0;
       last_fresh_[i] = now;
@@ -215,40 +226,45 @@ void ControlCore::count_misses(Clock::time_point now) noexcept {
   }
   consecutive_failures_ = worst_misses;
   state_.age = oldest;
-  if (consecutive_failures_ >= config_.controller.read_failures_to_fault &&
-      state_.lifecycle != Lifecycle::kFault && state_.lifecycle != Lifecycle::kUnconfigured) {
-    end_trajectory(TrajectoryEvent::State::kAborted, TrajectoryEvent::Reason::kFault);
-    motion_ = Motion::kHold;
-    state_.lifecycle = Lifecycle::kFault;
-    state_.fault = StateSnapshot::FaultReason::kReadFailures;
-    state_.fault_servo = state_.servo_id[worst];
-    state_.fault_misses = static_cast<std::uint32_t>(worst_misses);
-  }
+  if (consecutive_failures_ >= config_.controller.read_failures_to_fault)
+    enter_fault(StateSnapshot::FaultReason::kReadFailures, worst);
+}
+
+void ControlCore::enter_fault(StateSnapshot::FaultReason why, std::size_t servo) noexcept {
+  if (state_.lifecycle == Lifecycle::kFault || state_.lifecycle == Lifecycle::kUnconfigured) return;
+  end_trajectory(TrajectoryEvent::State::kAborted, TrajectoryEvent::Reason::kFault);
+  motion_ = Motion::kHold;
+  state_.lifecycle = Lifecycle::kFault;
+  state_.fault = why;
+  state_.fault_servo = state_.servo_id[servo];
+  state_.fault_misses = static_cast<std::uint32_t>(misses_[servo]);
 }
 
 void ControlCore::watch_hardware_errors(Clock::time_point now) noexcept {
+  for (std::size_t i = 0; i < state_.servos; ++i) {
+    if (readings_[i].fresh) note_status(i, readings_[i].error, now);
+  }
+}
+
+void ControlCore::note_status(std::size_t i, std::uint8_t error, Clock::time_point now) noexcept {
   // The alert bit of a status says an error is latched; which one is read when the period
   // has room (the extra exchange). The motion stops at once.
-  for (std::size_t i = 0; i < state_.servos; ++i) {
-    const ServoReading& r = readings_[i];
-    if (!r.fresh) continue;
-    if ((r.error & dxl::kAlertBit) == 0) {
-      known_hw_error_[i] = 0;
-      alert_[i] = false;
-      state_.hardware_error[i] = 0;
-      continue;
-    }
-    if (known_hw_error_[i] != 0 || alert_[i]) continue;
-    alert_[i] = true;
-    if (trajectory_running_) {
-      hw_event_ = event(TrajectoryEvent::State::kAborted, TrajectoryEvent::Reason::kHardwareError);
-      hw_event_.servo_id = state_.servo_id[i];
-      hw_event_pending_ = true;
-      hw_event_wait_ = 0;
-      trajectory_running_ = false;
-    }
-    if (motion_ != Motion::kHold) begin_stop(now, TrajectoryEvent::Reason::kHardwareError);
+  if ((error & dxl::kAlertBit) == 0) {
+    known_hw_error_[i] = 0;
+    alert_[i] = false;
+    state_.hardware_error[i] = 0;
+    return;
   }
+  if (known_hw_error_[i] != 0 || alert_[i]) return;
+  alert_[i] = true;
+  if (trajectory_running_) {
+    hw_event_ = event(TrajectoryEvent::State::kAborted, TrajectoryEvent::Reason::kHardwareError);
+    hw_event_.servo_id = state_.servo_id[i];
+    hw_event_pending_ = true;
+    hw_event_wait_ = 0;
+    trajectory_running_ = false;
+  }
+  if (motion_ != Motion::kHold) begin_stop(now, TrajectoryEvent::Reason::kHardwareError);
 }
 
 ControlCore::Extra ControlCore::wanted_extra() const noexcept {
@@ -258,12 +274,15 @@ ControlCore::Extra ControlCore::wanted_extra() const noexcept {
     case Step::kRestoreProfile:
     case Step::kRestoreTorque:
       return Extra::kProcedure;
-    case Step::kNone:
     case Step::kRebootWait:
+      // A servo outside the state read is asked whether it is back.
+      if (!bus_.read_each_cycle(procedure_.servo)) return Extra::kProcedure;
+      break;
+    case Step::kNone:
       break;
   }
   for (std::size_t i = 0; i < state_.servos; ++i) {
-    if (alert_[i] && readings_[i].fresh) return Extra::kHardwareError;
+    if (alert_[i]) return Extra::kHardwareError;
   }
   return health_due_ ? Extra::kHealth : Extra::kNone;
 }
@@ -286,7 +305,7 @@ void ControlCore::run_extra(Extra e, Clock::time_point now) noexcept {
       read_hardware_error(now);
       break;
     case Extra::kHealth:
-      read_health();
+      read_health(now);
       break;
     case Extra::kNone:
       break;
@@ -296,7 +315,7 @@ void ControlCore::run_extra(Extra e, Clock::time_point now) noexcept {
 void ControlCore::read_hardware_error(Clock::time_point now) noexcept {
   (void)now;
   for (std::size_t i = 0; i < state_.servos; ++i) {
-    if (!alert_[i] || !readings_[i].fresh) continue;
+    if (!alert_[i]) continue;
     std::uint8_t bits = 0;
     if (!bus_.read_hardware_error(i, bits, bus_end_) || bits == 0) return;  // again next cycle
     known_hw_error_[i] = bits;
@@ -311,16 +330,32 @@ void ControlCore::read_hardware_error(Clock::time_point now) noexcept {
   }
 }
 
-void ControlCore::read_health() noexcept {
-  // Voltage and temperature change slowly: one servo every tenth of a second.
+void ControlCore::read_health(Clock::time_point now) noexcept {
+  // Voltage and temperature change slowly: one servo every tenth of a second. For a servo
+  // outside the state read these reads are also how it is seen answering.
   health_due_ = false;
+  const std::size_t i = health_next_;
+  health_next_ = (health_next_ + 1) % state_.servos;
   std::uint16_t volts = 0;
   std::uint8_t temp = 0;
-  if (bus_.read_health(health_next_, volts, temp, bus_end_)) {
-    state_.voltage[health_next_] = volts;
-    state_.temperature[health_next_] = temp;
+  std::uint8_t error = 0;
+  const bool ok = bus_.read_health(i, volts, temp, error, bus_end_);
+  if (ok) {
+    state_.voltage[i] = volts;
+    state_.temperature[i] = temp;
+    note_status(i, error, now);
   }
-  health_next_ = (health_next_ + 1) % state_.servos;
+  if (bus_.read_each_cycle(i)) return;
+  state_.responding[i] = ok;
+  misses_[i] = ok ? 0 : misses_[i] + 1;
+  state_.misses[i] = static_cast<std::uint32_t>(misses_[i]);
+  if (ok) return;
+  // Unanswered (a silent servo, or a reply squeezed out by the period): asked again the next
+  // cycle, and the fault comes after as many tries as a servo of the state read may miss.
+  health_next_ = i;
+  health_due_ = true;
+  if (misses_[i] >= config_.controller.read_failures_to_fault)
+    enter_fault(StateSnapshot::FaultReason::kNoHealthAnswer, i);
 }
 
 std::int16_t ControlCore::gripper_pwm() noexcept {
@@ -525,8 +560,20 @@ void ControlCore::run_procedure(Clock::time_point now) noexcept {
         finish_procedure(Code::kBusError, Why::kRestoreFailed);
       }
       break;
+    case Step::kRebootWait: {
+      std::uint16_t volts = 0;
+      std::uint8_t temp = 0;
+      std::uint8_t error = 0;
+      if (bus_.read_health(p.servo, volts, temp, error, bus_end_)) {
+        p.step = Step::kRestoreProfile;
+        p.restore_index = 0;
+        p.tries = 0;
+      } else if (now > p.until) {
+        finish_procedure(Code::kBusError, Why::kRebootNotBack);
+      }
+      break;
+    }
     case Step::kNone:
-    case Step::kRebootWait:
       break;
   }
 }

@@ -247,6 +247,29 @@ TEST_F(CoreTest, AFaultNamesTheServoThatStoppedAnsweringAndHowLong) {
             static_cast<std::uint32_t>(config_.controller.read_failures_to_fault));
 }
 
+TEST_F(CoreTest, TheShadowServoIsWatchedByHealthReadsAndItsSilenceFaultsNamingIt) {
+  core_->configure();
+  ASSERT_EQ(send(Command::Kind::kTorqueOn).code, CommandResult::Code::kOk);
+  const std::size_t shadow = 2;  // servo 3, shoulder_shadow, follows servo 2
+  ASSERT_EQ(core_->state().servo_id[shadow], 3);
+  EXPECT_FALSE(bus_.read_each_cycle(shadow));
+  EXPECT_TRUE(core_->state().responding[shadow]) << "its first health read at configure";
+  // A hardware error on it is seen in a health read's status, then named
+  hil_.inject_hardware_error(3, dxl::hw_error::kOverheating);
+  const int health_round = 7 * static_cast<int>(config_.controller.rate / 10.0);
+  run(health_round + 5);
+  EXPECT_EQ(core_->state().hardware_error[shadow], dxl::hw_error::kOverheating);
+  // Silent, it is asked again every cycle once a health read goes unanswered, and faults
+  // after as many tries as a servo of the state read may miss; the fault names it
+  hil_.set_silent(3, true);
+  run(health_round + config_.controller.read_failures_to_fault);
+  EXPECT_EQ(core_->state().lifecycle, Lifecycle::kFault);
+  EXPECT_EQ(core_->state().fault, StateSnapshot::FaultReason::kNoHealthAnswer);
+  EXPECT_EQ(core_->state().fault_servo, 3);
+  EXPECT_EQ(core_->state().fault_misses,
+            static_cast<std::uint32_t>(config_.controller.read_failures_to_fault));
+}
+
 TEST_F(CoreTest, AnEmergencyStopInterruptsACommandInProgress) {
   core_->configure();
   ASSERT_EQ(send(Command::Kind::kTorqueOn).code, CommandResult::Code::kOk);

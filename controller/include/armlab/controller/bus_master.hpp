@@ -60,8 +60,9 @@ class BusMaster {
   // the cycle gives each one what is left of its period).
   using Clock = std::chrono::steady_clock;
 
-  // Reads every servo; fills `out` (index = servo index in the arm description). Returns
-  // true when all answered.
+  // Reads the servos that drive a joint (read_each_cycle()); fills `out` (index = servo
+  // index in the arm description). Returns true when all answered. A shadow servo is not
+  // read: it follows its primary, and health reads watch it.
   [[nodiscard]] bool read_state(std::span<ServoReading> out, Clock::time_point deadline) noexcept;
   // Goal Position of each arm joint's driving servo (one Sync Write) and Goal PWM of the
   // gripper servo (a second one, when it changed or every 20 cycles); no reply.
@@ -79,16 +80,20 @@ class BusMaster {
                                          Clock::time_point deadline) noexcept;
   // Reboot instruction to servo `index` (answered before it restarts).
   [[nodiscard]] bool reboot(std::size_t index, Clock::time_point deadline) noexcept;
-  // Reads Present Input Voltage [0.1 V] and Present Temperature [deg C] of servo `index`.
+  // Reads Present Input Voltage [0.1 V] and Present Temperature [deg C] of servo `index`,
+  // and the status's error byte (its alert bit).
   [[nodiscard]] bool read_health(std::size_t index, std::uint16_t& voltage,
-                                 std::uint8_t& temperature, Clock::time_point deadline) noexcept;
+                                 std::uint8_t& temperature, std::uint8_t& error,
+                                 Clock::time_point deadline) noexcept;
+  [[nodiscard]] bool read_each_cycle(std::size_t index) const noexcept { return in_cycle_[index]; }
 
   // Bus time of the exchanges above at the configured baud rate: the bytes both ways on the
   // wire and the servos' return delay (what the bus is busy for, without the adapter's or
   // the operating system's latency).
   struct WireTimes {
-    std::chrono::nanoseconds state_read{};  // Fast Sync Read of every servo (or Sync Read)
-    std::chrono::nanoseconds goal_write{};  // the goals' Sync Writes (arm, and the gripper's)
+    std::chrono::nanoseconds state_read{};      // Fast Sync Read of every servo (or Sync Read)
+    std::chrono::nanoseconds goal_write{};      // the goals' Sync Writes (arm, and the gripper's)
+    std::chrono::nanoseconds arm_goal_write{};  // the arm's alone (the gripper's not due)
     std::chrono::nanoseconds torque_write{};
     std::chrono::nanoseconds small_exchange{};  // one register read or write and its status
   };
@@ -122,6 +127,11 @@ class BusMaster {
   std::size_t servo_count_ = 0;
   std::array<std::uint8_t, kMaxServos> ids_{};
   std::array<std::size_t, kMaxServos> joint_servo_{};
+  // The servos of the state read: their indices and IDs, in read order.
+  std::array<bool, kMaxServos> in_cycle_{};
+  std::array<std::size_t, kMaxServos> cycle_index_{};
+  std::array<std::uint8_t, kMaxServos> cycle_ids_{};
+  std::size_t cycle_count_ = 0;
   std::size_t arm_joints_ = 0;
   bool use_fast_ = true;
   bool fast_capable_ = true;  // every servo has firmware 45 or later

@@ -134,7 +134,8 @@ struct StateSnapshot {
   std::array<std::uint16_t, kMaxServos> voltage{};     // [0.1 V], 0 = not read yet
   enum class FaultReason : std::uint8_t {
     kNone,
-    kReadFailures,
+    kReadFailures,    // a servo of the state read missed read_failures_to_fault cycles
+    kNoHealthAnswer,  // a servo outside it (a shadow) missed its health reads
     kHardwareError
   } fault = FaultReason::kNone;
   std::uint8_t fault_servo = 0;    // the servo that stopped answering (ID)
@@ -226,6 +227,8 @@ class ControlCore {
   void read(Clock::time_point now, Clock::time_point deadline) noexcept;
   void count_misses(Clock::time_point now) noexcept;
   void watch_hardware_errors(Clock::time_point now) noexcept;
+  void note_status(std::size_t servo, std::uint8_t error, Clock::time_point now) noexcept;
+  void enter_fault(StateSnapshot::FaultReason why, std::size_t servo) noexcept;
   [[nodiscard]] Setpoint update(Clock::time_point now) noexcept;
   void follow_trajectory(Clock::time_point now, Setpoint& next) noexcept;
   void finish_if_at_goal(double elapsed) noexcept;
@@ -237,7 +240,7 @@ class ControlCore {
   void run_extra(Extra e, Clock::time_point now) noexcept;
   void run_procedure(Clock::time_point now) noexcept;
   void read_hardware_error(Clock::time_point now) noexcept;
-  void read_health() noexcept;
+  void read_health(Clock::time_point now) noexcept;
   void finish_procedure(CommandResult::Code code, CommandResult::Why why) noexcept;
   [[nodiscard]] TrajectoryEvent event(TrajectoryEvent::State state,
                                       TrajectoryEvent::Reason reason) const noexcept;
