@@ -92,9 +92,23 @@ void fill_world(const World& world, double time, pb::WorldState& out) {
   out.set_held(world.held().value_or(-1));
 }
 
+// A count of the request as the spec's int, refused above the scene's limit (before the
+// conversion could wrap): "load_scene: random.blocks 1000000 is above the limit of 64 ...".
+int scene_count(std::uint32_t value, const char* field, int limit, const char* what) {
+  if (value > static_cast<std::uint32_t>(limit)) {
+    throw Error(std::string("load_scene: random.") + field + " " + std::to_string(value) +
+                " is above the limit of " + std::to_string(limit) + " " + what);
+  }
+  return static_cast<int>(value);
+}
+
+// The request as a SceneSpec; generate_scene checks the rest (the sum of the counts, the
+// sizes, the shares) and refuses before it places anything.
 std::vector<Block> random_scene(const Board& board, const pb::RandomScene& r) {
+  constexpr const char* kObjects = "objects (blocks + distractors) in a random scene";
   SceneSpec spec;
-  spec.blocks = static_cast<int>(std::min<std::uint32_t>(r.blocks(), 200));
+  spec.blocks = scene_count(r.blocks(), "blocks", kMaxSceneObjects, kObjects);
+  spec.distractors = scene_count(r.distractors(), "distractors", kMaxSceneObjects, kObjects);
   if (r.sizes_size() > 0) spec.sizes.assign(r.sizes().begin(), r.sizes().end());
   if (r.colours_size() > 0) {
     spec.colours.clear();
@@ -104,8 +118,9 @@ std::vector<Block> random_scene(const Board& board, const pb::RandomScene& r) {
       spec.colours.push_back(*colour);
     }
   }
-  spec.max_stack = static_cast<int>(std::clamp<std::uint32_t>(r.max_stack(), 1, 10));
-  spec.distractors = static_cast<int>(std::min<std::uint32_t>(r.distractors(), 50));
+  // 0 and 1 both mean no stacks (hil.proto).
+  spec.max_stack =
+      std::max(1, scene_count(r.max_stack(), "max_stack", kMaxSceneStack, "blocks high"));
   if (r.stack_share() > 0) spec.stack_share = r.stack_share();
   if (r.touch_share() > 0) spec.touch_share = r.touch_share();
   return generate_scene(board, spec, r.seed());

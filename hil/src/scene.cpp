@@ -70,11 +70,33 @@ bool footprints_overlap(const Block& a, const Block& b, double shrink) {
 
 namespace {
 
+void check_counts(const SceneSpec& spec) {
+  if (spec.blocks < 0 || spec.distractors < 0)
+    throw Error("scene: " + std::to_string(spec.blocks) + " blocks and " +
+                std::to_string(spec.distractors) + " distractors: neither may be negative");
+  if (spec.blocks + spec.distractors > kMaxSceneObjects) {
+    throw Error("scene: " + std::to_string(spec.blocks) + " blocks and " +
+                std::to_string(spec.distractors) + " distractors are more than the limit of " +
+                std::to_string(kMaxSceneObjects) + " objects in a random scene");
+  }
+  if (spec.max_stack < 1 || spec.max_stack > kMaxSceneStack)
+    throw Error("scene: max_stack " + std::to_string(spec.max_stack) + " is outside 1.." +
+                std::to_string(kMaxSceneStack));
+}
+
 void check_spec(const SceneSpec& spec) {
-  if (spec.blocks < 0 || spec.blocks > 200)
-    throw Error("scene: " + std::to_string(spec.blocks) + " blocks is outside 0..200");
+  check_counts(spec);
   if (spec.sizes.empty() || spec.colours.empty())
     throw Error("scene: give at least one size and one colour");
+  for (const double s : spec.sizes) {
+    if (!(s >= kMinBlockSize && s <= kMaxBlockSize))
+      throw Error("scene: block size " + std::to_string(s) + " m is outside " +
+                  std::to_string(kMinBlockSize) + ".." + std::to_string(kMaxBlockSize) + " m");
+  }
+  if (!(spec.stack_share >= 0 && spec.stack_share <= 1 && spec.touch_share >= 0 &&
+        spec.touch_share <= 1))
+    throw Error("scene: stack_share " + std::to_string(spec.stack_share) + " and touch_share " +
+                std::to_string(spec.touch_share) + " must be within 0..1");
   if (!(spec.x_min < spec.x_max && spec.y_min < spec.y_max))
     throw Error("scene: the region is empty");
 }

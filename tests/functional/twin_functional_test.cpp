@@ -96,6 +96,37 @@ TEST_F(TwinTest, AnInvalidSceneIsRefusedAndTheOldOneStays) {
   EXPECT_NEAR(block(hil_control_->world(), 2).x(), -0.10, 1e-9);
 }
 
+TEST_F(TwinTest, ARandomSceneAboveTheLimitIsRefusedNamingItAndTheOldOneStays) {
+  // Given a scene of two blocks
+  hil_control_->load_scene_yaml(kTwoBlocks);
+  // When a random scene of a million blocks is asked for
+  try {
+    hil_control_->load_random_scene({.seed = 3, .blocks = 1000000});
+    FAIL() << "accepted";
+  } catch (const Error& e) {
+    // Then it is refused naming the value and the limit, not placed block by block
+    const std::string m = e.what();
+    EXPECT_NE(m.find("random.blocks 1000000 is above the limit of 64 objects"), std::string::npos)
+        << m;
+    EXPECT_EQ(m.find("no room"), std::string::npos) << m;
+  }
+  // And so is one whose blocks and distractors together exceed it
+  try {
+    hil_control_->load_random_scene({.seed = 3, .blocks = 60, .distractors = 10});
+    FAIL() << "accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("more than the limit of 64 objects"), std::string::npos)
+        << e.what();
+  }
+  // And the old scene stays
+  const auto w = hil_control_->world();
+  EXPECT_EQ(w.blocks_size(), 2);
+  EXPECT_NEAR(block(w, 2).x(), -0.10, 1e-9);
+  // While the limit itself is accepted
+  hil_control_->load_random_scene({.seed = 3, .blocks = 56, .distractors = 8});
+  EXPECT_EQ(hil_control_->world().blocks_size(), 64);
+}
+
 // Reads length-delimited CameraFrame messages from the camera port.
 class CameraClient {
  public:

@@ -260,6 +260,51 @@ TEST(SceneGenerator, SeededScenesAreValidRepeatableAndStackUpToTheLimit) {
             scene_to_yaml(generate_scene(board(), spec, 2)));
 }
 
+// The message of generate_scene's refusal of `spec`, or "" when it made a scene.
+std::string scene_refusal(const SceneSpec& spec) {
+  try {
+    (void)generate_scene(board(), spec, 1);
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(SceneGenerator, UpToTheLimitEverySeedPlacesAboveItTheRequestIsRefusedNamingIt) {
+  // Given the most objects a random scene may hold, of the larger cubes, some stacked
+  SceneSpec full;
+  full.blocks = kMaxSceneObjects - 8;
+  full.distractors = 8;
+  full.sizes = {kLargeBlock};
+  full.max_stack = 3;
+  for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+    const auto blocks = generate_scene(board(), full, seed);
+    EXPECT_EQ(blocks.size(), static_cast<std::size_t>(kMaxSceneObjects)) << "seed " << seed;
+  }
+  // When one more is asked for, or far more, then it is refused naming the limit
+  SceneSpec more = full;
+  more.blocks += 1;
+  const std::string m = scene_refusal(more);
+  EXPECT_NE(m.find("57 blocks and 8 distractors are more than the limit of 64 objects"),
+            std::string::npos)
+      << m;
+  more.blocks = 1000000;
+  EXPECT_NE(scene_refusal(more).find("limit of 64"), std::string::npos) << scene_refusal(more);
+  // And so are stacks, sizes and shares outside their ranges
+  SceneSpec bad;
+  bad.max_stack = 11;
+  EXPECT_NE(scene_refusal(bad).find("max_stack 11 is outside 1..10"), std::string::npos)
+      << scene_refusal(bad);
+  bad = SceneSpec{};
+  bad.sizes = {0.025, 5.0};
+  EXPECT_NE(scene_refusal(bad).find("block size 5.000000 m is outside"), std::string::npos)
+      << scene_refusal(bad);
+  bad = SceneSpec{};
+  bad.touch_share = std::nan("");
+  EXPECT_NE(scene_refusal(bad).find("must be within 0..1"), std::string::npos)
+      << scene_refusal(bad);
+}
+
 TEST(SceneFiles, RoundTripAndErrorsNameTheField) {
   SceneSpec spec;
   spec.blocks = 5;

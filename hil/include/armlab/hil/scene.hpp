@@ -59,16 +59,27 @@ struct Block {
 [[nodiscard]] double yaw_of(const Eigen::Matrix3d& rotation);
 [[nodiscard]] bool footprints_overlap(const Block& a, const Block& b, double shrink);
 
+// The most objects (cubes + distractors) a random scene may ask for, and its highest
+// pre-stack. 64 is under half of what the generator's rules fit in the region: over 60 seeds
+// it placed at least 133 objects of the default sizes (at least 137 of 38 mm cubes alone)
+// before it found no room, and 64 of 38 mm cubes, or 48 cubes and 16 distractors, placed
+// for each of 200 seeds. So a request within the limit does not fail for want of room with
+// the course's blocks, and one above it is refused before anything is placed.
+inline constexpr int kMaxSceneObjects = 64;
+inline constexpr int kMaxSceneStack = 10;
+inline constexpr double kMinBlockSize = 0.01, kMaxBlockSize = 0.1;  // [m] as scene files allow
+
 // Seeded random scenes. Blocks are cubes of the listed sizes and colours inside the region,
 // yaw uniform, never overlapping one another, the tags or the arm's base plate; touching
 // neighbours happen (a share are placed against an earlier block). Pre-stacks put a block
-// on top of an earlier one of the same or larger size, up to max_stack high.
+// on top of an earlier one of the same or larger size, up to max_stack high. A spec outside
+// the limits above (or with shares outside 0..1) is refused, naming the value and the limit.
 struct SceneSpec {
-  int blocks = 8;
+  int blocks = 8;  // blocks + distractors <= kMaxSceneObjects
   std::vector<double> sizes{kSmallBlock, kLargeBlock};
   std::vector<Colour> colours{kColours.begin(), kColours.end()};
   double x_min = -0.35, x_max = 0.35, y_min = 0.08, y_max = 0.40;  // [m] the region
-  int max_stack = 1;                                               // 1 = no stacks
+  int max_stack = 1;         // 1 = no stacks .. kMaxSceneStack
   double stack_share = 0.3;  // of blocks placed on another when max_stack > 1
   double touch_share = 0.2;  // of board blocks placed against another
   int distractors = 0;       // extra non-cube shapes
