@@ -2,6 +2,9 @@
 # control interface, inverse kinematics, motion planning (joint moves, lines, pick and
 # place); vision and the control station follow in later issues.
 add_library(armlab_host src/controller_client.cpp src/hil_client.cpp src/pick_place.cpp src/planner.cpp src/profile.cpp)
+# A servo's streamed health in words, which servo a name or ID means, and the check that a
+# command line's numbers are finite.
+target_sources(armlab_host PRIVATE src/servo_health.cpp src/servo_select.cpp src/finite_args.cpp)
 add_library(armlab::host ALIAS armlab_host)
 target_include_directories(armlab_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(armlab_host PUBLIC armlab::common armlab::proto PRIVATE armlab::options Threads::Threads)
@@ -36,7 +39,7 @@ target_link_libraries(armlab_host_vision PUBLIC armlab::common armlab::workspace
                       PRIVATE armlab::proto armlab::options PkgConfig::ARMLAB_APRILTAG nlohmann_json::nlohmann_json yaml-cpp Threads::Threads)
 
 add_executable(armlab-host src/main.cpp src/commands/logging.cpp src/commands/arm_session.cpp src/commands/motion.cpp
-               src/commands/teach.cpp src/commands/pick_place.cpp src/commands/world.cpp src/commands/colour.cpp src/vision_commands.cpp
+               src/commands/health_output.cpp src/commands/recovery.cpp src/commands/teach.cpp src/commands/pick_place.cpp src/commands/world.cpp src/commands/colour.cpp src/vision_commands.cpp
                src/intrinsics_command.cpp src/colour_command.cpp)
 target_link_libraries(armlab-host PRIVATE armlab::host armlab::host_plot armlab::host_vision armlab::kinematics armlab::proto armlab::options CLI11::CLI11
                       nlohmann_json::nlohmann_json yaml-cpp spdlog::spdlog)

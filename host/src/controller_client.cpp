@@ -39,7 +39,7 @@ struct ControllerClient::Impl {
   pb::JointState state;
   std::uint64_t state_count = 0;
   pb::ControllerStatus status;
-  bool have_status = false;
+  std::uint64_t status_count = 0;
 
   void read_loop() {
     try {
@@ -67,7 +67,7 @@ struct ControllerClient::Impl {
         break;
       case pb::ServerMessage::kControllerStatus:
         status = m.controller_status();
-        have_status = true;
+        ++status_count;
         break;
       case pb::ServerMessage::kTrajectoryStatus: {
         const auto st = m.trajectory_status().state();
@@ -83,8 +83,10 @@ struct ControllerClient::Impl {
     changed.notify_all();
   }
 
-  // Sends a message and waits for its Ack; throws CommandRejected on refusal.
-  pb::Ack call(pb::ClientMessage& m) {
+  // Sends a message and waits for its Ack (the client's timeout unless given); throws
+  // CommandRejected on refusal.
+  pb::Ack call(pb::ClientMessage& m, std::chrono::milliseconds wait = {}) {
+    if (wait.count() == 0) wait = timeout;
     std::uint64_t seq = 0;
     {
       const std::lock_guard lock(mutex);
@@ -93,9 +95,9 @@ struct ControllerClient::Impl {
     m.set_sequence(seq);
     client->send(m);
     std::unique_lock lock(mutex);
-    if (!changed.wait_for(lock, timeout, [&] { return acks.count(seq) > 0 || !alive; })) {
-      throw IoError("armlab-controller: no acknowledgement within " +
-                    std::to_string(timeout.count()) + " ms");
+    if (!changed.wait_for(lock, wait, [&] { return acks.count(seq) > 0 || !alive; })) {
+      throw IoError("armlab-controller: no acknowledgement within " + std::to_string(wait.count()) +
+                    " ms");
     }
     if (acks.count(seq) == 0) throw IoError("armlab-controller: connection closed");
     const pb::Ack a = acks[seq];
@@ -251,8 +253,10 @@ void ControllerClient::gripper_position(double position, double effort) {
     m.mutable_gripper()->set_effort(effort);
   });
 }
-void ControllerClient::reboot_servo(std::uint8_t id) {
-  simple(*impl_, [&](pb::ClientMessage& m) { m.mutable_reboot_servo()->set_id(id); });
+void ControllerClient::reboot_servo(std::uint8_t id, std::chrono::milliseconds timeout) {
+  pb::ClientMessage m;
+  m.mutable_reboot_servo()->set_id(id);
+  impl_->call(m, timeout);
 }
 void ControllerClient::clear_fault() {
   simple(*impl_, [](pb::ClientMessage& m) { m.mutable_clear_fault(); });
@@ -289,9 +293,21 @@ pb::JointState ControllerClient::next_state(std::chrono::milliseconds timeout) {
 pb::ControllerStatus ControllerClient::status() {
   std::unique_lock lock(impl_->mutex);
   if (!impl_->changed.wait_for(lock, impl_->timeout,
-                               [&] { return impl_->have_status || !impl_->alive; }) ||
-      !impl_->have_status) {
+                               [&] { return impl_->status_count > 0 || !impl_->alive; }) ||
+      impl_->status_count == 0) {
     throw IoError("armlab-controller: no status received");
+  }
+  return impl_->status;
+}
+
+pb::ControllerStatus ControllerClient::next_status(std::chrono::milliseconds timeout) {
+  std::unique_lock lock(impl_->mutex);
+  const std::uint64_t seen = impl_->status_count;
+  if (!impl_->changed.wait_for(lock, timeout,
+                               [&] { return impl_->status_count > seen || !impl_->alive; }) ||
+      impl_->status_count == seen) {
+    throw IoError("armlab-controller: no new status within " + std::to_string(timeout.count()) +
+                  " ms");
   }
   return impl_->status;
 }

@@ -107,6 +107,7 @@ void register_intrinsics_command(Registry& r) {
   c->add_option("--square", a->square, "Edge of one square [m]")
       ->check(CLI::Range(1e-4, 1.0))
       ->capture_default_str();
+  r.finite(c).value("--square", a->square);
   c->add_option("--out", a->output, "Intrinsics YAML to write");
   c->add_flag("--k3", a->free_k3, "Fit the radial term k3 too (wide-angle lenses; else k3 = 0)");
   c->add_flag("--json", a->json, "Print results as JSON");

@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
   // The subcommands in the order --help lists them; a new group registers here.
   cli::Registry commands(app, g);
   cli::register_motion_commands(commands);
+  cli::register_recovery_commands(commands);
   cli::register_teach_commands(commands);
   cli::register_pick_place_commands(commands);
   cli::register_vision_commands(commands);

@@ -416,6 +416,7 @@ void register_vision_commands(Registry& r) {
   birdseye->add_option("--scale", o->args.px_per_mm, "Pixels per millimetre")
       ->check(CLI::Range(0.05, 20.0))
       ->capture_default_str();
+  r.finite(birdseye).value("--scale", o->args.px_per_mm);
   auto* detect = r.add(
       "detect",
       "Detect the blocks in one frame: colour, size class, top-face centre, yaw and stack level "

@@ -43,6 +43,35 @@ std::vector<double> present_joints(ControllerClient& c, std::size_t n, bool comm
   return q;
 }
 
+namespace {
+// Each wait: long enough for several messages at the default stream rate (50 Hz). A loop
+// that stops counting cycles, or a bus that stops reading (the stamp stays), ends the wait
+// at kSettleAtMost with the latest message.
+constexpr std::chrono::milliseconds kSettle{1000};
+constexpr std::chrono::milliseconds kSettleAtMost{500};
+}  // namespace
+
+pb::ControllerStatus settled_status(ControllerClient& c) {
+  const auto until = std::chrono::steady_clock::now() + kSettleAtMost;
+  const std::uint64_t first = c.next_status(kSettle).loop().cycles();
+  pb::ControllerStatus s;
+  do {
+    s = c.next_status(kSettle);
+  } while (s.loop().cycles() < first + 2 && std::chrono::steady_clock::now() < until);
+  return s;
+}
+
+pb::JointState settled_state(ControllerClient& c) {
+  const auto until = std::chrono::steady_clock::now() + kSettleAtMost;
+  pb::JointState s = c.next_state(kSettle);
+  for (int newer = 0; newer < 2 && std::chrono::steady_clock::now() < until;) {
+    const std::int64_t stamp = s.stamp_ns();
+    s = c.next_state(kSettle);
+    if (s.stamp_ns() > stamp) ++newer;
+  }
+  return s;
+}
+
 void torque_on_if_off(ControllerClient& c) {
   if (c.status().lifecycle() == pb::ControllerStatus::TORQUE_OFF) {
     spdlog::info("torque was off: turning it on");

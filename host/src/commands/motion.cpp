@@ -13,6 +13,7 @@
 #include "armlab/host/pick_place.hpp"
 #include "armlab/host/planner.hpp"
 #include "controller.pb.h"
+#include "health_output.hpp"
 #include "registry.hpp"
 
 namespace armlab::host::cli {
@@ -90,8 +91,10 @@ void add_fk(Registry& r) {
   fk->add_option("joints", *q, "waist shoulder elbow wrist_angle wrist_rotate [rad]")
       ->required()
       ->expected(5);
+  r.finite(fk).joints(*q);
 }
 
+// state: the lifecycle (with the fault's reason), the joints, each servo's health, the tool.
 int run_state(const GlobalOptions& g) {
   ArmSession s(g, "armlab-host state", false);
   const pb::JointState js = s.client.state();
@@ -99,26 +102,30 @@ int run_state(const GlobalOptions& g) {
   const kin::ArmKinematics k(s.config);
   std::vector<double> q;
   for (int i = 0; i < js.joints_size(); ++i) q.push_back(js.joints(i).position());
+  const json tool = pose_json(k.fk_world(kin::to_joint_angles(q)), k.fk(kin::to_joint_angles(q)));
   if (g.json) {
     json j;
     j["lifecycle"] = pb::ControllerStatus::Lifecycle_Name(st.lifecycle());
+    j["fault_reason"] = st.fault_reason();
     j["age_s"] = js.age();
     for (const auto& joint : js.joints())
       j["joints"][joint.name()] = {{"position", joint.position()},
                                    {"velocity", joint.velocity()},
                                    {"effort", joint.effort()}};
-    j["tool"] = pose_json(k.fk_world(kin::to_joint_angles(q)), k.fk(kin::to_joint_angles(q)));
+    j["servos"] = servos_json(s.config, js);
+    j["tool"] = tool;
     std::cout << j.dump() << "\n";
-  } else {
-    std::cout << "controller " << pb::ControllerStatus::Lifecycle_Name(st.lifecycle())
-              << ", data age " << js.age() * 1e3 << " ms\n";
-    for (const auto& joint : js.joints()) {
-      std::cout << "  " << std::setw(13) << std::left << joint.name() << std::right << std::fixed
-                << std::setprecision(4) << std::setw(9) << joint.position() << " rad "
-                << std::setw(8) << joint.velocity() << " rad/s\n";
-    }
-    print_pose(pose_json(k.fk_world(kin::to_joint_angles(q)), k.fk(kin::to_joint_angles(q))));
+    return 0;
   }
+  std::cout << "controller " << lifecycle_text(st) << ", data age " << js.age() * 1e3 << " ms\n";
+  for (const auto& joint : js.joints()) {
+    std::cout << "  " << std::setw(13) << std::left << joint.name() << std::right << std::fixed
+              << std::setprecision(4) << std::setw(9) << joint.position() << " rad " << std::setw(8)
+              << joint.velocity() << " rad/s\n";
+  }
+  std::cout << "servos:\n";
+  print_servos(s.config, js);
+  print_pose(tool);
   return 0;
 }
 
@@ -154,6 +161,7 @@ void add_state_torque_gripper(Registry& r) {
   gripper->add_option("open|close", gr->arg)->required()->check(CLI::IsMember({"open", "close"}));
   gripper->add_option("--effort", gr->effort, "Share of full PWM, 0..1 (0 = configured default)")
       ->check(CLI::Range(0.0, 1.0));
+  r.finite(gripper).value("--effort", gr->effort);
 }
 
 struct MoveArgs {
@@ -238,6 +246,10 @@ void add_home_sleep_move(Registry& r) {
   move->add_option("--pitch-range", a->pitch_range,
                    "With --pose: accept the nearest reachable pitch within this many degrees")
       ->check(CLI::Range(0.0, 180.0));
+  r.finite(move)
+      .joints(a->joints)
+      .values({"--pose X", "--pose Y", "--pose Z", "--pose PITCH", "--pose ROLL"}, a->pose)
+      .value("--pitch-range", a->pitch_range);
 }
 
 int run_ik(const GlobalOptions& g, const std::vector<double>& pose, double pitch_range) {
@@ -281,6 +293,9 @@ void add_ik(Registry& r) {
   ik->add_option("--pitch-range", a->pitch_range,
                  "Accept the nearest reachable pitch within this many degrees")
       ->check(CLI::Range(0.0, 180.0));
+  r.finite(ik)
+      .values({"X", "Y", "Z", "PITCH", "ROLL"}, a->pose)
+      .value("--pitch-range", a->pitch_range);
 }
 
 }  // namespace

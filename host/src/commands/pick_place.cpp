@@ -110,6 +110,7 @@ void register_pick_place_commands(Registry& r) {
     sub->add_option("--size", a->size, "Cube edge [mm]")
         ->check(CLI::Range(10.0, 60.0))
         ->capture_default_str();
+    r.finite(sub).values({"X", "Y", "Z"}, a->at).value("--yaw", a->yaw).value("--size", a->size);
   }
 }
 

@@ -5,10 +5,14 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <deque>
 #include <functional>
 #include <string>
 #include <utility>
 #include <vector>
+
+#include "armlab/common/arm_config.hpp"
+#include "armlab/host/finite_args.hpp"
 
 namespace armlab::host::cli {
 
@@ -38,27 +42,49 @@ class Registry {
   // options' variables, so they live in state the action owns (a shared_ptr it captures).
   CLI::App* add(const std::string& name, const std::string& description, Action action) {
     CLI::App* sub = app_.add_subcommand(name, description);
-    commands_.emplace_back(sub, std::move(action));
+    commands_.push_back({sub, std::move(action), {}});
     return sub;
   }
 
   // Takes a subcommand its own file added to the app (and bound its options).
-  void adopt(CLI::App* sub, Action action) { commands_.emplace_back(sub, std::move(action)); }
+  void adopt(CLI::App* sub, Action action) { commands_.push_back({sub, std::move(action), {}}); }
+
+  // The numbers among `sub`'s options (variables its action owns), checked to be finite
+  // before the action runs: CLI11 takes "nan" and "inf" for numbers.
+  FiniteArgs& finite(const CLI::App* sub) {
+    for (Command& c : commands_)
+      if (c.sub == sub) return c.finite;
+    throw std::logic_error("finite: subcommand not registered");
+  }
 
   [[nodiscard]] const GlobalOptions& globals() const noexcept { return globals_; }
   [[nodiscard]] CLI::App& app() const noexcept { return app_; }
 
-  // Runs the action of the subcommand that was parsed; 0 when there is none.
+  // Runs the action of the subcommand that was parsed, once its numbers are found finite
+  // (throws armlab::Error naming the first that is not); 0 when there is none.
   [[nodiscard]] int run() const {
-    for (const auto& [sub, action] : commands_)
-      if (sub->parsed()) return action();
+    for (const Command& c : commands_) {
+      if (!c.sub->parsed()) continue;
+      c.finite.check(c.sub->get_name(), [this] {
+        std::vector<std::string> names;
+        for (const JointConfig& j : load_arm_config(globals_.config_path).joints)
+          names.push_back(j.name);
+        return names;
+      });
+      return c.action();
+    }
     return 0;
   }
 
  private:
+  struct Command {
+    CLI::App* sub;
+    Action action;
+    FiniteArgs finite;
+  };
   CLI::App& app_;
   const GlobalOptions& globals_;
-  std::vector<std::pair<CLI::App*, Action>> commands_;
+  std::deque<Command> commands_;  // a deque: finite() hands out references that must stay valid
 };
 
 // Adds --log-level to `app` (into globals.log_level).
@@ -70,6 +96,7 @@ void start_logging(const std::string& level);
 // here and called from main().
 void register_motion_commands(Registry& r);      // commands/motion.cpp: fk state torque gripper
                                                  //   home sleep move ik
+void register_recovery_commands(Registry& r);    // commands/recovery.cpp: clear-fault reboot
 void register_teach_commands(Registry& r);       // commands/teach.cpp: record plot teach repeat
 void register_pick_place_commands(Registry& r);  // commands/pick_place.cpp: pick place
 void register_vision_commands(Registry& r);      // vision_commands.cpp: calibrate birdseye detect

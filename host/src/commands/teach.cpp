@@ -88,6 +88,7 @@ void add_record_plot(Registry& r) {
   record->add_option("--rate", a->rate, "Samples per second")
       ->check(CLI::Range(1.0, 1000.0))
       ->capture_default_str();
+  r.finite(record).value("--seconds", a->seconds).value("--rate", a->rate);
   auto files = std::make_shared<std::pair<std::string, std::string>>();  // csv, png
   auto* plot = r.add("plot", "Plot a recording's joint angles against time as PNG", [files, &g] {
     const auto& [csv, png] = *files;

@@ -60,6 +60,10 @@ struct TrajectoryResult {
 
 class ControllerClient {
  public:
+  // How long reboot_servo waits for its Ack: a servo's reboot takes about a second, and
+  // the controller restores its settings and torque before it acknowledges.
+  static constexpr std::chrono::milliseconds kRebootTimeout{6000};
+
   // Connects and says Hello; `command` asks for the command lock (throws CommandRejected
   // when another client holds it).
   ControllerClient(const std::string& host, std::uint16_t port, const std::string& name,
@@ -83,7 +87,11 @@ class ControllerClient {
   void gripper_open(double effort = 0);
   void gripper_close(double effort = 0);
   void gripper_position(double position, double effort = 0);
-  void reboot_servo(std::uint8_t id);
+  // Reboots servo `id` (clears its Hardware Error Status). The controller turns the servo's
+  // torque off, reboots it, waits for it to answer, writes its settings again and restores
+  // its torque, and acknowledges once all that is done: hence a longer wait than other
+  // commands.
+  void reboot_servo(std::uint8_t id, std::chrono::milliseconds timeout = kRebootTimeout);
   void clear_fault();
   void set_stream_rate(double hz);
   // Stops the background heartbeat (to test the controller's watchdog).
@@ -94,6 +102,9 @@ class ControllerClient {
   [[nodiscard]] armlab::controller::v1::ControllerStatus status();
   // Waits for a JointState newer than now.
   [[nodiscard]] armlab::controller::v1::JointState next_state(std::chrono::milliseconds timeout);
+  // Waits for a ControllerStatus newer than now.
+  [[nodiscard]] armlab::controller::v1::ControllerStatus next_status(
+      std::chrono::milliseconds timeout);
   [[nodiscard]] bool connected() const;
 
   struct Impl;  // opaque
