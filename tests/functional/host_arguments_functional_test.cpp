@@ -21,15 +21,10 @@ struct HostRun {
 
 HostRun host(const std::vector<std::string>& rest) {
   // A port where nothing listens: a command that got as far as connecting would say so.
-  std::vector<std::string> a{"-c",
-                             "exec \"$0\" \"$@\" 2>&1",
-                             ARMLAB_HOST_EXE,
-                             "--config",
-                             std::string(ARMLAB_SOURCE_DIR) + "/config/rx200.yaml",
-                             "--controller",
-                             "127.0.0.1:1"};
+  std::vector<std::string> a{"--config", std::string(ARMLAB_SOURCE_DIR) + "/config/rx200.yaml",
+                             "--controller", "127.0.0.1:1"};
   a.insert(a.end(), rest.begin(), rest.end());
-  ChildProcess p("/bin/sh", a);
+  ChildProcess p(ARMLAB_HOST_EXE, a, true);
   const auto rc = p.wait_exit(10s);
   return {rc ? *rc : -1, p.output()};
 }

@@ -3,7 +3,6 @@
 // `clear-fault` leaves FAULT once the servo answers again.
 #include <gtest/gtest.h>
 
-#include <iostream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
@@ -31,15 +30,10 @@ class RecoveryTest : public ControllerTest {
  protected:
   // armlab-host with its standard output and standard error together in last_output_.
   int run_host(std::vector<std::string> rest, std::chrono::milliseconds timeout = 20s) {
-    std::vector<std::string> a{"-c",
-                               "exec \"$0\" \"$@\" 2>&1",
-                               ARMLAB_HOST_EXE,
-                               "--config",
-                               std::string(ARMLAB_SOURCE_DIR) + "/config/rx200.yaml",
-                               "--controller",
-                               "127.0.0.1:" + std::to_string(port_)};
+    std::vector<std::string> a{"--config", std::string(ARMLAB_SOURCE_DIR) + "/config/rx200.yaml",
+                               "--controller", "127.0.0.1:" + std::to_string(port_)};
     a.insert(a.end(), rest.begin(), rest.end());
-    ChildProcess p("/bin/sh", a);
+    ChildProcess p(ARMLAB_HOST_EXE, a, true);
     const auto rc = p.wait_exit(timeout);
     last_output_ = p.output();
     return rc ? *rc : -1;
@@ -142,7 +136,9 @@ TEST_F(RecoveryTest, ClearFaultIsRefusedWhileTheServoIsSilentAndLeavesFaultOnceI
   hil_control_->set_silent(4, true);
   ASSERT_TRUE(wait_lifecycle(pb::ControllerStatus::FAULT, 5s)) << "no FAULT";
   ASSERT_EQ(run_host({"state"}), 0) << last_output_;
-  EXPECT_NE(last_output_.find("controller FAULT"), std::string::npos) << last_output_;
+  EXPECT_NE(last_output_.find("controller FAULT (servo 4 (elbow): no answer for "),
+            std::string::npos)
+      << last_output_;
   EXPECT_NE(line_starting(last_output_, "servo 4 ").find("NOT RESPONDING"), std::string::npos)
       << last_output_;
   // When clear-fault is sent while it is still silent, then it is refused and FAULT stays
@@ -151,16 +147,9 @@ TEST_F(RecoveryTest, ClearFaultIsRefusedWhileTheServoIsSilentAndLeavesFaultOnceI
   EXPECT_NE(last_output_.find("controller FAULT"), std::string::npos) << last_output_;
   // When it is plugged back in, then clear-fault is accepted and the arm is active again
   hil_control_->set_silent(4, false);
-  // (The loop reads in FAULT too; were it not to, clear-fault's own read would decide.)
-  (void)wait_servo(4, [](const pb::ServoHealth& h) { return h.responding(); });
-  // The controller decides ClearFault on one bus read of its own, inside a cycle that has
-  // read already; now and then that read misses while the loop's reads succeed ("the
-  // servos did not answer", "no complete bus read for 0 cycles"). A person runs it again;
-  // so does this test, once.
-  if (run_host({"clear-fault"}) == 2) {
-    std::cerr << "first clear-fault refused:\n" << last_output_;
-    EXPECT_EQ(run_host({"clear-fault"}), 0) << last_output_;
-  }
+  // (The loop reads in FAULT too, and ClearFault goes by its last read.)
+  ASSERT_TRUE(wait_servo(4, [](const pb::ServoHealth& h) { return h.responding(); }));
+  EXPECT_EQ(run_host({"clear-fault"}), 0) << last_output_;
   EXPECT_NE(last_output_.find("clear-fault: accepted"), std::string::npos) << last_output_;
   EXPECT_NE(last_output_.find("controller ACTIVE"), std::string::npos) << last_output_;
 }
