@@ -26,6 +26,7 @@
 #include "armlab/hil/control_server.hpp"
 #include "armlab/hil/pty.hpp"
 #include "armlab/hil/recorder.hpp"
+#include "armlab/hil/scene.hpp"
 #include "armlab/hil/serial_link.hpp"
 #include "armlab/hil/world.hpp"
 
@@ -121,7 +122,7 @@ void add_twin_options(CLI::App& app, Options& o) {
                  "Start with a seeded random scene (see --blocks, --max-stack)")
       ->excludes(scene_opt);
   app.add_option("--blocks", o.random_blocks, "Cubes in a random scene")
-      ->check(CLI::Range(0, 200))
+      ->check(CLI::Range(0, hil::kMaxSceneObjects))
       ->capture_default_str();
   app.add_option("--max-stack", o.random_stack, "Highest pre-stack in a random scene (1 = none)")
       ->check(CLI::Range(1, 10))
