@@ -74,34 +74,41 @@ BusMaster::Clock::time_point BusMaster::reply_deadline(std::size_t bytes,
   return std::min(cap, Clock::now() + reply_timeout(bytes));
 }
 
+namespace {
+// A port that is never used: the exchanges' sizes do not depend on it.
+struct UnusedPort final : BusPort {
+  bool write(std::span<const std::uint8_t>, Clock::time_point) noexcept override { return false; }
+  long read(std::span<std::uint8_t>, std::chrono::microseconds) noexcept override { return -1; }
+  void flush_input() noexcept override {}
+};
+}  // namespace
+
 double max_loop_rate(const ArmConfig& config) {
-  // The sizes do not depend on the port: measure them on a port that is never used.
-  struct Unused final : BusPort {
-    bool write(std::span<const std::uint8_t>, Clock::time_point) noexcept override { return false; }
-    long read(std::span<std::uint8_t>, std::chrono::microseconds) noexcept override { return -1; }
-    void flush_input() noexcept override {}
-  } unused;
+  UnusedPort unused;
   const BusMaster bus(unused, config);
   const auto& w = bus.wire_times();
   return 1e9 / static_cast<double>((w.state_read + w.goal_write).count());
+}
+
+std::string rate_limit_error(const ArmConfig& config, double rate, const std::string& what) {
+  const double limit = max_loop_rate(config);
+  if (rate <= limit) return "";
+  UnusedPort unused;
+  const BusMaster bus(unused, config);
+  std::size_t read = 0;
+  for (std::size_t i = 0; i < bus.servo_count(); ++i) read += bus.read_each_cycle(i) ? 1 : 0;
+  char text[256];
+  std::snprintf(text, sizeof text,
+                "%s %.0f Hz is above what the bus carries: at %u bit/s a cycle's state read of %zu "
+                "servos and its goal write take %.2f ms, so at most %.0f Hz",
+                what.c_str(), rate, config.bus.baud_rate, read, 1000.0 / limit, std::floor(limit));
+  return text;
 }
 
 std::chrono::microseconds BusMaster::reply_timeout(std::size_t reply_bytes) const noexcept {
   const double wire = static_cast<double>(reply_bytes) * 10.0 / config_.bus.baud_rate;
   return std::chrono::microseconds(
       static_cast<long>((wire + config_.controller.read_timeout) * 1e6));
-}
-
-std::string rate_limit_error(const ArmConfig& config, double rate, const std::string& what) {
-  const double limit = max_loop_rate(config);
-  if (rate <= limit) return "";
-  char text[256];
-  std::snprintf(text, sizeof text,
-                "%s %.0f Hz is above what the bus carries: at %u bit/s a cycle's state read and "
-                "goal write for %zu servos take %.2f ms, so at most %.0f Hz",
-                what.c_str(), rate, config.bus.baud_rate, config.servos.size(), 1000.0 / limit,
-                std::floor(limit));
-  return text;
 }
 
 bool BusMaster::setup_register(std::uint8_t id, std::uint16_t address, std::int64_t value,

@@ -332,7 +332,8 @@ TEST_F(CoreTest, AnOvershootBetweenWaypointsIsRejected) {
 TEST(BusLimits, TheLoopRateLimitFollowsTheWireTimeOfACycle) {
   ArmConfig config = load_arm_config(std::string(ARMLAB_SOURCE_DIR) + "/config/rx200.yaml");
   config.bus.return_delay_time = 0;
-  // Given 7 servos at 1 Mbps: a Fast Sync Read of 10 bytes each and a Bulk Write of goals
+  // Given 7 servos at 1 Mbps: a Fast Sync Read of 10 bytes from the 6 that drive a joint and
+  // the Sync Writes of goals
   const double at_1m = max_loop_rate(config);
   EXPECT_GT(at_1m, 500.0);
   EXPECT_LT(at_1m, 600.0);
@@ -341,7 +342,7 @@ TEST(BusLimits, TheLoopRateLimitFollowsTheWireTimeOfACycle) {
   EXPECT_NE(refused.find("--rate 1000 Hz is above what the bus carries: at 1000000 bit/s"),
             std::string::npos)
       << refused;
-  EXPECT_NE(refused.find("for 7 servos"), std::string::npos) << refused;
+  EXPECT_NE(refused.find("state read of 6 servos"), std::string::npos) << refused;
   // Then four times the baud rate carries four times the rate
   config.bus.baud_rate = 4000000;
   EXPECT_NEAR(max_loop_rate(config), 4 * at_1m, 1e-6 * at_1m);

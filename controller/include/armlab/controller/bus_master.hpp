@@ -40,8 +40,8 @@ struct BusStatistics {
 // state read and one goal write per cycle, bytes and return delays only.
 [[nodiscard]] double max_loop_rate(const ArmConfig& config);
 // "" when `rate` fits the bus, else why not, naming `what` (e.g. "--rate") and the limit:
-// "--rate 1000 Hz is above what the bus carries: at 1000000 bit/s a cycle's state read and
-// goal write for 7 servos take 1.89 ms, so at most 529 Hz".
+// "--rate 1000 Hz is above what the bus carries: at 1000000 bit/s a cycle's state read of 6
+// servos and its goal write take 1.68 ms, so at most 595 Hz".
 [[nodiscard]] std::string rate_limit_error(const ArmConfig& config, double rate,
                                            const std::string& what);
 
