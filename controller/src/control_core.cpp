@@ -25,6 +25,7 @@ constexpr double kPeriodMargin = 0.05;
 constexpr auto kRebootTime = std::chrono::seconds(3);  // [s] for a servo to answer again
 constexpr int kProcedureTries = 5;                     // cycles a failing step is tried
 constexpr int kHardwareEventWait = 100;                // cycles an abort waits for the error bits
+constexpr double kMaxExtraWait = 0.05;  // [s] an extra exchange waits for room at most
 }  // namespace
 
 ControlCore::ControlCore(const ArmConfig& config, BusMaster& bus)
@@ -149,8 +150,10 @@ void ControlCore::cycle(Clock::time_point now, Clock::time_point bus_deadline) n
   const bool torque_coming = procedure_.step == Step::kTorque && torque_target_;
   const bool driving = state_.lifecycle == Lifecycle::kActive || torque_coming;
 
-  // 3. Write, then at most one extra exchange where the period has room for it. An
-  // unchanged goal write gives way to the extra exchange when both do not fit.
+  // 3. Write, then at most one extra exchange where the period has room for it. When both
+  // do not fit, an unchanged goal write gives way to the extra exchange, and so does a
+  // changed one once the extra has waited kMaxExtraWait (the servos then hold the previous
+  // goal for one cycle).
   const Extra extra = wanted_extra();
   busy_until_ = Clock::now();
   if (driving) {
@@ -158,14 +161,20 @@ void ControlCore::cycle(Clock::time_point now, Clock::time_point bus_deadline) n
     busy_until_ += wire.goal_write;
     const bool make_room = extra != Extra::kNone && !fits(extra);
     busy_until_ -= wire.goal_write;
-    write(now, next, make_room);
+    // Torque goes on only over goals written: those writes never give way.
+    const bool overdue = seconds(now, extra_waiting_since_) > kMaxExtraWait && !torque_coming &&
+                         procedure_.step != Step::kRestoreTorque;
+    write(now, next,
+          !make_room ? GoalWrite::kAlways
+                     : (overdue ? GoalWrite::kGiveWay : GoalWrite::kUnlessUnchanged));
   }
-  if (extra != Extra::kNone) {
-    if (fits(extra)) {
-      run_extra(extra, now);
-    } else {
-      ++extra_deferred_;
-    }
+  if (extra == Extra::kNone) {
+    extra_waiting_since_ = now;
+  } else if (fits(extra)) {
+    run_extra(extra, now);
+    extra_waiting_since_ = now;
+  } else {
+    ++extra_deferred_;
   }
   if (hw_event_pending_ && ++hw_event_wait_ > kHardwareEventWait) {
     push_event(hw_event_);  // the error bits could not be read: the abort goes without them
@@ -463,7 +472,7 @@ void ControlCore::finish_if_at_goal(double elapsed) noexcept {
   motion_ = Motion::kHold;
 }
 
-void ControlCore::write(Clock::time_point now, Setpoint& next, bool skip_if_unchanged) noexcept {
+void ControlCore::write(Clock::time_point now, Setpoint& next, GoalWrite mode) noexcept {
   // Safety: a finite setpoint inside the limits that never steps faster than the velocity
   // limit over the time since the last cycle.
   const double interval = last_cycle_ == Clock::time_point{}
@@ -491,7 +500,12 @@ void ControlCore::write(Clock::time_point now, Setpoint& next, bool skip_if_unch
   }
   setpoint_ = next;
   const std::int16_t pwm = gripper_pwm();
-  if (skip_if_unchanged && goals_written_ && pwm == last_pwm_ && goals == last_goals_) return;
+  const bool unchanged = goals_written_ && pwm == last_pwm_ && goals == last_goals_;
+  if (mode == GoalWrite::kGiveWay || (mode == GoalWrite::kUnlessUnchanged && unchanged)) {
+    // Not written: the next write compares with what the servos really have.
+    if (!unchanged) goals_written_ = false;
+    return;
+  }
   goals_written_ =
       bus_.write_goals(std::span<const std::int32_t>(goals.data(), arm_joints_), pwm, bus_end_);
   last_goals_ = goals;
@@ -512,6 +526,7 @@ void ControlCore::run_procedure(Clock::time_point now) noexcept {
   Procedure& p = procedure_;
   switch (p.step) {
     case Step::kTorque:
+      if (torque_target_ && !goals_written_) break;  // the goals first: next cycle
       if (!bus_.set_torque(torque_target_, bus_end_)) {
         finish_procedure(Code::kBusError, Why::kNoAnswer);
         break;

@@ -232,7 +232,9 @@ class ControlCore {
   [[nodiscard]] Setpoint update(Clock::time_point now) noexcept;
   void follow_trajectory(Clock::time_point now, Setpoint& next) noexcept;
   void finish_if_at_goal(double elapsed) noexcept;
-  void write(Clock::time_point now, Setpoint& next, bool skip_if_unchanged) noexcept;
+  // Whether the goal write may give way to the extra exchange.
+  enum class GoalWrite : std::uint8_t { kAlways, kUnlessUnchanged, kGiveWay };
+  void write(Clock::time_point now, Setpoint& next, GoalWrite mode) noexcept;
   [[nodiscard]] std::int32_t goal_counts(std::size_t joint, double position) const noexcept;
   // The extra exchange: what is wanted, whether it fits, and doing it.
   [[nodiscard]] Extra wanted_extra() const noexcept;
@@ -297,6 +299,7 @@ class ControlCore {
   std::array<std::int32_t, kMaxJoints> last_goals_{};
   std::int16_t last_pwm_ = 0;
   bool goals_written_ = false;
+  Clock::time_point extra_waiting_since_{};
 
   // Commanded state and the motion producing it.
   Setpoint setpoint_{};
