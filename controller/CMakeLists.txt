@@ -10,6 +10,7 @@ add_library(armlab_controller
   src/trajectory.cpp
   src/serial_baud.cpp
   src/serial_port.cpp
+  src/state_stream.cpp
 )
 add_library(armlab::controller ALIAS armlab_controller)
 target_include_directories(armlab_controller PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -40,6 +40,12 @@ if(NOT ARMLAB_SANITIZE)
                         armlab::options GTest::gtest_main)
   target_compile_definitions(armlab_alloc_tests PRIVATE ARMLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(armlab_alloc_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+  # The command server's state stream (encoding and framed writes) under the same allocator.
+  add_executable(armlab_stream_alloc_tests alloc/state_stream_alloc_test.cpp)
+  target_link_libraries(armlab_stream_alloc_tests PRIVATE armlab::controller armlab::io armlab::proto
+                        armlab::options GTest::gtest_main)
+  target_compile_definitions(armlab_stream_alloc_tests PRIVATE ARMLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(armlab_stream_alloc_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 endif()
 
 # The architecture's folder rules (host/ never uses hil/, ...) on includes and target links.

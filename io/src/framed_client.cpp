@@ -122,6 +122,8 @@ FramedClient::Read FramedClient::read_frame(std::string_view& payload,
                       std::to_string(impl_->decoder.max_frame()) + " bytes");
       case FrameDecoder::Status::kBadLength:
         impl_->poison(impl_->where + ": bad frame length varint");
+      case FrameDecoder::Status::kSkipped:  // the client never skips (skip() is not called)
+        break;
       case FrameDecoder::Status::kNeedMore:
         break;
     }

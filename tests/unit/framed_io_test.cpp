@@ -50,6 +50,8 @@ struct EchoServer {
                          closed.push_back(r);
                        },
                    .on_drained = {},
+                   .on_oversized = {},
+                   .on_refused = {},
                },
                "echo on") {
     server.start();
@@ -230,7 +232,9 @@ TEST(FramedIo, PeersThatCloseAreSeenOnBothSides) {
       SessionHandlers{.on_open = {},
                       .on_frame = [](FramedSession& s, std::string_view) { s.close(); },
                       .on_close = {},
-                      .on_drained = {}},
+                      .on_drained = {},
+                      .on_oversized = {},
+                      .on_refused = {}},
       "closing on");
   closing.start();
   FramedClient client("closing", "127.0.0.1", closing.port(), 2000ms);
