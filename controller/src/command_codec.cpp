@@ -3,6 +3,7 @@
 #include <array>
 #include <cmath>
 #include <sstream>
+#include <utility>
 
 #include "armlab/dxl/protocol.hpp"
 #include "controller.pb.h"
@@ -114,9 +115,13 @@ std::string pick_interpolation(const pb::JointTrajectory& m, bool has_v, bool ha
 }
 
 std::string take_tolerances(const pb::JointTrajectory& m, Trajectory& t) {
-  for (const double tol : {m.path_tolerance(), m.goal_tolerance(), m.goal_time_tolerance()}) {
+  const std::pair<const char*, double> tolerances[] = {
+      {"path_tolerance", m.path_tolerance()},
+      {"goal_tolerance", m.goal_tolerance()},
+      {"goal_time_tolerance", m.goal_time_tolerance()}};
+  for (const auto& [name, tol] : tolerances) {
     if (!std::isfinite(tol) || tol < 0)
-      return "tolerances must be finite and >= 0 (got " + num(tol) + ")";
+      return std::string(name) + " " + num(tol) + ": tolerances must be finite and >= 0";
   }
   t.path_tolerance = m.path_tolerance();
   t.goal_tolerance = m.goal_tolerance();
@@ -250,6 +255,24 @@ DecodedCommand decode_command(const ArmConfig& config, const pb::ClientMessage& 
       d.error = "empty message: set one command";
       return d;
   }
+}
+
+std::string oversized_error(std::uint64_t length, std::size_t limit) {
+  return "message of " + std::to_string(length) + " bytes exceeds the limit of " +
+         std::to_string(limit) + " bytes (a trajectory has at most " +
+         std::to_string(kMaxWaypoints) + " waypoints)";
+}
+
+std::uint64_t leading_sequence(std::string_view head) noexcept {
+  constexpr auto kSequenceTag = static_cast<char>(pb::ClientMessage::kSequenceFieldNumber << 3);
+  if (head.empty() || head[0] != kSequenceTag) return 0;
+  std::uint64_t value = 0;
+  for (std::size_t i = 1; i < head.size() && i <= 10; ++i) {
+    const auto byte = static_cast<std::uint8_t>(head[i]);
+    value |= std::uint64_t{byte & 0x7FU} << (7 * (i - 1));
+    if ((byte & 0x80U) == 0) return value;
+  }
+  return 0;  // cut short: not known
 }
 
 std::string stream_rate_error(double hz) {

@@ -1,9 +1,14 @@
 #include "armlab/controller/command_server.hpp"
 
+#include <google/protobuf/arena.h>
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
+#include <array>
 #include <map>
 
 #include "armlab/controller/command_codec.hpp"
+#include "armlab/controller/state_stream.hpp"
 #include "armlab/io/framed_server.hpp"
 #include "controller.pb.h"
 
@@ -16,16 +21,38 @@ namespace {
 
 constexpr auto kTick = std::chrono::milliseconds(1);
 
-io::SessionLimits session_limits() {
+io::SessionLimits session_limits(const ServerLimits& limits) {
   io::SessionLimits l;
-  l.max_message = 4U << 20;  // a trajectory of kMaxWaypoints is far smaller
+  l.max_message = limits.max_message;
   // A client that stops reading does not make the controller hoard its stream.
   l.max_queued = 512U << 10;
-  // No idle deadline: observers may listen without a word; a silent commander meets the
-  // loop's watchdog instead.
+  // No idle deadline: observers may listen without a word once past Hello; a silent
+  // commander meets the loop's watchdog instead.
   l.idle = std::chrono::milliseconds(0);
+  l.max_sessions = limits.max_clients;
+  l.handshake = limits.hello_deadline;
   return l;
 }
+
+// Log lines about refused or dropped connections, at most one a second: an attacker
+// opening connections in a loop does not flood the log.
+class RateLimitedLog {
+ public:
+  template <typename... Args>
+  void warn(spdlog::format_string_t<Args...> format, Args&&... args) {
+    const auto now = Clock::now();
+    if (now < next_) return;
+    next_ = now + std::chrono::seconds(1);
+    spdlog::warn(format, std::forward<Args>(args)...);
+  }
+
+ private:
+  Clock::time_point next_{};
+};
+
+// Incoming messages are parsed into an arena reset after each: no allocation for the
+// small ones (Hello, Heartbeat, commands), however many come.
+constexpr std::size_t kParseBlock = 16U << 10;  // [bytes]
 
 }  // namespace
 
@@ -40,9 +67,9 @@ struct CommandServer::Impl {
     Clock::time_point next_stream{};
 
     void send(const pb::ServerMessage& m) const { session->send(m); }
-    void ack(std::uint64_t seq, bool accepted, pb::ErrorCode code,
+    // An Ack in `m` (the server's reused message).
+    void ack(pb::ServerMessage& m, std::uint64_t seq, bool accepted, pb::ErrorCode code,
              const std::string& message) const {
-      pb::ServerMessage m;
       pb::Ack* a = m.mutable_ack();
       a->set_sequence(seq);
       a->set_accepted(accepted);
@@ -54,21 +81,45 @@ struct CommandServer::Impl {
 
   const ArmConfig& config;
   ControlLoop& loop;
+  ServerLimits server_limits;
   io::FramedServer server;  // first: destroyed after everything that holds its sessions
   asio::steady_timer tick{server.context()};
   std::map<std::uint32_t, Client> clients;  // by session id
   std::uint32_t commander = 0;
   std::uint64_t malformed = 0;
+  std::atomic<std::uint64_t> hello_timeouts{0};
   JointLimits limits;
   double dt;
-  JointVector commanded{};  // [rad] the loop's last commanded positions
+  JointVector commanded{};          // [rad] the loop's last commanded positions
+  StateStream encoder;              // the state as messages, reused
+  pb::ServerMessage ack_message;    // reused for every Ack
+  pb::ServerMessage event_message;  // reused for every TrajectoryStatus
+  std::unique_ptr<std::array<char, kParseBlock>> parse_block =
+      std::make_unique<std::array<char, kParseBlock>>();
+  google::protobuf::Arena parse_arena{arena_options()};
+  RateLimitedLog log;
 
-  Impl(const ArmConfig& c, ControlLoop& l, const std::string& host, std::uint16_t port)
+  Impl(const ArmConfig& c, ControlLoop& l, const std::string& host, std::uint16_t port,
+       const ServerLimits& sl)
       : config(c),
         loop(l),
-        server(host, port, session_limits(), handlers(), "listen on"),
+        server_limits(sl),
+        server(host, port, session_limits(sl), handlers(), "listen on"),
         limits(JointLimits::from(c)),
-        dt(1.0 / c.controller.rate) {}
+        dt(1.0 / c.controller.rate),
+        encoder(c) {}
+
+  google::protobuf::ArenaOptions arena_options() {
+    google::protobuf::ArenaOptions o;
+    o.initial_block = parse_block->data();
+    o.initial_block_size = parse_block->size();
+    return o;
+  }
+
+  void ack(const Client& c, std::uint64_t seq, bool accepted, pb::ErrorCode code,
+           const std::string& message) {
+    c.ack(ack_message, seq, accepted, code, message);
+  }
 
   io::SessionHandlers handlers() {
     io::SessionHandlers h;
@@ -79,9 +130,22 @@ struct CommandServer::Impl {
     };
     h.on_frame = [this](io::FramedSession& s, std::string_view payload) { on_frame(s, payload); };
     h.on_close = [this](io::FramedSession& s, io::CloseReason reason) {
-      if (reason == io::CloseReason::kTooLarge || reason == io::CloseReason::kBadLength)
-        ++malformed;
+      if (reason == io::CloseReason::kBadLength) ++malformed;
+      if (reason == io::CloseReason::kHandshake) {
+        ++hello_timeouts;
+        log.warn("command server: session {} closed: no Hello within {} ms ({} so far)", s.id(),
+                 server_limits.hello_deadline.count(), hello_timeouts.load());
+      }
       on_close(static_cast<std::uint32_t>(s.id()));
+    };
+    h.on_oversized = [this](io::FramedSession& s, std::uint64_t length, std::string_view head) {
+      on_oversized(s, length, head);
+    };
+    h.on_refused = [this](std::uint64_t refused) {
+      log.warn(
+          "command server: refused a connection: {} clients are connected, the limit ({} "
+          "refused so far)",
+          server_limits.max_clients, refused);
     };
     return h;
   }
@@ -89,15 +153,26 @@ struct CommandServer::Impl {
   void on_frame(io::FramedSession& s, std::string_view payload) {
     const auto it = clients.find(static_cast<std::uint32_t>(s.id()));
     if (it == clients.end()) return;
-    pb::ClientMessage m;
-    if (!m.ParseFromArray(payload.data(), static_cast<int>(payload.size()))) {
+    auto* m = google::protobuf::Arena::CreateMessage<pb::ClientMessage>(&parse_arena);
+    if (!m->ParseFromArray(payload.data(), static_cast<int>(payload.size()))) {
       ++malformed;
-      it->second.ack(0, false, pb::INVALID_ARGUMENT,
-                     "malformed message: " + std::to_string(payload.size()) +
-                         " bytes that do not parse as ClientMessage");
-      return;
+      ack(it->second, 0, false, pb::INVALID_ARGUMENT,
+          "malformed message: " + std::to_string(payload.size()) +
+              " bytes that do not parse as ClientMessage");
+    } else {
+      on_message(it->second, *m);
     }
-    on_message(it->second, m);
+    parse_arena.Reset();
+  }
+
+  // Its bytes have been read past; the session goes on.
+  void on_oversized(io::FramedSession& s, std::uint64_t length, std::string_view head) {
+    const auto it = clients.find(static_cast<std::uint32_t>(s.id()));
+    if (it == clients.end()) return;
+    ++malformed;
+    if (it->second.id == commander) loop.client_seen(Clock::now(), true);
+    ack(it->second, leading_sequence(head), false, pb::INVALID_ARGUMENT,
+        oversized_error(length, server_limits.max_message));
   }
 
   void on_close(std::uint32_t id) {
@@ -108,9 +183,10 @@ struct CommandServer::Impl {
     clients.erase(id);
   }
 
-  std::string commander_name() const {
+  const std::string& commander_name() const {
+    static const std::string kNone;
     const auto it = clients.find(commander);
-    return it == clients.end() ? std::string() : it->second.name;
+    return it == clients.end() ? kNone : it->second.name;
   }
 
   void on_message(Client& c, const pb::ClientMessage& m) {
@@ -120,7 +196,7 @@ struct CommandServer::Impl {
       return;
     }
     if (!c.hello) {
-      c.ack(m.sequence(), false, pb::NO_HELLO, "send Hello first");
+      ack(c, m.sequence(), false, pb::NO_HELLO, "send Hello first");
       return;
     }
     if (!on_unlocked(c, m)) on_command(c, m);
@@ -130,10 +206,11 @@ struct CommandServer::Impl {
     const auto now = Clock::now();
     const std::string version = version_error(h.protocol_version());
     if (!version.empty()) {
-      c.ack(seq, false, pb::VERSION_MISMATCH, version);
+      ack(c, seq, false, pb::VERSION_MISMATCH, version);
       return;
     }
     c.hello = true;
+    c.session->ready();  // the Hello deadline no longer applies
     c.name = h.client_name().empty() ? "session " + std::to_string(c.id) : h.client_name();
     if (!h.command() && commander == c.id) {
       commander = 0;  // a commander saying Hello again as an observer gives the lock up
@@ -141,14 +218,14 @@ struct CommandServer::Impl {
     }
     if (h.command()) {
       if (commander != 0 && commander != c.id) {
-        c.ack(seq, false, pb::LOCKED,
-              "the command lock is held by '" + commander_name() + "'; connected as an observer");
+        ack(c, seq, false, pb::LOCKED,
+            "the command lock is held by '" + commander_name() + "'; connected as an observer");
         return;
       }
       commander = c.id;
       loop.client_seen(now, true);
     }
-    c.ack(seq, true, pb::OK, h.command() ? "commanding" : "observing");
+    ack(c, seq, true, pb::OK, h.command() ? "commanding" : "observing");
   }
 
   // What any client past Hello may send, lock or not; false when `m` is none of it.
@@ -156,17 +233,17 @@ struct CommandServer::Impl {
     const std::uint64_t seq = m.sequence();
     switch (m.command_case()) {
       case pb::ClientMessage::kHeartbeat:
-        c.ack(seq, true, pb::OK, "");
+        ack(c, seq, true, pb::OK, "");
         return true;
       case pb::ClientMessage::kSetStreamRate: {
         const double r = m.set_stream_rate().rate();
         const std::string error = stream_rate_error(r);
         if (!error.empty()) {
-          c.ack(seq, false, pb::INVALID_ARGUMENT, error);
+          ack(c, seq, false, pb::INVALID_ARGUMENT, error);
           return true;
         }
         c.rate = r;
-        c.ack(seq, true, pb::OK, "");
+        ack(c, seq, true, pb::OK, "");
         return true;
       }
       case pb::ClientMessage::kEmergencyStop:  // anyone connected may stop the arm
@@ -180,22 +257,22 @@ struct CommandServer::Impl {
   void on_command(Client& c, const pb::ClientMessage& m) {
     const std::uint64_t seq = m.sequence();
     if (c.id != commander) {
-      c.ack(seq, false, pb::LOCKED,
-            commander == 0
-                ? std::string("commands need the command lock: send Hello with command = true")
-                : "the command lock is held by '" + commander_name() + "'");
+      ack(c, seq, false, pb::LOCKED,
+          commander == 0
+              ? std::string("commands need the command lock: send Hello with command = true")
+              : "the command lock is held by '" + commander_name() + "'");
       return;
     }
     if (m.command_case() == pb::ClientMessage::kTrajectory) {
       Trajectory* slot = loop.prepare_trajectory();
       if (slot == nullptr) {
-        c.ack(seq, false, pb::NOT_ALLOWED, "busy: the previous trajectory has not been taken yet");
+        ack(c, seq, false, pb::NOT_ALLOWED, "busy: the previous trajectory has not been taken yet");
         return;
       }
       const std::string error =
           decode_trajectory(config, limits, dt, m.trajectory(), commanded, *slot);
       if (!error.empty()) {
-        c.ack(seq, false, pb::INVALID_ARGUMENT, error);
+        ack(c, seq, false, pb::INVALID_ARGUMENT, error);
         return;
       }
       Command t;
@@ -205,7 +282,7 @@ struct CommandServer::Impl {
     }
     const DecodedCommand d = decode_command(config, m);
     if (!d.ok()) {
-      c.ack(seq, false, pb::INVALID_ARGUMENT, d.error);
+      ack(c, seq, false, pb::INVALID_ARGUMENT, d.error);
       return;
     }
     forward(c, seq, d.command, false);
@@ -215,16 +292,26 @@ struct CommandServer::Impl {
     command.sequence = seq;
     command.session = c.id;
     if (!loop.send(command, with_trajectory, c.session->last_read()))
-      c.ack(seq, false, pb::NOT_ALLOWED, "busy: the command queue is full");
+      ack(c, seq, false, pb::NOT_ALLOWED, "busy: the command queue is full");
   }
 
-  void stream(Client& c, const LoopState& st) {
-    pb::ServerMessage js;
-    fill_joint_state(config, st.state, *js.mutable_joint_state());
-    c.send(js);
-    pb::ServerMessage cs;
-    fill_controller_status(config, st, commander_name(), *cs.mutable_controller_status());
-    c.send(cs);
+  // JointState and ControllerStatus to every client whose stream is due, encoded once.
+  void stream(const LoopState& st) {
+    const auto now = Clock::now();
+    const pb::ServerMessage* joint_state = nullptr;
+    const pb::ServerMessage* status = nullptr;
+    for (auto& [id, c] : clients) {
+      if (!c.hello || now < c.next_stream) continue;
+      if (joint_state == nullptr) {
+        joint_state = &encoder.joint_state(st);
+        status = &encoder.controller_status(st, commander_name());
+      }
+      c.send(*joint_state);
+      c.send(*status);
+      const auto step =
+          std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / c.rate));
+      c.next_stream = std::max(c.next_stream + step, now);
+    }
   }
 
   void on_tick() {
@@ -234,25 +321,17 @@ struct CommandServer::Impl {
     while (loop.pop_result(r)) {
       const auto it = clients.find(r.session);
       if (it == clients.end()) continue;
-      it->second.ack(r.sequence, r.code == CommandResult::Code::kOk,
-                     static_cast<pb::ErrorCode>(result_code(r.code)), result_message(config, r));
+      ack(it->second, r.sequence, r.code == CommandResult::Code::kOk,
+          static_cast<pb::ErrorCode>(result_code(r.code)), result_message(config, r));
     }
     TrajectoryEvent e;
     while (loop.pop_event(e)) {
-      pb::ServerMessage m;
-      fill_trajectory_status(config, e, *m.mutable_trajectory_status());
+      fill_trajectory_status(config, e, *event_message.mutable_trajectory_status());
       for (auto& [id, c] : clients) {
-        if (c.hello) c.send(m);
+        if (c.hello) c.send(event_message);
       }
     }
-    const auto now = Clock::now();
-    for (auto& [id, c] : clients) {
-      if (!c.hello || now < c.next_stream) continue;
-      stream(c, st);
-      const auto step =
-          std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / c.rate));
-      c.next_stream = std::max(c.next_stream + step, now);
-    }
+    stream(st);
     tick.expires_after(kTick);
     tick.async_wait([this](std::error_code ec) {
       if (!ec) on_tick();
@@ -261,8 +340,8 @@ struct CommandServer::Impl {
 };
 
 CommandServer::CommandServer(const ArmConfig& config, ControlLoop& loop, const std::string& host,
-                             std::uint16_t port)
-    : impl_(std::make_unique<Impl>(config, loop, host, port)) {
+                             std::uint16_t port, ServerLimits limits)
+    : impl_(std::make_unique<Impl>(config, loop, host, port, limits)) {
   impl_->server.post([this] { impl_->on_tick(); });
   impl_->server.start();
 }
@@ -277,6 +356,18 @@ void CommandServer::stop() {
 
 std::uint16_t CommandServer::port() const noexcept {
   return impl_->server.port();
+}
+
+std::uint64_t CommandServer::refused_connections() const noexcept {
+  return impl_->server.refused();
+}
+
+std::uint64_t CommandServer::hello_timeouts() const noexcept {
+  return impl_->hello_timeouts.load();
+}
+
+std::uint64_t CommandServer::oversized_messages() const noexcept {
+  return impl_->server.oversized();
 }
 
 }  // namespace armlab::controller

@@ -40,7 +40,7 @@ const pb::ServerMessage& StateStream::controller_status(const LoopState& st,
                                                         const std::string& command_client) {
   pb::ControllerStatus& cs = *status_->mutable_controller_status();
   clear_keeping_loop(cs);
-  fill_controller_status(st, command_client, cs);
+  fill_controller_status(config_, st, command_client, cs);
   return *status_;
 }
 

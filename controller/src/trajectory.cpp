@@ -25,6 +25,37 @@ std::string num(double v) {
   return out;
 }
 
+const char* field_name(Rejection::Field f) {
+  switch (f) {
+    case Rejection::Field::kPosition:
+      return "position";
+    case Rejection::Field::kVelocity:
+      return "velocity";
+    case Rejection::Field::kAcceleration:
+      return "acceleration";
+    case Rejection::Field::kTime:
+      return "time_from_start";
+  }
+  return "value";
+}
+
+// The first of a waypoint's values for joint j that is not finite, as a rejection.
+Rejection not_finite(const Waypoint& w, std::size_t k, std::size_t j) {
+  Rejection r{Rejection::Rule::kNotFinite, k, j};
+  if (!finite(w.position[j])) {
+    r.value = w.position[j];
+  } else if (!finite(w.velocity[j])) {
+    r.value = w.velocity[j];
+    r.field = Rejection::Field::kVelocity;
+  } else if (!finite(w.acceleration[j])) {
+    r.value = w.acceleration[j];
+    r.field = Rejection::Field::kAcceleration;
+  } else {
+    r.rule = Rejection::Rule::kNone;
+  }
+  return r;
+}
+
 // Velocity at waypoint k of a positions-only trajectory, given the state before it
 // (position `prev_p` at time `prev_t`).
 double derived_velocity(const Trajectory& t, std::size_t k, std::size_t j, double prev_p,
@@ -152,7 +183,10 @@ std::string describe(const Rejection& r, const ArmConfig& config) {
       return "trajectory has " + num(r.value) + " waypoints; at most " + num(r.limit) +
              " are allowed";
     case Rejection::Rule::kNotFinite:
-      return at + joint + " has a value that is not a finite number";
+      if (r.field == Rejection::Field::kTime)
+        return at + "time_from_start is " + num(r.value) + ", not a finite number";
+      return at + joint + " " + field_name(r.field) + " is " + num(r.value) +
+             ", not a finite number";
     case Rejection::Rule::kTimeNotIncreasing:
       return at + "time_from_start " + num(r.value) + " s is not after the previous waypoint's " +
              num(r.limit) + " s";
@@ -169,8 +203,9 @@ std::string describe(const Rejection& r, const ArmConfig& config) {
       return at + "time_from_start " + num(r.value) + " s is beyond the longest trajectory, " +
              num(r.limit) + " s";
     case Rejection::Rule::kFinalNotAtRest:
-      return at + "the last waypoint must be at rest, but " + joint +
-             " has velocity or acceleration " + num(r.value);
+      return at + "the last waypoint must be at rest, but " + joint + " has " +
+             field_name(r.field) + " " + num(r.value) +
+             (r.field == Rejection::Field::kAcceleration ? " rad/s^2" : " rad/s");
     case Rejection::Rule::kAccelerationLimit:
       return at + joint + " acceleration " + num(r.value) + " rad/s^2 at t=" + num(r.time) +
              " s exceeds limit " + num(r.limit) + " rad/s^2";
@@ -186,7 +221,11 @@ Rejection validate_waypoints(const Trajectory& t, const JointLimits& limits, dou
   }
   for (std::size_t k = 0; k < t.size; ++k) {
     const Waypoint& w = t.points[k];
-    if (!finite(w.time)) return {Rejection::Rule::kNotFinite, k, 0};
+    if (!finite(w.time)) {
+      Rejection r{Rejection::Rule::kNotFinite, k, 0, w.time};
+      r.field = Rejection::Field::kTime;
+      return r;
+    }
     if (w.time > kMaxDuration) return {Rejection::Rule::kTooLong, k, 0, w.time, kMaxDuration};
     if (k == 0 && w.time <= 0) return {Rejection::Rule::kFirstTimeNotPositive, 0, 0, w.time};
     if (k > 0 && w.time <= t.points[k - 1].time) {
@@ -194,9 +233,7 @@ Rejection validate_waypoints(const Trajectory& t, const JointLimits& limits, dou
     }
     for (std::size_t j = 0; j < t.joints; ++j) {
       if (!t.active[j]) continue;
-      if (!finite(w.position[j]) || !finite(w.velocity[j]) || !finite(w.acceleration[j])) {
-        return {Rejection::Rule::kNotFinite, k, j};
-      }
+      if (const Rejection r = not_finite(w, k, j); !r.ok()) return r;
       if (w.position[j] < limits.lower[j])
         return {Rejection::Rule::kBelowLowerLimit, k, j, w.position[j], limits.lower[j]};
       if (w.position[j] > limits.upper[j])
@@ -209,8 +246,11 @@ Rejection validate_waypoints(const Trajectory& t, const JointLimits& limits, dou
                          t.interpolation == Interpolation::kQuintic, k, j, w.time, limits);
         if (!r.ok()) return r;
         if (k + 1 == t.size && (w.velocity[j] != 0 || w.acceleration[j] != 0)) {
-          return {Rejection::Rule::kFinalNotAtRest, k, j,
-                  w.velocity[j] != 0 ? w.velocity[j] : w.acceleration[j]};
+          Rejection rest{Rejection::Rule::kFinalNotAtRest, k, j,
+                         w.velocity[j] != 0 ? w.velocity[j] : w.acceleration[j]};
+          if (w.velocity[j] == 0) rest.field = Rejection::Field::kAcceleration;
+          if (w.velocity[j] != 0) rest.field = Rejection::Field::kVelocity;
+          return rest;
         }
       }
     }

@@ -141,7 +141,7 @@ TEST(CommandCodec, RefusedFieldsSayWhichAndWhy) {
   EXPECT_EQ(refusal(m), "interpolation INTERPOLATION_CUBIC takes positions only");
   pb::JointTrajectory tol = trajectory({"waist"}, {{0}});
   tol.set_goal_tolerance(-0.1);
-  EXPECT_EQ(refusal(tol), "tolerances must be finite and >= 0 (got -0.1)");
+  EXPECT_EQ(refusal(tol), "goal_tolerance -0.1: tolerances must be finite and >= 0");
   // And a position beyond a joint's limit is named with the limit
   auto t = std::make_unique<Trajectory>();
   const std::string limit = decode_trajectory(config(), JointLimits::from(config()), 0.005,

@@ -28,6 +28,8 @@ static const char* name(Status s) {
       return "kTooLarge";
     case Status::kBadLength:
       return "kBadLength";
+    case Status::kSkipped:
+      return "kSkipped";
   }
   return "?";
 }
@@ -178,6 +180,58 @@ TEST(Framing, FrameOverTheLimitIsTooLarge) {
   FrameDecoder early(100);
   early.feed(std::string_view(stream).substr(101, 1));  // 101 = 0x65, a one-byte varint
   EXPECT_EQ(Status::kTooLarge, early.next(got));
+}
+
+TEST(Framing, AFrameOverTheLimitCanBeSkippedWithoutBufferingIt) {
+  // Given a 100-byte limit and a 5,000-byte frame between two small ones, fed in 7-byte
+  // pieces
+  std::string stream;
+  append_frame(stream, "before");
+  std::string big = payload_of(5000);
+  big[0] = 'H';
+  append_frame(stream, big);
+  append_frame(stream, "after");
+  FrameDecoder d(100);
+  std::vector<std::string> frames;
+  std::vector<std::string> skipped;
+  std::size_t most_buffered = 0;
+  std::uint64_t announced = 0;
+  std::string_view got;
+  for (std::size_t at = 0; at < stream.size(); at += 7) {
+    d.feed(std::string_view(stream).substr(at, 7));
+    most_buffered = std::max(most_buffered, d.buffered());
+    for (;;) {
+      const Status s = d.next(got);
+      if (s == Status::kNeedMore) break;
+      if (s == Status::kTooLarge) {
+        announced = d.oversized_length();
+        d.skip();
+      } else if (s == Status::kSkipped) {
+        skipped.emplace_back(got);
+      } else {
+        ASSERT_EQ(Status::kFrame, s);
+        frames.emplace_back(got);
+      }
+    }
+  }
+  // Then the frames around it arrive whole, the big one is reported once with its length and
+  // first bytes, and the decoder never held more than a piece of it
+  EXPECT_EQ(frames, (std::vector<std::string>{"before", "after"}));
+  ASSERT_EQ(skipped.size(), 1U);
+  EXPECT_EQ(skipped[0], big.substr(0, FrameDecoder::kSkippedHead));
+  EXPECT_EQ(announced, 5000U);
+  EXPECT_LE(most_buffered, 14U) << "bytes of the skipped frame were buffered";
+  EXPECT_EQ(d.skipping(), 0U);
+
+  // And a whole oversized frame fed at once is skipped at once
+  FrameDecoder whole(100);
+  whole.feed(std::string_view(stream));
+  ASSERT_EQ(Status::kFrame, whole.next(got));
+  ASSERT_EQ(Status::kTooLarge, whole.next(got));
+  whole.skip();
+  ASSERT_EQ(Status::kSkipped, whole.next(got));
+  ASSERT_EQ(Status::kFrame, whole.next(got));
+  EXPECT_EQ(got, "after");
 }
 
 TEST(Framing, OverLongVarintIsABadLength) {

@@ -4,8 +4,10 @@
 // The command server (command_server.cpp) is the session logic around it.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <string>
+#include <string_view>
 
 #include "armlab/common/arm_config.hpp"
 #include "armlab/controller/control_core.hpp"
@@ -23,6 +25,23 @@ class TrajectoryStatus;
 namespace armlab::controller {
 
 inline constexpr std::uint32_t kProtocolVersion = 1;
+
+// The encoded size of the largest ClientMessage the controller accepts, an upper bound: a
+// JointTrajectory of kMaxWaypoints waypoints over kMaxJoints joints, each with
+// time_from_start, positions, velocities and accelerations, every double written as its own
+// field (the longer of protobuf's two encodings, 9 bytes), joint names of up to
+// kMaxJointNameBytes, and every other field at its longest. About 115 KiB.
+inline constexpr std::size_t kMaxJointNameBytes = 64;
+[[nodiscard]] constexpr std::size_t largest_client_message() noexcept {
+  constexpr std::size_t kDouble = 1 + 8;   // tag + fixed64
+  constexpr std::size_t kVarint = 1 + 10;  // tag + the longest varint
+  constexpr std::size_t kLength = 1 + 3;   // tag + a length below 2^21
+  const std::size_t waypoint = kDouble + 3 * kMaxJoints * kDouble;
+  const std::size_t points = kMaxWaypoints * (kLength + waypoint);
+  const std::size_t names = kMaxJoints * (kLength + kMaxJointNameBytes);
+  const std::size_t trajectory = kVarint + names + points + kVarint + 3 * kDouble;
+  return kVarint + kLength + trajectory;  // sequence, then the trajectory field
+}
 
 // "UNCONFIGURED", "TORQUE_OFF", "ACTIVE", "FAULT".
 [[nodiscard]] const char* lifecycle_name(Lifecycle lifecycle) noexcept;
@@ -49,6 +68,13 @@ struct DecodedCommand {
   [[nodiscard]] bool ok() const noexcept { return error.empty(); }
 };
 [[nodiscard]] DecodedCommand decode_command(const ArmConfig& config, const v1::ClientMessage& m);
+
+// The refusal of a message longer than the server's cap: "message of 53000123 bytes exceeds
+// the limit of 262144 bytes (a trajectory has at most 512 waypoints)".
+[[nodiscard]] std::string oversized_error(std::uint64_t length, std::size_t limit);
+// The sequence number at the start of a ClientMessage's bytes (where protobuf writes field
+// 1 first), or 0 when `head` does not start with it.
+[[nodiscard]] std::uint64_t leading_sequence(std::string_view head) noexcept;
 
 // "" when `hz` is a stream rate the server accepts (1..1000 Hz), else the refusal.
 [[nodiscard]] std::string stream_rate_error(double hz);

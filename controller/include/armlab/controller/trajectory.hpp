@@ -83,6 +83,14 @@ struct Rejection {
   double value = 0;
   double limit = 0;
   double time = 0;  // [s] where a sampled limit was exceeded
+  // The waypoint field at fault, for kNotFinite and kFinalNotAtRest (kTime: the joint is
+  // not at fault).
+  enum class Field : std::uint8_t {
+    kPosition,
+    kVelocity,
+    kAcceleration,
+    kTime
+  } field = Field::kPosition;
   [[nodiscard]] bool ok() const noexcept { return rule == Rule::kNone; }
 };
 
