@@ -31,6 +31,13 @@ if(ARMLAB_SANITIZE)
   string(REPLACE ";" "," _armlab_san "${ARMLAB_SANITIZE}")
   target_compile_options(armlab_options INTERFACE -fsanitize=${_armlab_san} -fno-omit-frame-pointer -fno-sanitize-recover=all)
   target_link_options(armlab_options INTERFACE -fsanitize=${_armlab_san})
+  # GCC warns that ThreadSanitizer does not model atomic_thread_fence, which ASIO's handler
+  # invocation uses; its queues also take a mutex, which TSan does see.
+  include(CheckCXXCompilerFlag)
+  check_cxx_compiler_flag(-Wno-tsan ARMLAB_HAS_WNO_TSAN)
+  if("thread" IN_LIST ARMLAB_SANITIZE AND ARMLAB_HAS_WNO_TSAN)
+    target_compile_options(armlab_options INTERFACE -Wno-tsan)
+  endif()
 endif()
 
 find_package(Threads REQUIRED)
