@@ -22,7 +22,7 @@ target_link_libraries(armlab_unit_tests PRIVATE armlab::io)
 file(GLOB ARMLAB_FUNCTIONAL_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/functional/*_test.cpp)
 find_package(nlohmann_json REQUIRED)
 add_executable(armlab_functional_tests ${ARMLAB_FUNCTIONAL_TESTS})
-target_link_libraries(armlab_functional_tests PRIVATE armlab::common armlab::controller armlab::hil armlab::host armlab::kinematics armlab::proto nlohmann_json::nlohmann_json
+target_link_libraries(armlab_functional_tests PRIVATE armlab::common armlab::controller armlab::hil armlab::host armlab::io armlab::kinematics armlab::proto nlohmann_json::nlohmann_json
                       armlab_test_support armlab::options GTest::gtest_main Threads::Threads)
 target_compile_definitions(armlab_functional_tests PRIVATE
   ARMLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -40,6 +40,12 @@ if(NOT ARMLAB_SANITIZE)
                         armlab::options GTest::gtest_main)
   target_compile_definitions(armlab_alloc_tests PRIVATE ARMLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(armlab_alloc_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+  # The command server's state stream (encoding and framed writes) under the same allocator.
+  add_executable(armlab_stream_alloc_tests alloc/state_stream_alloc_test.cpp)
+  target_link_libraries(armlab_stream_alloc_tests PRIVATE armlab::controller armlab::io armlab::proto
+                        armlab::options GTest::gtest_main)
+  target_compile_definitions(armlab_stream_alloc_tests PRIVATE ARMLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(armlab_stream_alloc_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 endif()
 
 # The architecture's folder rules (host/ never uses hil/, ...) on includes and target links.
