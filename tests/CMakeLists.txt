@@ -32,6 +32,15 @@ target_compile_definitions(armlab_functional_tests PRIVATE
 add_dependencies(armlab_functional_tests armlab-hil armlab-controller armlab-host)
 gtest_discover_tests(armlab_functional_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS functional)
 
+# The controller's threads: the lock-free handoffs and the socket and loop threads in one
+# process (scripts/test-threads builds and runs these under ThreadSanitizer).
+file(GLOB ARMLAB_THREAD_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/threads/*_test.cpp)
+add_executable(armlab_thread_tests ${ARMLAB_THREAD_TESTS})
+target_link_libraries(armlab_thread_tests PRIVATE armlab::controller armlab::hil armlab::host armlab::proto
+                      armlab_test_support armlab::options GTest::gtest_main Threads::Threads)
+target_compile_definitions(armlab_thread_tests PRIVATE ARMLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(armlab_thread_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+
 # The control cycle under a counting allocator (replaces the global operator new, so it
 # has a binary of its own). Sanitizers bring their own allocator: built without them.
 if(NOT ARMLAB_SANITIZE)

@@ -42,8 +42,8 @@ void ControlLoop::start() {
   if (thread_.joinable()) return;
   stop_.store(false);
   if (options_.realtime) {
-#if defined(__SANITIZE_ADDRESS__)
-    warnings_.emplace_back("memory locking skipped: AddressSanitizer maps too much to lock");
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+    warnings_.emplace_back("memory locking skipped: a sanitizer maps too much to lock");
 #else
     if (::mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
       warnings_.push_back(std::string("mlockall refused (") + std::strerror(errno) +

@@ -221,8 +221,8 @@ std::unique_ptr<hil::CameraServer> make_camera_server(const Options& o, hil::Ser
 
 // SCHED_FIFO and locked memory for the bus thread (this one); a warning when refused.
 void enter_realtime() {
-#if defined(__SANITIZE_ADDRESS__)
-  spdlog::info("memory locking skipped: AddressSanitizer maps too much to lock");
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  spdlog::info("memory locking skipped: a sanitizer maps too much to lock");
 #else
   if (::mlockall(MCL_CURRENT | MCL_FUTURE) != 0) spdlog::warn("mlockall refused");
 #endif
