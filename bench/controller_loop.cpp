@@ -69,6 +69,7 @@ struct Window {
   std::uint64_t read_timeouts = 0;
   std::uint64_t extra = 0;     // extra exchanges (health, error bits, command steps) made
   std::uint64_t deferred = 0;  // cycles one waited for room
+  std::uint64_t gave_way = 0;  // state reads replaced by an overdue one
   [[nodiscard]] double overrun_share() const {
     return cycles == 0 ? 1.0 : static_cast<double>(overruns) / static_cast<double>(cycles);
   }
@@ -110,6 +111,7 @@ Window run_window(const Hil& hil, std::uint32_t baud, double rate, double second
   w.read_timeouts = s1.loop().read_timeouts() - s0.loop().read_timeouts();
   w.extra = s1.loop().extra_exchanges() - s0.loop().extra_exchanges();
   w.deferred = s1.loop().extra_deferred() - s0.loop().extra_deferred();
+  w.gave_way = s1.loop().reads_given_way() - s0.loop().reads_given_way();
   return w;
 }
 
@@ -117,11 +119,12 @@ void print(const Window& w) {
   std::printf(
       "  %6.0f Hz  measured %7.1f Hz  overruns %5llu of %6llu (%5.2f %%)  jitter p50 %6.1f us  "
       "p99 %6.1f us (%4.1f %% of the period)  max %7.1f us  read timeouts %llu  extra %llu, "
-      "deferred %llu\n",
+      "deferred %llu, reads given way %llu\n",
       w.rate, w.measured_rate, static_cast<unsigned long long>(w.overruns),
       static_cast<unsigned long long>(w.cycles), 100 * w.overrun_share(), w.p50 * 1e6, w.p99 * 1e6,
       100 * w.p99 * w.rate, w.max * 1e6, static_cast<unsigned long long>(w.read_timeouts),
-      static_cast<unsigned long long>(w.extra), static_cast<unsigned long long>(w.deferred));
+      static_cast<unsigned long long>(w.extra), static_cast<unsigned long long>(w.deferred),
+      static_cast<unsigned long long>(w.gave_way));
 }
 
 // Three windows at one rate: each printed, then the best and the median of the overrun

@@ -438,6 +438,7 @@ void fill_controller_status(const ArmConfig& config, const LoopState& st,
       st.first_goal_latency_ns < 0 ? -1.0 : static_cast<double>(st.first_goal_latency_ns) * 1e-9);
   l->set_extra_exchanges(st.extra_done);
   l->set_extra_deferred(st.extra_deferred);
+  l->set_reads_given_way(st.reads_given_way);
   out.set_command_client(command_client);
   out.set_moving(x.motion != Motion::kHold);
 }

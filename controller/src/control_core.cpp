@@ -122,13 +122,8 @@ void ControlCore::cycle(Clock::time_point now, Clock::time_point bus_deadline) n
   bus_end_ = bus_deadline - std::chrono::duration_cast<Clock::duration>(
                                 std::chrono::duration<double>(kPeriodMargin * dt_));
   const auto& wire = bus_.wire_times();
-  // 1. Read: over in time for the goal write to follow within the period; a cycle that
-  // began late still gives the replies their wire time (it overruns rather than reading
-  // nothing).
-  const Clock::time_point start = Clock::now();
-  read(now, std::max(bus_end_ - wire.arm_goal_write, start + wire.state_read + kTurnaround));
-  count_misses(now);
-  watch_hardware_errors(now);
+  // 1. Read (or, now and then, the extra exchange in its place).
+  const bool read_gave_way = read_step(now);
   if (procedure_.step == Step::kRebootWait && bus_.read_each_cycle(procedure_.servo)) {
     if (readings_[procedure_.servo].fresh) {
       procedure_.step = Step::kRestoreProfile;
@@ -154,7 +149,7 @@ void ControlCore::cycle(Clock::time_point now, Clock::time_point bus_deadline) n
   // do not fit, an unchanged goal write gives way to the extra exchange, and so does a
   // changed one once the extra has waited kMaxExtraWait (the servos then hold the previous
   // goal for one cycle).
-  const Extra extra = wanted_extra();
+  const Extra extra = read_gave_way ? Extra::kNone : wanted_extra();  // one a cycle
   busy_until_ = Clock::now();
   if (driving) {
     Setpoint next = state_.lifecycle == Lifecycle::kActive ? update(now) : setpoint_;
@@ -187,6 +182,34 @@ void ControlCore::cycle(Clock::time_point now, Clock::time_point bus_deadline) n
   state_.motion = motion_;
   state_.active_trajectory = trajectory_running_ ? executor_->trajectory().id : 0;
   state_.max_tracking_error = max_tracking_error_;
+}
+
+bool ControlCore::read_step(Clock::time_point now) noexcept {
+  const auto& wire = bus_.wire_times();
+  // Where the period cannot hold the read and an extra exchange together, an extra that has
+  // waited kMaxExtraWait takes the read's place once (the state is then a cycle old).
+  const Clock::time_point start = Clock::now();
+  const bool holds_both =
+      start + wire.state_read + wire.small_exchange + 2 * kTurnaround <= bus_end_;
+  const Extra waiting = wanted_extra();
+  if (!holds_both && waiting != Extra::kNone &&
+      seconds(now, extra_waiting_since_) > kMaxExtraWait) {
+    for (std::size_t i = 0; i < state_.servos; ++i) readings_[i].fresh = false;
+    busy_until_ = start;
+    const Clock::time_point end = bus_end_;
+    bus_end_ = end - wire.arm_goal_write;  // the goal write still fits after it
+    run_extra(waiting, now);
+    bus_end_ = end;
+    extra_waiting_since_ = now;
+    ++reads_given_way_;
+    return true;
+  }
+  // Over in time for the goal write to follow within the period; a cycle that began late
+  // still gives the replies their wire time (it overruns rather than reading nothing).
+  read(now, std::max(bus_end_ - wire.arm_goal_write, start + wire.state_read + kTurnaround));
+  count_misses(now);
+  watch_hardware_errors(now);
+  return false;
 }
 
 void ControlCore::read(Clock::time_point now, Clock::time_point deadline) noexcept {

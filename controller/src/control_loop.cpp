@@ -215,6 +215,7 @@ void ControlLoop::publish(const LoopTimer& timer, double& p50, double& p99,
   s.first_goal_latency_ns = last_latency;
   s.extra_done = core_.extra_done();
   s.extra_deferred = core_.extra_deferred();
+  s.reads_given_way = core_.reads_given_way();
   state_.publish();
 }
 

@@ -329,6 +329,45 @@ TEST_F(CoreTest, AnOvershootBetweenWaypointsIsRejected) {
       << describe(r, config_);
 }
 
+TEST_F(CoreTest, At2kHzThe4MbpsBusStillGetsItsHealthReadsAndNothingFaults) {
+  // Given 2 kHz at 4 Mbps: by wire time the state read, two turnarounds and a health read do
+  // not fit in 0.5 ms (here the emulated port answers at once, so a health read finds room
+  // after the goal write; against the paced emulator a read gives way to it every 50 ms,
+  // which bench/controller_loop counts)
+  ArmConfig fast = config_;
+  fast.bus.baud_rate = 4000000;
+  fast.controller.rate = 2000;
+  BusMaster bus(port_, fast);
+  ControlCore core(fast, bus);
+  core.configure();
+  Command on;
+  on.kind = Command::Kind::kTorqueOn;
+  CommandResult r;
+  const auto cycle = [&] {
+    t_ += core.period();
+    port_.set_time(t_);
+    hil_.advance(t_);
+    core.client_seen(at(t_), true);
+    core.cycle(at(t_));
+  };
+  if (!core.command(on, nullptr, at(t_), r)) {
+    for (int i = 0; i < 100 && !core.pop_result(r); ++i) cycle();
+  }
+  ASSERT_EQ(r.code, CommandResult::Code::kOk);
+  // When it runs for 2 s
+  for (int i = 0; i < 4000; ++i) cycle();
+  // Then every servo's voltage and temperature were read, ten reads a second, and nothing
+  // faulted
+  EXPECT_GE(core.extra_done(), 19U);
+  EXPECT_LE(core.reads_given_way(), 2U) << "only where the period truly had no room";
+  for (std::size_t i = 0; i < core.state().servos; ++i) {
+    EXPECT_GT(core.state().voltage[i], 0) << "servo " << int(core.state().servo_id[i]);
+    EXPECT_GT(core.state().temperature[i], 0) << "servo " << int(core.state().servo_id[i]);
+  }
+  EXPECT_EQ(core.state().lifecycle, Lifecycle::kActive);
+  EXPECT_EQ(core.consecutive_failures(), 0);
+}
+
 TEST(BusLimits, TheLoopRateLimitFollowsTheWireTimeOfACycle) {
   ArmConfig config = load_arm_config(std::string(ARMLAB_SOURCE_DIR) + "/config/rx200.yaml");
   config.bus.return_delay_time = 0;

@@ -191,6 +191,8 @@ class ControlCore {
   // Cycles whose extra exchange was wanted but had no room, and extra exchanges made.
   [[nodiscard]] std::uint64_t extra_deferred() const noexcept { return extra_deferred_; }
   [[nodiscard]] std::uint64_t extra_done() const noexcept { return extra_done_; }
+  // Cycles whose state read gave way to an extra exchange that found no room otherwise.
+  [[nodiscard]] std::uint64_t reads_given_way() const noexcept { return reads_given_way_; }
 
  private:
   // A command that needs the bus, one exchange per cycle.
@@ -224,6 +226,7 @@ class ControlCore {
 
   // The cycle's steps: read the bus, the occasional health read, the next setpoint from
   // the motion (update), and the limits enforced and goals written (write).
+  [[nodiscard]] bool read_step(Clock::time_point now) noexcept;  // true: an extra took its place
   void read(Clock::time_point now, Clock::time_point deadline) noexcept;
   void count_misses(Clock::time_point now) noexcept;
   void watch_hardware_errors(Clock::time_point now) noexcept;
@@ -300,6 +303,7 @@ class ControlCore {
   std::int16_t last_pwm_ = 0;
   bool goals_written_ = false;
   Clock::time_point extra_waiting_since_{};
+  std::uint64_t reads_given_way_ = 0;
 
   // Commanded state and the motion producing it.
   Setpoint setpoint_{};

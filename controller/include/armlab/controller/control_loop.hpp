@@ -38,6 +38,7 @@ struct LoopState {
   std::int64_t first_goal_latency_ns = -1;  // last trajectory: arrival to first goal written
   std::uint64_t extra_done = 0;      // extra exchanges (health, error bits, command steps) made
   std::uint64_t extra_deferred = 0;  // cycles an extra exchange waited for room
+  std::uint64_t reads_given_way = 0;  // state reads an overdue extra exchange replaced
 };
 
 class ControlLoop {
