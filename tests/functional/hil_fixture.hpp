@@ -25,10 +25,8 @@ struct HilProcess {
 
   explicit HilProcess(std::vector<std::string> extra_args = {}) {
     link = dir.path() + "/ttyDXL";
-    // --realtime: the bus thread answers at SCHED_FIFO priority, as servos answer whatever the
-    // host's load (a warning, and normal priority, where the system refuses).
     std::vector<std::string> args{"--config", std::string(ARMLAB_SOURCE_DIR) + "/config/rx200.yaml",
-                                  "--link", link, "--realtime"};
+                                  "--link", link};
     args.insert(args.end(), extra_args.begin(), extra_args.end());
     process = std::make_unique<ChildProcess>(ARMLAB_HIL_EXE, args);
     const auto p = process->wait_for_line("armlab-hil: pty ", std::chrono::seconds(10));
