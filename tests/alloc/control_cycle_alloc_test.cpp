@@ -6,14 +6,10 @@
 #include <thread>
 
 #include "armlab/controller/control_loop.hpp"
+#include "counting_allocator.hpp"
 #include "support/core_fixture.hpp"
 
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-#endif
-
-// --- a counting allocator ---
-// Counts operator new on a thread that counts (t_count), or on every thread but the exempt
+// Allocations count on a thread that counts (t_count), or on every thread but the exempt
 // ones while g_count_others is set; never inside the emulator, which stands in for the
 // servos and may allocate as it likes.
 namespace {
@@ -21,41 +17,18 @@ thread_local bool t_count = false;
 thread_local bool t_exempt = false;
 thread_local int t_in_emulator = 0;
 std::atomic<bool> g_count_others{false};
-std::atomic<std::uint64_t> g_allocations{0};
 void enter_emulator() {
   ++t_in_emulator;
 }
 void leave_emulator() {
   --t_in_emulator;
 }
-bool counting() {
+}  // namespace
+bool armlab::test::counting_now() noexcept {
   return t_in_emulator == 0 &&
          (t_count || (!t_exempt && g_count_others.load(std::memory_order_relaxed)));
 }
-}  // namespace
-
-void* operator new(std::size_t n) {
-  if (counting()) ++g_allocations;
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) {
-  if (counting()) ++g_allocations;
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete[](void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
-}
-void operator delete[](void* p, std::size_t) noexcept {
-  std::free(p);
-}
+using armlab::test::g_allocations;
 
 namespace armlab::controller {
 namespace {

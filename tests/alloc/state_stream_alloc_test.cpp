@@ -17,39 +17,16 @@
 #include "armlab/io/framed_client.hpp"
 #include "armlab/io/framed_server.hpp"
 #include "controller.pb.h"
+#include "counting_allocator.hpp"
 
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-#endif
-
-// --- a counting allocator: counts operator new while `g_counting` is set on this thread ---
+// Allocations count while `g_counting` is set on the thread making them.
 namespace {
 thread_local bool g_counting = false;
-std::atomic<std::uint64_t> g_allocations{0};
 }  // namespace
-
-void* operator new(std::size_t n) {
-  if (g_counting) ++g_allocations;
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
+bool armlab::test::counting_now() noexcept {
+  return g_counting;
 }
-void* operator new[](std::size_t n) {
-  if (g_counting) ++g_allocations;
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete[](void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
-}
-void operator delete[](void* p, std::size_t) noexcept {
-  std::free(p);
-}
+using armlab::test::g_allocations;
 
 namespace armlab::controller {
 namespace {
