@@ -256,6 +256,9 @@ int run(const Options& o) {
   std::signal(SIGTERM, on_signal);
   std::signal(SIGPIPE, SIG_IGN);
 
+  // Real time (and memory locking, which can take a while) before saying it is ready, so
+  // that the serial link answers as soon as a client sees the ready lines.
+  if (o.realtime) enter_realtime();
   std::cout << "armlab-hil: pty " << pty.slave_path() << "\n";
   if (!o.link.empty()) spdlog::info("link {}", o.link);
   std::cout << "armlab-hil: control " << ep.host << ":" << server.port() << "\n";
@@ -267,7 +270,6 @@ int run(const Options& o) {
   spdlog::info("{} servos at {} bit/s{}", config.servos.size(), options.baud_rate,
                o.pace ? ", paced" : "");
 
-  if (o.realtime) enter_realtime();
   hil::SerialLink serial(bus, mutex, pty.master_fd(), std::chrono::steady_clock::now());
   serial.run(g_stop);
   if (camera_server) {
