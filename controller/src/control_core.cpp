@@ -36,6 +36,7 @@ ControlCore::ControlCore(const ArmConfig& config, BusMaster& bus)
       arm_joints_(std::min(config.arm_joint_count(), kMaxJoints - 1)) {
   const std::string too_fast = rate_limit_error(config, config.controller.rate, "controller.rate");
   if (!too_fast.empty()) throw ConfigError(too_fast);
+  health_every_ = static_cast<std::uint64_t>(std::max(1.0, config.controller.rate / 10.0));
   state_.joints = config.joints.size();
   state_.servos = config.servos.size();
   for (std::size_t i = 0; i < state_.servos; ++i) state_.servo_id[i] = config.servos[i].id;
@@ -74,21 +75,11 @@ void ControlCore::hold_here() noexcept {
 }
 
 void ControlCore::push_event(const TrajectoryEvent& e) noexcept {
-  const std::size_t at = (event_head_ + event_count_) % events_.size();
-  events_[at] = e;
-  if (event_count_ < events_.size()) {
-    ++event_count_;
-  } else {
-    event_head_ = (event_head_ + 1) % events_.size();  // full: the oldest goes
-  }
+  events_.push(e);  // full: the oldest goes
 }
 
 bool ControlCore::pop_event(TrajectoryEvent& out) noexcept {
-  if (event_count_ == 0) return false;
-  out = events_[event_head_];
-  event_head_ = (event_head_ + 1) % events_.size();
-  --event_count_;
-  return true;
+  return events_.pop(out);
 }
 
 TrajectoryEvent ControlCore::event(TrajectoryEvent::State state,
@@ -133,9 +124,7 @@ void ControlCore::cycle(Clock::time_point now, Clock::time_point bus_deadline) n
       finish_procedure(CommandResult::Code::kBusError, CommandResult::Why::kRebootNotBack);
     }
   }
-  const auto health_every =
-      static_cast<std::uint64_t>(std::max(1.0, config_.controller.rate / 10.0));
-  if (++cycles_ % health_every == 0 && state_.lifecycle != Lifecycle::kFault) health_due_ = true;
+  if (++cycles_ % health_every_ == 0 && state_.lifecycle != Lifecycle::kFault) health_due_ = true;
 
   // 2. Update: the next setpoint.
   if (state_.lifecycle == Lifecycle::kTorqueOff) {
@@ -334,7 +323,7 @@ void ControlCore::run_extra(Extra e, Clock::time_point now) noexcept {
       run_procedure(now);
       break;
     case Extra::kHardwareError:
-      read_hardware_error(now);
+      read_hardware_error();
       break;
     case Extra::kHealth:
       read_health(now);
@@ -344,8 +333,7 @@ void ControlCore::run_extra(Extra e, Clock::time_point now) noexcept {
   }
 }
 
-void ControlCore::read_hardware_error(Clock::time_point now) noexcept {
-  (void)now;
+void ControlCore::read_hardware_error() noexcept {
   for (std::size_t i = 0; i < state_.servos; ++i) {
     if (!alert_[i]) continue;
     std::uint8_t bits = 0;
@@ -621,18 +609,13 @@ void ControlCore::finish_procedure(CommandResult::Code code, CommandResult::Why 
   r.code = code;
   r.why = why;
   r.lifecycle = state_.lifecycle;
-  if (result_count_ < results_.size())
-    results_[(result_head_ + result_count_++) % results_.size()] = r;
+  results_.push(r);
   procedure_ = Procedure{};
   state_.rebooting = 0;
 }
 
 bool ControlCore::pop_result(CommandResult& out) noexcept {
-  if (result_count_ == 0) return false;
-  out = results_[result_head_];
-  result_head_ = (result_head_ + 1) % results_.size();
-  --result_count_;
-  return true;
+  return results_.pop(out);
 }
 
 // --- commands --------------------------------------------------------------------------
@@ -699,7 +682,7 @@ bool ControlCore::command(const Command& c, TrajectoryExecutor* prepared, Clock:
       refusal = reboot_servo(c.servo_id, r);
       break;
     case K::kClearFault:
-      if (fault) refusal = clear_fault(now);
+      if (fault) refusal = clear_fault();
       break;
   }
   if (refusal.refused) {
@@ -801,8 +784,7 @@ ControlCore::Refusal ControlCore::reboot_servo(std::uint8_t id, const CommandRes
   return {};
 }
 
-ControlCore::Refusal ControlCore::clear_fault(Clock::time_point now) noexcept {
-  (void)now;
+ControlCore::Refusal ControlCore::clear_fault() noexcept {
   // The reads go on in the fault state: the last cycle's tells whether the bus answers.
   if (consecutive_failures_ != 0)
     return {CommandResult::Code::kBusError, CommandResult::Why::kNoAnswer};

@@ -34,6 +34,32 @@ namespace armlab::controller {
 
 enum class Lifecycle : std::uint8_t { kUnconfigured, kTorqueOff, kActive, kFault };
 
+// A fixed ring for one thread: when full, a push drops the oldest item.
+template <typename T, std::size_t N>
+class Ring {
+ public:
+  void push(const T& item) noexcept {
+    items_[(head_ + count_) % N] = item;
+    if (count_ < N) {
+      ++count_;
+    } else {
+      head_ = (head_ + 1) % N;
+    }
+  }
+  [[nodiscard]] bool pop(T& out) noexcept {
+    if (count_ == 0) return false;
+    out = items_[head_];
+    head_ = (head_ + 1) % N;
+    --count_;
+    return true;
+  }
+
+ private:
+  std::array<T, N> items_{};
+  std::size_t head_ = 0;
+  std::size_t count_ = 0;
+};
+
 enum class Motion : std::uint8_t { kHold, kTrajectory, kStopping };
 
 // A command as the loop receives it (the socket thread has validated what it could).
@@ -244,7 +270,7 @@ class ControlCore {
   [[nodiscard]] bool fits(Extra e) const noexcept;
   void run_extra(Extra e, Clock::time_point now) noexcept;
   void run_procedure(Clock::time_point now) noexcept;
-  void read_hardware_error(Clock::time_point now) noexcept;
+  void read_hardware_error() noexcept;
   void read_health(Clock::time_point now) noexcept;
   void finish_procedure(CommandResult::Code code, CommandResult::Why why) noexcept;
   [[nodiscard]] TrajectoryEvent event(TrajectoryEvent::State state,
@@ -256,7 +282,7 @@ class ControlCore {
   [[nodiscard]] Refusal torque_on(const CommandResult& r) noexcept;
   [[nodiscard]] Refusal torque_off(const CommandResult& r) noexcept;
   [[nodiscard]] Refusal reboot_servo(std::uint8_t id, const CommandResult& r) noexcept;
-  [[nodiscard]] Refusal clear_fault(Clock::time_point now) noexcept;
+  [[nodiscard]] Refusal clear_fault() noexcept;
   void begin_stop(Clock::time_point now, TrajectoryEvent::Reason reason) noexcept;
   void end_trajectory(TrajectoryEvent::State state, TrajectoryEvent::Reason reason) noexcept;
   void push_event(const TrajectoryEvent& e) noexcept;
@@ -277,7 +303,8 @@ class ControlCore {
   std::array<Clock::time_point, kMaxServos> last_fresh_{};
   int consecutive_failures_ = 0;  // the worst servo's misses
   std::uint64_t cycles_ = 0;
-  std::size_t health_next_ = 0;  // servo whose voltage and temperature are read next
+  std::uint64_t health_every_ = 1;  // cycles between health reads (ten a second)
+  std::size_t health_next_ = 0;     // servo whose voltage and temperature are read next
   bool health_due_ = false;
   std::array<std::uint8_t, kMaxServos> known_hw_error_{};
   std::array<bool, kMaxServos> alert_{};  // alert bit seen, the error bits not read yet
@@ -295,9 +322,7 @@ class ControlCore {
   Procedure procedure_{};
   bool torque_target_ = false;
   // Results of procedures (an interrupted one and the emergency stop's may both be due).
-  std::array<CommandResult, 4> results_{};
-  std::size_t result_head_ = 0;
-  std::size_t result_count_ = 0;
+  Ring<CommandResult, 4> results_;
   // The goals last written, to skip an unchanged write when the extra exchange needs room.
   std::array<std::int32_t, kMaxJoints> last_goals_{};
   std::int16_t last_pwm_ = 0;
@@ -331,9 +356,7 @@ class ControlCore {
   Clock::time_point last_client_{};
   bool commander_present_ = false;
 
-  std::array<TrajectoryEvent, 64> events_{};
-  std::size_t event_head_ = 0;
-  std::size_t event_count_ = 0;
+  Ring<TrajectoryEvent, 64> events_;
 };
 
 }  // namespace armlab::controller
