@@ -2,6 +2,7 @@
 # the Dynamixel Protocol 2.0 codec and control tables, stream framing, errors.
 add_library(armlab_common
   src/arm_config.cpp
+  src/contests.cpp
   src/control_table.cpp
   src/endpoint.cpp
   src/error.cpp
