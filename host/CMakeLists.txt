@@ -39,10 +39,22 @@ target_link_libraries(armlab_host_vision PUBLIC armlab::common armlab::workspace
                       PRIVATE armlab::proto armlab::options PkgConfig::ARMLAB_APRILTAG nlohmann_json::nlohmann_json yaml-cpp Threads::Threads)
 
 add_executable(armlab-host src/main.cpp src/commands/logging.cpp src/commands/arm_session.cpp src/commands/motion.cpp
-               src/commands/health_output.cpp src/commands/recovery.cpp src/commands/teach.cpp src/commands/pick_place.cpp src/commands/world.cpp src/commands/colour.cpp src/vision_commands.cpp
+               src/commands/health_output.cpp src/commands/recovery.cpp src/commands/teach.cpp src/commands/pick_place.cpp src/commands/world.cpp src/commands/contest.cpp src/commands/colour.cpp src/vision_commands.cpp
                src/intrinsics_command.cpp src/colour_command.cpp)
 target_link_libraries(armlab-host PRIVATE armlab::host armlab::host_plot armlab::host_vision armlab::kinematics armlab::proto armlab::options CLI11::CLI11
                       nlohmann_json::nlohmann_json yaml-cpp spdlog::spdlog)
 # The clients of armlab-controller, armlab-hil's control interface and its camera stream.
 target_link_libraries(armlab_host PRIVATE armlab::io)
 target_link_libraries(armlab_host_vision PRIVATE armlab::io)
+
+# The task layer (host/src/task): the world model tracked from detections, a plan per
+# contest, the cell (arm + camera + detector) and the sequencer that runs a plan on it with
+# verification and recovery.
+add_library(armlab_host_task src/task/world_model.cpp src/task/finger_room.cpp src/task/contest_plan.cpp
+            src/task/plan_sort.cpp src/task/plan_stacks.cpp src/task/plan_line.cpp src/task/cell.cpp
+            src/task/sequencer.cpp)
+add_library(armlab::host_task ALIAS armlab_host_task)
+target_include_directories(armlab_host_task PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(armlab_host_task PUBLIC armlab::host armlab::host_vision armlab::common
+                      PRIVATE armlab::proto armlab::options armlab::io spdlog::spdlog)
+target_link_libraries(armlab-host PRIVATE armlab::host_task)

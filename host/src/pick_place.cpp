@@ -210,13 +210,13 @@ void PickPlacePlanner::vertical_visit(kin::JointAngles& q, const Eigen::Vector3d
 }
 
 void PickPlacePlanner::visit(kin::JointAngles& q, const Eigen::Vector3d& point, double yaw,
-                             const std::string& what, PlanStep::Kind action, const char* up,
-                             PickPlacePlan& plan) const {
+                             bool either_pair, const std::string& what, PlanStep::Kind action,
+                             const char* up, PickPlacePlan& plan) const {
   // Straight down if it can, else the nearest pitch that works; the roll folded by the
   // cube's symmetry to the faces nearest the wrist.
   IkResult r;
   try {
-    r = ik_.solve_nearest_pitch(base_target(point, kPi / 2, yaw, true), q,
+    r = ik_.solve_nearest_pitch(base_target(point, kPi / 2, yaw, either_pair), q,
                                 options_.max_pitch_change);
   } catch (const Error& e) {
     throw Error(what + ": " + e.what());
@@ -243,8 +243,8 @@ PickPlacePlan PickPlacePlanner::pick(const kin::JointAngles& current,
   plan.steps.push_back(open);
   const Eigen::Vector3d grasp =
       block.top_centre - Eigen::Vector3d(0, 0, options_.grasp_depth * block.size);
-  visit(q, grasp, block.yaw, "pick at " + mm(block.top_centre), PlanStep::Kind::kClose, "lift",
-        plan);
+  visit(q, grasp, block.yaw, block.either_pair, "pick at " + mm(block.top_centre),
+        PlanStep::Kind::kClose, "lift", plan);
   return plan;
 }
 
@@ -258,8 +258,8 @@ PickPlacePlan PickPlacePlanner::place(const kin::JointAngles& current, const Pla
   const Eigen::Vector3d release =
       where.surface +
       Eigen::Vector3d(0, 0, (1 - options_.grasp_depth) * size + options_.release_clearance);
-  visit(q, release, where.yaw, "place at " + mm(where.surface), PlanStep::Kind::kOpen, "retreat",
-        plan);
+  visit(q, release, where.yaw, where.either_pair, "place at " + mm(where.surface),
+        PlanStep::Kind::kOpen, "retreat", plan);
   return plan;
 }
 
@@ -271,6 +271,15 @@ PickPlacePlan PickPlacePlanner::pick_and_place(const kin::JointAngles& current,
   for (PlanStep& s : second.steps) plan.steps.push_back(std::move(s));
   plan.motion_time += second.motion_time;
   if (!second.note.empty()) plan.note += (plan.note.empty() ? "" : "; ") + second.note;
+  return plan;
+}
+
+PickPlacePlan PickPlacePlanner::go_to(const kin::JointAngles& current, const kin::JointAngles& goal,
+                                      const char* label) const {
+  PickPlacePlan plan;
+  kin::JointAngles q = current;
+  lift_to_safe_height(q, plan);
+  append_move(q, goal, label, plan);
   return plan;
 }
 

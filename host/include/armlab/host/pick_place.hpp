@@ -44,12 +44,16 @@ struct PickTarget {
   Eigen::Vector3d top_centre = Eigen::Vector3d::Zero();  // [m] world, the top face's centre
   double yaw = 0;                                        // [rad] world, of a block face
   double size = 0.025;                                   // [m] cube edge
+  // The pads close across the faces at `yaw` as given (true: either pair of faces, whichever
+  // moves the wrist least). False where only that pair has room for the open pads.
+  bool either_pair = true;
 };
 
 struct PlaceTarget {
   Eigen::Vector3d surface =
       Eigen::Vector3d::Zero();  // [m] world: where the bottom face's centre goes
   double yaw = 0;               // [rad] world
+  bool either_pair = true;      // as PickTarget's
 };
 
 struct PlanStep {
@@ -81,6 +85,11 @@ class PickPlacePlanner {
                                              const PickTarget& block,
                                              const PlaceTarget& where) const;
 
+  // Up to the safe height (when under it), then a joint move to `goal`: how the arm leaves
+  // the board, e.g. to where the camera can see it all.
+  [[nodiscard]] PickPlacePlan go_to(const kin::JointAngles& current, const kin::JointAngles& goal,
+                                    const char* label) const;
+
   [[nodiscard]] const PickPlaceOptions& options() const noexcept { return options_; }
 
  private:
@@ -91,8 +100,9 @@ class PickPlacePlanner {
                       PickPlacePlan& plan) const;
   // The grasp shape at `point` (world) for a block at `yaw`, then vertical_visit; IK errors
   // are prefixed with `what`.
-  void visit(kin::JointAngles& q, const Eigen::Vector3d& point, double yaw, const std::string& what,
-             PlanStep::Kind action, const char* up, PickPlacePlan& plan) const;
+  void visit(kin::JointAngles& q, const Eigen::Vector3d& point, double yaw, bool either_pair,
+             const std::string& what, PlanStep::Kind action, const char* up,
+             PickPlacePlan& plan) const;
   void lift_to_safe_height(kin::JointAngles& q, PickPlacePlan& plan) const;
   void append_move(kin::JointAngles& q, const kin::JointAngles& goal, const char* label,
                    PickPlacePlan& plan) const;

@@ -1,0 +1,91 @@
+// The work cell as the task layer drives it: the arm through armlab-controller, the camera
+// (armlab-hil's twin stream, or any FrameSource's endpoint) with its calibration and the
+// block detector. Three verbs: look (the arm out of the camera's view, one fresh frame, its
+// blocks), pick (plan, run, and measure the grasp) and place.
+//
+// A look takes the arm to the look pose (the arm description's sleep pose unless given),
+// connects to the camera afresh, so that the frame was exposed after the arm stopped, and
+// detects with the arm masked at its measured angles. A pick's grasp is judged from the
+// gripper after the lift: pads stopped by a block stand about its width apart; pads that
+// closed on nothing, or on a block that slipped out, stand much nearer.
+//
+// Not real-time code: allocates, blocks on the controller and the camera, and throws
+// armlab::Error naming the step when a plan cannot be made or a move does not succeed.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "armlab/common/arm_config.hpp"
+#include "armlab/common/kinematics.hpp"
+#include "armlab/common/workspace.hpp"
+#include "armlab/host/controller_client.hpp"
+#include "armlab/host/pick_place.hpp"
+#include "armlab/host/vision/calibration.hpp"
+#include "armlab/host/vision/colour_model.hpp"
+#include "armlab/host/vision/detection.hpp"
+
+namespace armlab::host::task {
+
+struct CellOptions {
+  std::string camera;  // HOST:PORT of the RGB-D stream
+  vision::Calibration calibration;
+  workspace::Board board;
+  vision::ColourModel colours;
+  PickPlaceOptions motion;
+  std::optional<std::vector<double>> look_pose;  // [rad] arm joints; default: the sleep pose
+  // The pads' opening after a grasp, as a share of the block's edge, below which nothing is
+  // held (a 25 mm cube holds them about 25 mm apart; closing on nothing, 22 mm).
+  double held_share = 0.94;
+};
+
+struct Grasp {
+  bool held = false;
+  double opening = 0;   // [m] between the pads after the lift
+  double expected = 0;  // [m] the block's edge
+};
+
+class Cell {
+ public:
+  using Say = std::function<void(const std::string&)>;
+  Cell(ControllerClient& client, const ArmConfig& config, CellOptions options, Say say = {});
+  ~Cell();
+  Cell(const Cell&) = delete;
+  Cell& operator=(const Cell&) = delete;
+
+  // The blocks in a frame taken with the arm at the look pose.
+  [[nodiscard]] std::vector<vision::DetectedBlock> look();
+  // A frame and its blocks without moving the arm (masked where it stands).
+  [[nodiscard]] std::vector<vision::DetectedBlock> look_here();
+  // Picks the block; the grasp as measured. A pick that cannot be planned throws.
+  Grasp pick(const PickTarget& target);
+  // Places the held block of edge `size`.
+  void place(const PlaceTarget& target, double size);
+  // Opens the gripper where it is (after a missed grasp).
+  void open_gripper();
+  void go_to_look_pose();
+
+  [[nodiscard]] kin::JointAngles joints();
+  [[nodiscard]] const PickPlacePlanner& planner() const noexcept { return planner_; }
+  [[nodiscard]] const ArmConfig& config() const noexcept { return config_; }
+  [[nodiscard]] const CellOptions& options() const noexcept { return options_; }
+  // The pads' opening [m] at the gripper's present angle.
+  [[nodiscard]] double opening();
+
+ private:
+  void run(const PickPlacePlan& plan, const char* what);
+
+  ControllerClient& client_;
+  ArmConfig config_;
+  CellOptions options_;
+  Say say_;
+  PickPlacePlanner planner_;
+  kin::ArmKinematics kinematics_;
+  std::unique_ptr<vision::BlockDetector> detector_;
+  kin::JointAngles look_q_{};
+};
+
+}  // namespace armlab::host::task

@@ -1,0 +1,82 @@
+// Runs a contest plan on the cell: look -> choose -> pick -> check the grasp -> place ->
+// look again -> check the landing, until the plan's goal holds, nothing more can be done,
+// or the time budget is spent. Every step is reported as an event as it happens.
+//
+// Recovery
+// - A grasp that holds nothing (the pads closed past the block's width): the gripper opens
+//   where it is, the board is looked at again (the block may have been pushed) and the plan
+//   chooses again; a block missed max_attempts times is given up, with the reason.
+// - A pick or place that cannot be planned (out of reach, no straight line): the block is
+//   given up at once, with the planner's reason.
+// - A block that did not land where it was placed (re-detected more than landing_tolerance
+//   away, or not at all), a topple, a knock: nothing special; the next look shows the
+//   board as it is and the plan chooses from that.
+// - A move the controller refuses or aborts: the run stops with the reason (the arm holds).
+#pragma once
+
+#include <chrono>
+#include <functional>
+#include <map>
+#include <optional>
+#include <set>
+#include <string>
+
+#include "armlab/host/task/cell.hpp"
+#include "armlab/host/task/contest_plan.hpp"
+#include "armlab/host/task/world_model.hpp"
+
+namespace armlab::host::task {
+
+struct Event {
+  double time = 0;   // [s] since the run started
+  std::string kind;  // look, move, grasp, miss, place, landed, off-target, give-up, done, ...
+  std::string text;  // what happened, in words
+};
+
+struct RunOptions {
+  double time_budget = 180;          // [s]
+  int max_attempts = 3;              // grasps of one block before it is given up
+  double landing_tolerance = 0.010;  // [m] re-detected this near the place: landed
+  int max_moves = 200;               // a bound on the run, whatever the plan says
+};
+
+struct RunReport {
+  bool goal_met = false;
+  bool out_of_time = false;
+  double elapsed = 0;  // [s]
+  int moves = 0;       // blocks placed
+  int misses = 0;      // grasps that held nothing
+  int off_target = 0;  // places re-detected away from where they were meant
+  int given_up = 0;
+  std::string why;  // why the run ended
+};
+
+class Sequencer {
+ public:
+  using Listener = std::function<void(const Event&)>;
+  Sequencer(Cell& cell, WorldModel& model, ContestPlan& plan, RunOptions options,
+            Listener listener = {});
+
+  RunReport run();
+
+ private:
+  void say(const std::string& kind, const std::string& text);
+  void look();
+  // One move: true when the block was placed.
+  bool attempt(Move move);
+  void check_landing();
+
+  Cell& cell_;
+  WorldModel& model_;
+  ContestPlan& plan_;
+  RunOptions options_;
+  Listener listener_;
+  std::chrono::steady_clock::time_point start_;
+  std::set<int> skip_;
+  std::map<int, int> attempts_;
+  RunReport report_;
+  // The last place, checked at the next look.
+  std::optional<Move> placed_;
+};
+
+}  // namespace armlab::host::task

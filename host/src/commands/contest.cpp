@@ -1,0 +1,135 @@
+// The contests end to end: contest NAME --level L (look, plan, pick, place, verify, with
+// step lines or JSON events as they happen).
+#include <spdlog/spdlog.h>
+
+#include <iomanip>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+
+#include "arm_session.hpp"
+#include "armlab/common/contests.hpp"
+#include "armlab/common/endpoint.hpp"
+#include "armlab/host/task/cell.hpp"
+#include "armlab/host/task/sequencer.hpp"
+#include "armlab/host/vision/frame_source.hpp"
+#include "registry.hpp"
+
+namespace armlab::host::cli {
+
+namespace {
+
+using json = nlohmann::json;
+
+struct ContestArgs {
+  std::string name;
+  int level = 1;
+  std::string camera;       // HOST:PORT
+  std::string calibration;  // YAML, or empty: calibrate from the camera first
+  std::string board = workspace::default_board_path().string();
+  std::string colours;
+  double budget = 0;  // [s] 0: the contest's time limit
+  int blocks = 0;     // to the sky: how many to stack (0: all)
+  bool json = false;
+};
+
+// The calibration from the file, or from a frame taken with the arm at the look pose.
+vision::Calibration calibration_for(const ContestArgs& a, task::Cell& cell,
+                                    const workspace::Board& board) {
+  if (!a.calibration.empty()) return vision::load_calibration(a.calibration);
+  cell.go_to_look_pose();
+  vision::TwinFrameSource source(a.camera);
+  const auto frame = source.next();
+  if (!frame) throw IoError("camera " + a.camera + ": no frame to calibrate from");
+  return vision::calibrate_extrinsics(frame->colour, board, frame->intrinsics);
+}
+
+void print_event(const task::Event& e, bool as_json) {
+  if (as_json) {
+    std::cout << json{{"t", e.time}, {"event", e.kind}, {"text", e.text}}.dump() << std::endl;
+    return;
+  }
+  std::cout << "[" << std::fixed << std::setprecision(1) << std::setw(6) << e.time << " s] "
+            << std::left << std::setw(10) << e.kind << std::right << " " << e.text << std::endl;
+}
+
+int run_contest(const GlobalOptions& g, const ContestArgs& a) {
+  const contest::Contest c = contest::parse_contest(a.name);
+  contest::check_level(c, a.level);
+  if (a.camera.empty()) throw Error("contest: give --camera HOST:PORT (armlab-hil --camera)");
+  const bool as_json = g.json || a.json;
+  ArmSession s(g, "armlab-host contest");
+  torque_on_if_off(s.client);
+  task::CellOptions o;
+  o.camera = a.camera;
+  o.board = workspace::load_board(a.board);
+  o.colours = vision::load_colour_model(a.colours.empty() ? vision::default_colour_model_path()
+                                                          : std::filesystem::path(a.colours));
+  task::Cell cell(s.client, s.config, o);
+  const vision::Calibration cal = calibration_for(a, cell, o.board);
+  o.calibration = cal;
+  task::Cell calibrated(s.client, s.config, o);
+  task::WorldModel model(o.board);
+  task::PlanOptions po;
+  po.fingers = task::finger_shape(s.config);
+  po.blocks = a.blocks;
+  const auto plan = task::make_plan(c, a.level, o.board, po);
+  task::RunOptions ro;
+  ro.time_budget = a.budget > 0 ? a.budget : contest::time_limit(c);
+  if (!as_json)
+    std::cout << contest::to_string(c) << " level " << a.level << ": time budget " << ro.time_budget
+              << " s; camera at " << std::setprecision(3) << cal.reprojection_rms
+              << " px RMS from the tags" << std::endl;
+  task::Sequencer seq(calibrated, model, *plan, ro,
+                      [&](const task::Event& e) { print_event(e, as_json); });
+  const task::RunReport r = seq.run();
+  if (as_json) {
+    std::cout << json{{"contest", contest::to_string(c)},
+                      {"level", a.level},
+                      {"goal_met", r.goal_met},
+                      {"out_of_time", r.out_of_time},
+                      {"elapsed_s", r.elapsed},
+                      {"moves", r.moves},
+                      {"misses", r.misses},
+                      {"off_target", r.off_target},
+                      {"given_up", r.given_up},
+                      {"why", r.why}}
+                     .dump()
+              << std::endl;
+  } else {
+    std::cout << contest::to_string(c) << " level " << a.level << ": "
+              << (r.goal_met ? "goal met" : "goal not met") << " in " << std::setprecision(1)
+              << r.elapsed << " s; " << r.moves << " places, " << r.misses << " missed grasps, "
+              << r.off_target << " off target, " << r.given_up << " given up" << std::endl;
+  }
+  return r.goal_met ? 0 : 3;
+}
+
+}  // namespace
+
+void register_contest_command(Registry& r) {
+  const GlobalOptions& g = r.globals();
+  auto a = std::make_shared<ContestArgs>();
+  auto* c = r.add("contest",
+                  "Run a contest end to end: look, plan, pick, place, verify, until the goal "
+                  "holds or the time is up (contests: " +
+                      contest::contest_names() + ")",
+                  [a, &g] { return run_contest(g, *a); });
+  c->add_option("name", a->name, "The contest")->required();
+  c->add_option("--level", a->level, "Level 1..3 (to-the-sky: 1)")->capture_default_str();
+  c->add_option("--camera", a->camera, "RGB-D frames from HOST:PORT (armlab-hil --camera)")
+      ->required();
+  c->add_option(
+      "--calibration", a->calibration,
+      "Camera calibration YAML (calibrate --out); default: calibrate from the tags first");
+  c->add_option("--board", a->board, "Board description (YAML)")->capture_default_str();
+  c->add_option("--colours", a->colours, "Colour model YAML (default config/vision.yaml)");
+  c->add_option("--budget", a->budget, "Time budget [s] (default: the contest's limit)")
+      ->check(CLI::Range(0.0, 3600.0));
+  c->add_option("--blocks", a->blocks, "to-the-sky: blocks to stack (default: all it can)")
+      ->check(CLI::Range(0, 64));
+  c->add_flag("--json", a->json, "Events and the result as JSON lines");
+  r.finite(c).value("--budget", a->budget);
+}
+
+}  // namespace armlab::host::cli

@@ -1,0 +1,105 @@
+#include "armlab/host/task/cell.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <sstream>
+#include <thread>
+
+#include "armlab/common/endpoint.hpp"
+#include "armlab/common/error.hpp"
+#include "armlab/host/vision/frame_source.hpp"
+#include "controller.pb.h"
+
+namespace armlab::host::task {
+
+namespace pb = armlab::controller::v1;
+
+Cell::Cell(ControllerClient& client, const ArmConfig& config, CellOptions options, Say say)
+    : client_(client),
+      config_(config),
+      options_(std::move(options)),
+      say_(std::move(say)),
+      planner_(config_, options_.motion),
+      kinematics_(config_),
+      detector_(std::make_unique<vision::BlockDetector>(
+          vision::detector_options(options_.colours, options_.board))) {
+  const std::vector<double>& pose = options_.look_pose ? *options_.look_pose : config_.sleep;
+  if (pose.size() < config_.arm_joint_count())
+    throw Error("look pose: " + std::to_string(pose.size()) + " angles for " +
+                std::to_string(config_.arm_joint_count()) + " arm joints");
+  for (std::size_t j = 0; j < look_q_.size(); ++j) look_q_[j] = pose[j];
+}
+
+Cell::~Cell() = default;
+
+kin::JointAngles Cell::joints() {
+  const pb::JointState s = client_.state();
+  kin::JointAngles q{};
+  for (std::size_t j = 0; j < q.size(); ++j)
+    q[j] = s.joints(static_cast<int>(j)).commanded_position();
+  return q;
+}
+
+double Cell::opening() {
+  const int g = config_.joint_index(config_.gripper.joint);
+  const pb::JointState s = client_.next_state(std::chrono::milliseconds(1000));
+  const double angle = g >= 0 && g < s.joints_size() ? s.joints(g).position() : 0.0;
+  return 2 * (config_.finger_offset(angle) - config_.gripper.pad_thickness);
+}
+
+void Cell::run(const PickPlacePlan& plan, const char* what) {
+  execute_plan(client_, config_, plan, [&](const StepReport& r) {
+    spdlog::debug("{}: {} {}", what, r.step->label, r.state);
+  });
+}
+
+void Cell::go_to_look_pose() {
+  const kin::JointAngles q = joints();
+  double far = 0;
+  for (std::size_t j = 0; j < q.size(); ++j) far = std::max(far, std::abs(q[j] - look_q_[j]));
+  if (far < 0.01) return;
+  run(planner_.go_to(q, look_q_, "to the look pose"), "look");
+}
+
+std::vector<vision::DetectedBlock> Cell::look_here() {
+  const Endpoint ep = parse_endpoint(options_.camera, "camera", false);
+  vision::TwinFrameSource source(ep.host, ep.port);
+  const std::optional<vision::FrameData> frame = source.next();
+  if (!frame) throw IoError("camera " + options_.camera + ": no frame");
+  // The arm's measured pose at the exposure (it is standing still) for the mask.
+  const pb::JointState s = client_.state();
+  vision::ArmMask mask;
+  mask.kinematics = &kinematics_;
+  for (std::size_t j = 0; j < mask.q.size(); ++j)
+    mask.q[j] = s.joints(static_cast<int>(j)).position();
+  const int g = config_.joint_index(config_.gripper.joint);
+  const double angle = g >= 0 && g < s.joints_size() ? s.joints(g).position() : 0.0;
+  mask.finger_offset = config_.finger_offset(angle) - config_.gripper.pad_thickness;
+  return detector_->detect(*frame, options_.calibration, mask);
+}
+
+std::vector<vision::DetectedBlock> Cell::look() {
+  go_to_look_pose();
+  return look_here();
+}
+
+Grasp Cell::pick(const PickTarget& target) {
+  run(planner_.pick(joints(), target), "pick");
+  Grasp g;
+  g.expected = target.size;
+  g.opening = opening();
+  g.held = g.opening >= options_.held_share * target.size;
+  return g;
+}
+
+void Cell::place(const PlaceTarget& target, double size) {
+  run(planner_.place(joints(), target, size), "place");
+}
+
+void Cell::open_gripper() {
+  client_.gripper_open();
+  std::this_thread::sleep_for(std::chrono::milliseconds(400));
+}
+
+}  // namespace armlab::host::task

@@ -1,0 +1,73 @@
+// The plans' shared parts and the factory; each contest's plan is in plan_*.cpp.
+#include "armlab/host/task/contest_plan.hpp"
+
+#include <cmath>
+#include <sstream>
+
+#include "armlab/common/error.hpp"
+#include "plans.hpp"
+
+namespace armlab::host::task {
+
+PickTarget pick_of(const TrackedBlock& b) {
+  PickTarget t;
+  t.top_centre = b.top_centre;
+  t.yaw = b.yaw;
+  t.size = b.edge;
+  return t;
+}
+
+std::string name_of(const TrackedBlock& b) {
+  if (b.distractor) return std::string(workspace::to_string(b.colour)) + " distractor";
+  return std::string(workspace::to_string(b.colour)) + " " +
+         std::string(workspace::to_string(b.size));
+}
+
+std::string mm_xy(const Eigen::Vector2d& xy) {
+  std::ostringstream s;
+  s.setf(std::ios::fixed);
+  s.precision(0);
+  s << "(" << xy.x() * 1e3 << ", " << xy.y() * 1e3 << ") mm";
+  return s.str();
+}
+
+std::unique_ptr<ContestPlan> make_plan(contest::Contest c, int level, const workspace::Board& board,
+                                       PlanOptions options) {
+  contest::check_level(c, level);
+  switch (c) {
+    case contest::Contest::kPickNSort:
+      return make_sort_plan(level, board, options);
+    case contest::Contest::kPickNStack:
+      return make_tag_stack_plan(level, board, options);
+    case contest::Contest::kLineEmUp:
+      return make_line_plan(level, board, options);
+    case contest::Contest::kStackEmHigh:
+      return make_rainbow_stack_plan(level, board, options);
+    case contest::Contest::kToTheSky:
+      return make_sky_plan(board, options);
+  }
+  throw Error("make_plan: unknown contest");
+}
+
+namespace plans {
+
+int rainbow_index(workspace::Colour c) {
+  return static_cast<int>(c);
+}
+
+std::vector<const TrackedBlock*> by_height_then_reach(
+    const WorldModel& model, const std::set<int>& skip,
+    const std::function<bool(const TrackedBlock&)>& want) {
+  std::vector<const TrackedBlock*> out;
+  for (const TrackedBlock& b : model.blocks())
+    if (!skip.contains(b.id) && want(b)) out.push_back(&b);
+  std::sort(out.begin(), out.end(), [](const TrackedBlock* a, const TrackedBlock* b) {
+    if (a->level != b->level) return a->level > b->level;
+    return a->xy().norm() < b->xy().norm();
+  });
+  return out;
+}
+
+}  // namespace plans
+
+}  // namespace armlab::host::task

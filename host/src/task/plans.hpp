@@ -1,0 +1,38 @@
+// The contest plans' constructors and what they share (inside the task library).
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <set>
+#include <vector>
+
+#include "armlab/host/task/contest_plan.hpp"
+
+namespace armlab::host::task {
+
+[[nodiscard]] std::unique_ptr<ContestPlan> make_sort_plan(int level, const workspace::Board& board,
+                                                          const PlanOptions& options);
+[[nodiscard]] std::unique_ptr<ContestPlan> make_tag_stack_plan(int level,
+                                                               const workspace::Board& board,
+                                                               const PlanOptions& options);
+[[nodiscard]] std::unique_ptr<ContestPlan> make_line_plan(int level, const workspace::Board& board,
+                                                          const PlanOptions& options);
+[[nodiscard]] std::unique_ptr<ContestPlan> make_rainbow_stack_plan(int level,
+                                                                   const workspace::Board& board,
+                                                                   const PlanOptions& options);
+[[nodiscard]] std::unique_ptr<ContestPlan> make_sky_plan(const workspace::Board& board,
+                                                         const PlanOptions& options);
+
+namespace plans {
+
+// 0 for red .. 5 for violet.
+[[nodiscard]] int rainbow_index(workspace::Colour c);
+// The model's blocks that `want` takes and `skip` does not name: the highest first (stacks
+// are taken apart from the top), then the nearest the arm.
+[[nodiscard]] std::vector<const TrackedBlock*> by_height_then_reach(
+    const WorldModel& model, const std::set<int>& skip,
+    const std::function<bool(const TrackedBlock&)>& want);
+
+}  // namespace plans
+
+}  // namespace armlab::host::task

@@ -1,0 +1,149 @@
+#include "armlab/host/task/sequencer.hpp"
+
+#include <cmath>
+#include <sstream>
+
+#include "armlab/common/error.hpp"
+#include "armlab/host/task/finger_room.hpp"
+
+namespace armlab::host::task {
+
+namespace {
+
+std::string mm(double m) {
+  std::ostringstream s;
+  s.setf(std::ios::fixed);
+  s.precision(1);
+  s << m * 1e3 << " mm";
+  return s.str();
+}
+
+}  // namespace
+
+Sequencer::Sequencer(Cell& cell, WorldModel& model, ContestPlan& plan, RunOptions options,
+                     Listener listener)
+    : cell_(cell), model_(model), plan_(plan), options_(options), listener_(std::move(listener)) {}
+
+void Sequencer::say(const std::string& kind, const std::string& text) {
+  if (!listener_) return;
+  Event e;
+  e.time = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  e.kind = kind;
+  e.text = text;
+  listener_(e);
+}
+
+void Sequencer::look() {
+  const auto seen = cell_.look();
+  model_.update(seen);
+  int cubes = 0;
+  for (const auto& b : seen) cubes += b.distractor ? 0 : 1;
+  std::ostringstream s;
+  s << cubes << " blocks";
+  if (seen.size() > static_cast<std::size_t>(cubes))
+    s << " and " << seen.size() - cubes << " distractors";
+  s << " seen; " << plan_.progress(model_);
+  say("look", s.str());
+  check_landing();
+}
+
+void Sequencer::check_landing() {
+  if (!placed_) return;
+  const Move m = *placed_;
+  placed_.reset();
+  const Eigen::Vector3d want =
+      m.place.surface + Eigen::Vector3d(0, 0, m.pick.size);  // the top face's centre
+  double best = 1e9;
+  const TrackedBlock* found = nullptr;
+  for (const TrackedBlock& b : model_.blocks()) {
+    if (std::abs(b.edge - m.pick.size) > 1e-3) continue;
+    const double d = (b.top_centre - want).norm();
+    if (d < best) best = d, found = &b;
+  }
+  if (found != nullptr && best <= options_.landing_tolerance) {
+    say("landed", "landed " + mm(best) + " from where it was placed");
+    return;
+  }
+  ++report_.off_target;
+  say("off-target", found ? "the nearest block of its size is " + mm(best) +
+                                " from the place: re-planning from the board as it is"
+                          : "not seen near the place: re-planning from the board as it is");
+}
+
+bool Sequencer::attempt(Move m) {
+  const TrackedBlock* b = model_.find(m.block);
+  if (b == nullptr) return false;
+  // Room for the open pads beside the block: the pair of faces with it.
+  const FingerShape fingers = finger_shape(cell_.config());
+  const double grasp_z = b->top_centre.z() - 0.5 * b->edge;
+  if (!choose_pair(model_, fingers, b->xy(), grasp_z, b->id, m.pick.yaw, m.pick.either_pair))
+    say("crowded", "no pair of faces has room for the open pads; taking the given one");
+  const int n = ++attempts_[m.block];
+  say("move", m.what + (n > 1 ? " (attempt " + std::to_string(n) + ")" : ""));
+  Grasp g;
+  try {
+    g = cell_.pick(m.pick);
+  } catch (const CommandRejected&) {
+    throw;
+  } catch (const Error& e) {
+    skip_.insert(m.block);
+    ++report_.given_up;
+    say("give-up", name_of(*b) + ": " + e.what());
+    cell_.go_to_look_pose();
+    return false;
+  }
+  if (!g.held) {
+    ++report_.misses;
+    say("miss",
+        "the pads closed to " + mm(g.opening) + " on a " + mm(g.expected) + " block: nothing held");
+    cell_.open_gripper();
+    if (n >= options_.max_attempts) {
+      skip_.insert(m.block);
+      ++report_.given_up;
+      say("give-up", name_of(*b) + ": missed " + std::to_string(n) + " times");
+    }
+    return false;
+  }
+  say("grasp", "holding it, pads " + mm(g.opening) + " apart");
+  model_.forget(m.block);
+  cell_.place(m.place, m.pick.size);
+  ++report_.moves;
+  placed_ = m;
+  return true;
+}
+
+RunReport Sequencer::run() {
+  start_ = std::chrono::steady_clock::now();
+  const auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  };
+  look();
+  for (int k = 0; k < options_.max_moves; ++k) {
+    if (plan_.done(model_)) {
+      report_.goal_met = true;
+      report_.why = "the goal holds: " + plan_.progress(model_);
+      break;
+    }
+    if (elapsed() > options_.time_budget) {
+      report_.out_of_time = true;
+      report_.why = "out of time after " + std::to_string(static_cast<int>(elapsed())) + " s";
+      break;
+    }
+    const std::optional<Move> m = plan_.next(model_, skip_);
+    if (!m) {
+      report_.why = "nothing more can be done: " + plan_.progress(model_);
+      break;
+    }
+    if (m->block < 0) {
+      report_.why = m->what;
+      break;
+    }
+    attempt(*m);
+    look();
+  }
+  report_.elapsed = elapsed();
+  say(report_.goal_met ? "done" : "stopped", report_.why);
+  return report_;
+}
+
+}  // namespace armlab::host::task

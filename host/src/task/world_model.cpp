@@ -1,0 +1,113 @@
+#include "armlab/host/task/world_model.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace armlab::host::task {
+
+WorldModel::WorldModel(workspace::Board board, WorldModelOptions options)
+    : board_(std::move(board)), options_(options) {}
+
+namespace {
+
+TrackedBlock from_detection(const vision::DetectedBlock& d) {
+  TrackedBlock b;
+  b.colour = d.colour;
+  b.size = d.size;
+  b.distractor = d.distractor;
+  b.top_centre = d.top_centre;
+  b.yaw = d.yaw;
+  b.level = d.level;
+  b.edge = d.distractor ? std::max(d.edge_mm * 1e-3, workspace::kSmallBlock)
+                        : workspace::edge_of(d.size);
+  return b;
+}
+
+}  // namespace
+
+void WorldModel::update(const std::vector<vision::DetectedBlock>& detections) {
+  ++frames_;
+  std::vector<bool> matched(blocks_.size(), false);
+  std::vector<TrackedBlock> added;
+  for (const vision::DetectedBlock& d : detections) {
+    int best = -1;
+    double best_distance = options_.match_distance;
+    for (std::size_t i = 0; i < blocks_.size(); ++i) {
+      const TrackedBlock& b = blocks_[i];
+      if (matched[i] || b.colour != d.colour || b.size != d.size || b.distractor != d.distractor)
+        continue;
+      const double distance = (b.top_centre - d.top_centre).norm();
+      if (distance < best_distance) best_distance = distance, best = static_cast<int>(i);
+    }
+    TrackedBlock seen = from_detection(d);
+    if (best < 0) {
+      seen.id = next_id_++;
+      seen.seen = 1;
+      added.push_back(seen);
+      continue;
+    }
+    const auto i = static_cast<std::size_t>(best);
+    matched[i] = true;
+    seen.id = blocks_[i].id;
+    seen.seen = blocks_[i].seen + 1;
+    blocks_[i] = seen;
+  }
+  for (std::size_t i = 0; i < blocks_.size(); ++i)
+    if (!matched[i]) ++blocks_[i].missed;
+  std::erase_if(blocks_, [&](const TrackedBlock& b) { return b.missed >= options_.forget_after; });
+  blocks_.insert(blocks_.end(), added.begin(), added.end());
+}
+
+void WorldModel::forget(int id) {
+  std::erase_if(blocks_, [id](const TrackedBlock& b) { return b.id == id; });
+}
+
+const TrackedBlock* WorldModel::find(int id) const {
+  for (const TrackedBlock& b : blocks_)
+    if (b.id == id) return &b;
+  return nullptr;
+}
+
+double WorldModel::top_near(const Eigen::Vector2d& xy, double radius, int ignore) const {
+  double top = 0;
+  for (const TrackedBlock& b : blocks_) {
+    if (b.id == ignore) continue;
+    if ((b.xy() - xy).norm() < radius + b.radius()) top = std::max(top, b.top_centre.z());
+  }
+  return top;
+}
+
+double WorldModel::clearance_at(const Eigen::Vector2d& xy, int ignore, double z_min) const {
+  double nearest = std::numeric_limits<double>::infinity();
+  for (const TrackedBlock& b : blocks_) {
+    if (b.id == ignore || b.top_centre.z() < z_min) continue;
+    nearest = std::min(nearest, (b.xy() - xy).norm() - b.radius());
+  }
+  return nearest;
+}
+
+bool WorldModel::is_free(const Eigen::Vector2d& xy, double radius, double clearance,
+                         int ignore) const {
+  const double r = radius + clearance;
+  if (xy.x() - r < board_.x_min || xy.x() + r > board_.x_max || xy.y() - r < board_.y_min ||
+      xy.y() + r > board_.y_max)
+    return false;
+  const auto box_near = [&](double x0, double x1, double y0, double y1) {
+    const double dx = std::max({x0 - xy.x(), 0.0, xy.x() - x1});
+    const double dy = std::max({y0 - xy.y(), 0.0, xy.y() - y1});
+    return std::hypot(dx, dy) < r;
+  };
+  if (box_near(board_.base_x_min, board_.base_x_max, board_.base_y_min, board_.base_y_max))
+    return false;
+  // The printed tag is 9/5 of the square libapriltag reports (board.yaml).
+  const double tag_half = board_.tag_size * 0.9;
+  for (const workspace::BoardTag& t : board_.tags) {
+    if (box_near(t.centre.x() - tag_half, t.centre.x() + tag_half, t.centre.y() - tag_half,
+                 t.centre.y() + tag_half))
+      return false;
+  }
+  return clearance_at(xy, ignore) >= r;
+}
+
+}  // namespace armlab::host::task
