@@ -306,6 +306,16 @@ void execute_plan(ControllerClient& client, const ArmConfig& config, const PickP
       report.state = r.state;
       report.gripper = gripper_angle(client.next_state(std::chrono::milliseconds(1000)));
     } else {
+      // Already open (an open before a pick, after a place opened it): nothing to wait for.
+      if (step.kind == PlanStep::Kind::kOpen && gripper >= 0) {
+        const double now_at = gripper_angle(client.state());
+        if (now_at >= config.joints[static_cast<std::size_t>(gripper)].upper - 0.05) {
+          report.state = "done";
+          report.gripper = now_at;
+          if (progress) progress(report);
+          continue;
+        }
+      }
       if (step.kind == PlanStep::Kind::kClose)
         client.gripper_close();
       else

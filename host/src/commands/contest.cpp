@@ -62,6 +62,7 @@ int run_contest(const GlobalOptions& g, const ContestArgs& a) {
   torque_on_if_off(s.client);
   task::CellOptions o;
   o.camera = a.camera;
+  o.motion.approach_height = 0.04;
   o.board = workspace::load_board(a.board);
   o.colours = vision::load_colour_model(a.colours.empty() ? vision::default_colour_model_path()
                                                           : std::filesystem::path(a.colours));

@@ -20,11 +20,11 @@ Cell::Cell(ControllerClient& client, const ArmConfig& config, CellOptions option
       config_(config),
       options_(std::move(options)),
       say_(std::move(say)),
-      planner_(config_, options_.motion),
+      planner_(std::make_unique<PickPlacePlanner>(config_, options_.motion)),
       kinematics_(config_),
       detector_(std::make_unique<vision::BlockDetector>(
           vision::detector_options(options_.colours, options_.board))) {
-  const std::vector<double>& pose = options_.look_pose ? *options_.look_pose : config_.sleep;
+  const std::vector<double>& pose = options_.look_pose;
   if (pose.size() < config_.arm_joint_count())
     throw Error("look pose: " + std::to_string(pose.size()) + " angles for " +
                 std::to_string(config_.arm_joint_count()) + " arm joints");
@@ -49,9 +49,20 @@ double Cell::opening() {
 }
 
 void Cell::run(const PickPlacePlan& plan, const char* what) {
+  auto last = std::chrono::steady_clock::now();
   execute_plan(client_, config_, plan, [&](const StepReport& r) {
-    spdlog::debug("{}: {} {}", what, r.step->label, r.state);
+    const auto now = std::chrono::steady_clock::now();
+    spdlog::debug("{}: {} {} ({:.2f} s planned, {:.2f} s taken)", what, r.step->label, r.state,
+                  r.step->move.duration, std::chrono::duration<double>(now - last).count());
+    last = now;
   });
+}
+
+void Cell::set_tallest(double tallest) {
+  PickPlaceOptions m = options_.motion;
+  m.safe_height = std::max(options_.min_safe_height, tallest + options_.transit_margin);
+  if (std::abs(m.safe_height - planner_->options().safe_height) < 0.005) return;
+  planner_ = std::make_unique<PickPlacePlanner>(config_, m);
 }
 
 void Cell::go_to_look_pose() {
@@ -59,7 +70,7 @@ void Cell::go_to_look_pose() {
   double far = 0;
   for (std::size_t j = 0; j < q.size(); ++j) far = std::max(far, std::abs(q[j] - look_q_[j]));
   if (far < 0.01) return;
-  run(planner_.go_to(q, look_q_, "to the look pose"), "look");
+  run(planner_->go_to(q, look_q_, "to the look pose"), "look");
 }
 
 std::vector<vision::DetectedBlock> Cell::look_here() {
@@ -85,7 +96,7 @@ std::vector<vision::DetectedBlock> Cell::look() {
 }
 
 Grasp Cell::pick(const PickTarget& target) {
-  run(planner_.pick(joints(), target), "pick");
+  run(planner_->pick(joints(), target), "pick");
   Grasp g;
   g.expected = target.size;
   g.opening = opening();
@@ -94,7 +105,7 @@ Grasp Cell::pick(const PickTarget& target) {
 }
 
 void Cell::place(const PlaceTarget& target, double size) {
-  run(planner_.place(joints(), target, size), "place");
+  run(planner_->place(joints(), target, size), "place");
 }
 
 void Cell::open_gripper() {

@@ -1,4 +1,5 @@
 // Pick 'n sort: every block into the -y half, small ones at x < 0 and large at x > 0.
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -8,20 +9,26 @@ namespace armlab::host::task {
 
 namespace {
 
+constexpr double kZoneMargin = 0.004;  // [m] a sorted block's footprint inside its side
+
 class SortPlan final : public ContestPlan {
  public:
   SortPlan(const workspace::Board& board, const PlanOptions& options) : options_(options) {
     (void)board;
-    // Places on a grid beside the arm, nearest first: rows 75 mm apart (the pads close
-    // across the arm's reach, about along y here), columns 55 mm apart.
-    for (double y : {-0.085, -0.155})
-      for (double x = 0.09; x <= 0.32; x += 0.055) places_.emplace_back(x, y);
+    // Candidate places every 10 mm over the side's part of the -y half, the nearest the
+    // arm first; the first free one with room for the open pads is taken, so the blocks
+    // pack as close to the arm as the pads allow.
+    for (double y = -0.02; y >= -0.175; y -= 0.01)
+      for (double x = 0.07; x <= 0.34; x += 0.01)
+        if (const double r = std::hypot(x, y); r >= 0.11 && r <= 0.33) places_.emplace_back(x, y);
+    std::sort(places_.begin(), places_.end(),
+              [](const auto& a, const auto& b) { return a.norm() < b.norm(); });
   }
 
   bool sorted(const TrackedBlock& b) const {
     if (b.distractor) return true;
     const bool large = b.size == workspace::BlockSize::kLarge;
-    return b.top_centre.y() + b.radius() < 0 && (large ? b.xy().x() > 0.0 : b.xy().x() < 0.0);
+    return b.top_centre.y() + b.radius() < kZoneMargin / 2 && (large ? b.xy().x() > 0.0 : b.xy().x() < 0.0);
   }
 
   std::optional<Move> next(const WorldModel& model, const std::set<int>& skip) override {
@@ -31,6 +38,7 @@ class SortPlan final : public ContestPlan {
       const double side = b->size == workspace::BlockSize::kLarge ? 1.0 : -1.0;
       for (const Eigen::Vector2d& p : places_) {
         const Eigen::Vector2d at(side * p.x(), p.y());
+        if (at.y() + b->radius() + kZoneMargin > 0) continue;  // wholly in the -y half
         if (!model.is_free(at, b->radius(), options_.clearance, b->id)) continue;
         double yaw = 0;
         bool either = true;

@@ -44,6 +44,9 @@ void Sequencer::look() {
     s << " and " << seen.size() - cubes << " distractors";
   s << " seen; " << plan_.progress(model_);
   say("look", s.str());
+  double tallest = 0;
+  for (const TrackedBlock& b : model_.blocks()) tallest = std::max(tallest, b.top_centre.z());
+  cell_.set_tallest(tallest);
   check_landing();
 }
 
@@ -78,6 +81,13 @@ bool Sequencer::attempt(Move m) {
   const double grasp_z = b->top_centre.z() - 0.5 * b->edge;
   if (!choose_pair(model_, fingers, b->xy(), grasp_z, b->id, m.pick.yaw, m.pick.either_pair))
     say("crowded", "no pair of faces has room for the open pads; taking the given one");
+  if ((b->top_centre - (m.place.surface + Eigen::Vector3d(0, 0, b->edge))).norm() < 0.01) {
+    // The plan wants it where it already is: its goal and its judgement disagree.
+    skip_.insert(m.block);
+    ++report_.given_up;
+    say("give-up", name_of(*b) + ": already where the plan puts it, yet not counted done");
+    return false;
+  }
   const int n = ++attempts_[m.block];
   say("move", m.what + (n > 1 ? " (attempt " + std::to_string(n) + ")" : ""));
   Grasp g;

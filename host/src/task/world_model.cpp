@@ -89,10 +89,11 @@ double WorldModel::clearance_at(const Eigen::Vector2d& xy, int ignore, double z_
 
 bool WorldModel::is_free(const Eigen::Vector2d& xy, double radius, double clearance,
                          int ignore) const {
-  const double r = radius + clearance;
-  if (xy.x() - r < board_.x_min || xy.x() + r > board_.x_max || xy.y() - r < board_.y_min ||
-      xy.y() + r > board_.y_max)
+  // On the board (the footprint; the board's edge needs no clearance).
+  if (xy.x() - radius < board_.x_min || xy.x() + radius > board_.x_max ||
+      xy.y() - radius < board_.y_min || xy.y() + radius > board_.y_max)
     return false;
+  const double r = radius + clearance;
   const auto box_near = [&](double x0, double x1, double y0, double y1) {
     const double dx = std::max({x0 - xy.x(), 0.0, xy.x() - x1});
     const double dy = std::max({y0 - xy.y(), 0.0, xy.y() - y1});

@@ -3,7 +3,7 @@
 // block detector. Three verbs: look (the arm out of the camera's view, one fresh frame, its
 // blocks), pick (plan, run, and measure the grasp) and place.
 //
-// A look takes the arm to the look pose (the arm description's sleep pose unless given),
+// A look takes the arm to the look pose (CellOptions),
 // connects to the camera afresh, so that the frame was exposed after the arm stopped, and
 // detects with the arm masked at its measured angles. A pick's grasp is judged from the
 // gripper after the lift: pads stopped by a block stand about its width apart; pads that
@@ -36,7 +36,12 @@ struct CellOptions {
   workspace::Board board;
   vision::ColourModel colours;
   PickPlaceOptions motion;
-  std::optional<std::vector<double>> look_pose;  // [rad] arm joints; default: the sleep pose
+  // [rad] arm joints where the arm waits while the camera looks: high over its base, where
+  // it hides little of the board from a camera above it and is on the way between the
+  // board's halves (the tool 284 mm up over (0, 95) mm).
+  std::vector<double> look_pose{0.0, -1.2, 0.35, 1.45, 0.0};
+  // The transit height over the tallest block seen, and its least [m].
+  double transit_margin = 0.06, min_safe_height = 0.07;
   // The pads' opening after a grasp, as a share of the block's edge, below which nothing is
   // held (a 25 mm cube holds them about 25 mm apart; closing on nothing, 22 mm).
   double held_share = 0.94;
@@ -60,6 +65,8 @@ class Cell {
   [[nodiscard]] std::vector<vision::DetectedBlock> look();
   // A frame and its blocks without moving the arm (masked where it stands).
   [[nodiscard]] std::vector<vision::DetectedBlock> look_here();
+  // Transits at transit_margin over `tallest` [m] (a block's top) from now on.
+  void set_tallest(double tallest);
   // Picks the block; the grasp as measured. A pick that cannot be planned throws.
   Grasp pick(const PickTarget& target);
   // Places the held block of edge `size`.
@@ -69,7 +76,7 @@ class Cell {
   void go_to_look_pose();
 
   [[nodiscard]] kin::JointAngles joints();
-  [[nodiscard]] const PickPlacePlanner& planner() const noexcept { return planner_; }
+  [[nodiscard]] const PickPlacePlanner& planner() const noexcept { return *planner_; }
   [[nodiscard]] const ArmConfig& config() const noexcept { return config_; }
   [[nodiscard]] const CellOptions& options() const noexcept { return options_; }
   // The pads' opening [m] at the gripper's present angle.
@@ -82,7 +89,7 @@ class Cell {
   ArmConfig config_;
   CellOptions options_;
   Say say_;
-  PickPlacePlanner planner_;
+  std::unique_ptr<PickPlacePlanner> planner_;
   kin::ArmKinematics kinematics_;
   std::unique_ptr<vision::BlockDetector> detector_;
   kin::JointAngles look_q_{};
