@@ -301,7 +301,8 @@ void execute_plan(ControllerClient& client, const ArmConfig& config, const PickP
       const auto r = client.execute(
           t, std::chrono::milliseconds(static_cast<long>(step.move.duration * 1000) + 5000));
       if (!r.succeeded) {
-        throw Error(step.label + ": " + r.state + (r.reason.empty() ? "" : " (" + r.reason + ")"));
+        throw MoveAborted(step.label + ": " + r.state +
+                          (r.reason.empty() ? "" : " (" + r.reason + ")"));
       }
       report.state = r.state;
       report.gripper = gripper_angle(client.next_state(std::chrono::milliseconds(1000)));

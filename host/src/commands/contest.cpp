@@ -94,6 +94,7 @@ int run_contest(const GlobalOptions& g, const ContestArgs& a) {
                       {"misses", r.misses},
                       {"off_target", r.off_target},
                       {"given_up", r.given_up},
+                      {"faults", r.faults},
                       {"why", r.why}}
                      .dump()
               << std::endl;

@@ -108,6 +108,30 @@ void Cell::place(const PlaceTarget& target, double size) {
   run(planner_->place(joints(), target, size), "place");
 }
 
+void Cell::wait_until_still(std::chrono::milliseconds patience) {
+  const auto until = std::chrono::steady_clock::now() + patience;
+  while (std::chrono::steady_clock::now() < until) {
+    if (!client_.next_status(std::chrono::milliseconds(1000)).moving()) return;
+  }
+  throw Error("the arm is still moving " + std::to_string(patience.count()) + " ms after a stop");
+}
+
+std::optional<std::string> Cell::clear_fault(std::chrono::milliseconds patience) {
+  const pb::ControllerStatus st = client_.next_status(std::chrono::milliseconds(1000));
+  if (st.lifecycle() != pb::ControllerStatus::FAULT) return std::nullopt;
+  const auto until = std::chrono::steady_clock::now() + patience;
+  for (;;) {
+    try {
+      client_.clear_fault();
+      return st.fault_reason();
+    } catch (const CommandRejected& e) {
+      if (std::chrono::steady_clock::now() > until)
+        throw Error("the controller stays in FAULT (" + st.fault_reason() + "): " + e.what());
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    }
+  }
+}
+
 void Cell::open_gripper() {
   client_.gripper_open();
   std::this_thread::sleep_for(std::chrono::milliseconds(400));

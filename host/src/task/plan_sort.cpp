@@ -28,7 +28,8 @@ class SortPlan final : public ContestPlan {
   bool sorted(const TrackedBlock& b) const {
     if (b.distractor) return true;
     const bool large = b.size == workspace::BlockSize::kLarge;
-    return b.top_centre.y() + b.radius() < kZoneMargin / 2 && (large ? b.xy().x() > 0.0 : b.xy().x() < 0.0);
+    return b.top_centre.y() + b.radius() < kZoneMargin / 2 &&
+           (large ? b.xy().x() > 0.0 : b.xy().x() < 0.0);
   }
 
   std::optional<Move> next(const WorldModel& model, const std::set<int>& skip) override {

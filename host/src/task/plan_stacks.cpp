@@ -7,6 +7,7 @@
 // A site whose top breaks the site's rule (a wrong colour) is taken down to where it went
 // wrong. A block the next place needs but that lies hidden under others is uncovered first:
 // the blocks on it are moved aside to free places near where they stand.
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <sstream>
@@ -61,11 +62,16 @@ class StackPlan final : public ContestPlan {
     // The next block for the fullest site that is not full.
     const auto candidates = plans::by_height_then_reach(
         model, skip, [&](const TrackedBlock& b) { return wanted_(b) && !on_a_site(model, b); });
+    // The largest that fits first: a stack's base takes the large blocks.
+    auto largest = candidates;
+    std::stable_sort(
+        largest.begin(), largest.end(),
+        [](const TrackedBlock* a, const TrackedBlock* b) { return a->edge > b->edge; });
     for (const Site& s : sites_) {
       const TrackedBlock* top = top_of(model, s);
       const int n = count_of(top);
       if (n >= s.capacity) continue;
-      for (const TrackedBlock* b : candidates) {
+      for (const TrackedBlock* b : largest) {
         if (!s.accepts(*b, n, top)) continue;
         return onto(model, *b, s, top);
       }

@@ -34,7 +34,13 @@ void Sequencer::say(const std::string& kind, const std::string& text) {
 }
 
 void Sequencer::look() {
-  const auto seen = cell_.look();
+  std::vector<vision::DetectedBlock> seen;
+  try {
+    seen = cell_.look();
+  } catch (const std::exception& e) {
+    if (!recover(e)) throw;
+    seen = cell_.look();
+  }
   model_.update(seen);
   int cubes = 0;
   for (const auto& b : seen) cubes += b.distractor ? 0 : 1;
@@ -73,6 +79,22 @@ void Sequencer::check_landing() {
                           : "not seen near the place: re-planning from the board as it is");
 }
 
+bool Sequencer::recover(const std::exception& e) {
+  const std::optional<std::string> fault = cell_.clear_fault();
+  const bool aborted = dynamic_cast<const MoveAborted*>(&e) != nullptr;
+  if (!fault && !aborted) return false;
+  cell_.wait_until_still();
+  if (++report_.faults > options_.max_faults)
+    throw Error("the run was interrupted " + std::to_string(report_.faults) +
+                " times (last: " + e.what() + ")");
+  if (fault)
+    say("fault",
+        "the controller was in FAULT (" + *fault + "; " + e.what() + "): cleared, resuming");
+  else
+    say("aborted", std::string(e.what()) + ": resuming from where the arm stopped");
+  return true;
+}
+
 bool Sequencer::attempt(Move m) {
   const TrackedBlock* b = model_.find(m.block);
   if (b == nullptr) return false;
@@ -93,9 +115,19 @@ bool Sequencer::attempt(Move m) {
   Grasp g;
   try {
     g = cell_.pick(m.pick);
-  } catch (const CommandRejected&) {
-    throw;
+  } catch (const CommandRejected& e) {
+    if (!recover(e)) throw;
+    cell_.open_gripper();
+    return false;
+  } catch (const MoveAborted& e) {
+    if (!recover(e)) throw;
+    cell_.open_gripper();
+    return false;
   } catch (const Error& e) {
+    if (recover(e)) {
+      cell_.open_gripper();
+      return false;
+    }
     skip_.insert(m.block);
     ++report_.given_up;
     say("give-up", name_of(*b) + ": " + e.what());
@@ -116,7 +148,12 @@ bool Sequencer::attempt(Move m) {
   }
   say("grasp", "holding it, pads " + mm(g.opening) + " apart");
   model_.forget(m.block);
-  cell_.place(m.place, m.pick.size);
+  try {
+    cell_.place(m.place, m.pick.size);
+  } catch (const std::exception& e) {
+    if (!recover(e)) throw;
+    cell_.place(m.place, m.pick.size);
+  }
   ++report_.moves;
   placed_ = m;
   return true;

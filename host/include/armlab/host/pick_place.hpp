@@ -119,10 +119,17 @@ class PickPlacePlanner {
   CartesianPlanner lines_;
 };
 
+// A planned move the controller accepted but did not finish (ABORTED, PREEMPTED): the arm
+// holds where it stopped. Planning errors are plain armlab::Error.
+class MoveAborted : public Error {
+ public:
+  using Error::Error;
+};
+
 // Runs a plan on the controller step by step: each move as a trajectory awaited to its
 // result, each gripper action waited on until the fingers stop (at most `gripper_timeout`).
 // `progress` hears each step as it finishes, with the gripper angle after gripper steps.
-// Throws armlab::Error naming the step when a move does not succeed.
+// Throws MoveAborted naming the step when a move does not succeed.
 struct StepReport {
   const PlanStep* step = nullptr;
   std::string state;   // SUCCEEDED, or the gripper step's "done"

@@ -74,6 +74,14 @@ class Cell {
   // Opens the gripper where it is (after a missed grasp).
   void open_gripper();
   void go_to_look_pose();
+  // Waits until the controller has brought the arm to rest (a stop after an aborted move
+  // brakes for a while), up to `patience`.
+  void wait_until_still(std::chrono::milliseconds patience = std::chrono::milliseconds(3000));
+  // When the controller is in FAULT: its reason, after clearing it (ClearFault, retried for
+  // up to `patience` while the servos do not answer); nullopt when it is not in FAULT.
+  // Throws when the fault does not clear.
+  std::optional<std::string> clear_fault(
+      std::chrono::milliseconds patience = std::chrono::milliseconds(5000));
 
   [[nodiscard]] kin::JointAngles joints();
   [[nodiscard]] const PickPlacePlanner& planner() const noexcept { return *planner_; }

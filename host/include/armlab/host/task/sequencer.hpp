@@ -11,7 +11,11 @@
 // - A block that did not land where it was placed (re-detected more than landing_tolerance
 //   away, or not at all), a topple, a knock: nothing special; the next look shows the
 //   board as it is and the plan chooses from that.
-// - A move the controller refuses or aborts: the run stops with the reason (the arm holds).
+// - The controller in FAULT (a servo that stopped answering for a while), or a move it
+//   aborted (its watchdog missed this client's heartbeats, a joint fell behind): the fault
+//   is cleared once the servos answer again, at most max_faults interruptions in a run, and
+//   the move resumes: a held block is placed as planned, else the board is looked at again.
+// - Any other refusal: the run stops with the reason (the arm holds).
 #pragma once
 
 #include <chrono>
@@ -38,6 +42,7 @@ struct RunOptions {
   int max_attempts = 3;              // grasps of one block before it is given up
   double landing_tolerance = 0.010;  // [m] re-detected this near the place: landed
   int max_moves = 200;               // a bound on the run, whatever the plan says
+  int max_faults = 5;                // interruptions (faults, aborted moves) recovered
 };
 
 struct RunReport {
@@ -48,6 +53,7 @@ struct RunReport {
   int misses = 0;      // grasps that held nothing
   int off_target = 0;  // places re-detected away from where they were meant
   int given_up = 0;
+  int faults = 0;   // interruptions recovered (faults cleared, aborted moves resumed)
   std::string why;  // why the run ended
 };
 
@@ -65,6 +71,8 @@ class Sequencer {
   // One move: true when the block was placed.
   bool attempt(Move move);
   void check_landing();
+  // After a step threw: clears a controller FAULT (true), or rethrows.
+  bool recover(const std::exception& e);
 
   Cell& cell_;
   WorldModel& model_;

@@ -5,9 +5,9 @@
 // Tracking: each detection is matched to the tracked block of its colour and size class
 // whose top-face centre is nearest, within match_distance in 3-D; a detection that matches
 // none starts a new block with a new id. A tracked block that a frame does not show is
-// missed; after forget_after such frames it is dropped (a block picked up, knocked off the
-// board, or hidden under another). Ids are never reused, so a plan can name a block across
-// frames. Distractors (shapes that are not cubes) are tracked like blocks and flagged.
+// missed; after forget_after such frames (one, by default) it is dropped (a block picked
+// up, knocked off the board, or hidden under another). Ids are never reused, so a plan can name a
+// block across frames. Distractors (shapes that are not cubes) are tracked like blocks and flagged.
 //
 // Geometry: a block's footprint is taken as the disc of its half diagonal around its top
 // centre (yaw unknown to a caller that asks about a place), which errs on the safe side.
@@ -43,7 +43,10 @@ struct TrackedBlock {
 
 struct WorldModelOptions {
   double match_distance = 0.025;  // [m] a detection this near a tracked block is that block
-  int forget_after = 2;           // frames in a row without it before it is dropped
+  // Frames in a row without it before it is dropped: at once, by default. A block that is
+  // not seen may have been knocked, covered by a place or picked; planning on where it was
+  // costs a miss at best. One that was only hidden for a frame is found again (a new id).
+  int forget_after = 1;
 };
 
 class WorldModel {
