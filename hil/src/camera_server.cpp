@@ -1,8 +1,11 @@
 #include "armlab/hil/camera_server.hpp"
 
 #include <spdlog/spdlog.h>
+#include <sys/resource.h>
+#include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <cstring>
 #include <map>
@@ -161,6 +164,11 @@ struct CameraServer::Impl {
   }
 
   void run() {
+    // The servos' answers come first: a real camera is another device, and the renderer
+    // drops frames rather than delay the bus thread (nice 10 for this thread only; Linux
+    // applies a nice value to the thread whose id is given).
+    if (::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), 10) != 0)
+      spdlog::debug("camera: the render thread keeps its priority ({})", std::strerror(errno));
     using Clock = std::chrono::steady_clock;
     const auto period = std::chrono::duration_cast<Clock::duration>(
         std::chrono::duration<double>(1.0 / renderer.config().fps));

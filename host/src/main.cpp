@@ -34,7 +34,7 @@ int main(int argc, char** argv) {
   cli::register_colour_command(commands);
   cli::register_intrinsics_command(commands);
   cli::register_world_command(commands);
-  cli::register_contest_command(commands);
+  cli::register_task_commands(commands);
   CLI11_PARSE(app, argc, argv);
 
   cli::start_logging(g.log_level);

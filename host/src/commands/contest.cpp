@@ -1,16 +1,19 @@
-// The contests end to end: contest NAME --level L (look, plan, pick, place, verify, with
-// step lines or JSON events as they happen).
+// The tasks end to end: contest NAME --level L (look, plan, pick, place, verify, with step
+// lines or JSON events as they happen) and click U V [U2 V2] (grab the block a pixel shows,
+// drop it where a second pixel points).
 #include <spdlog/spdlog.h>
 
 #include <iomanip>
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "arm_session.hpp"
 #include "armlab/common/contests.hpp"
 #include "armlab/common/endpoint.hpp"
 #include "armlab/host/task/cell.hpp"
+#include "armlab/host/task/click.hpp"
 #include "armlab/host/task/sequencer.hpp"
 #include "armlab/host/vision/frame_source.hpp"
 #include "registry.hpp"
@@ -53,22 +56,29 @@ void print_event(const task::Event& e, bool as_json) {
             << std::left << std::setw(10) << e.kind << std::right << " " << e.text << std::endl;
 }
 
-int run_contest(const GlobalOptions& g, const ContestArgs& a) {
-  const contest::Contest c = contest::parse_contest(a.name);
-  contest::check_level(c, a.level);
-  if (a.camera.empty()) throw Error("contest: give --camera HOST:PORT (armlab-hil --camera)");
-  const bool as_json = g.json || a.json;
-  ArmSession s(g, "armlab-host contest");
-  torque_on_if_off(s.client);
+// The cell's options from the command line, the calibration included (from the file, or
+// from the tags with the arm at the look pose).
+task::CellOptions cell_options(ArmSession& s, const ContestArgs& a) {
+  if (a.camera.empty()) throw Error("give --camera HOST:PORT (armlab-hil --camera)");
   task::CellOptions o;
   o.camera = a.camera;
   o.motion.approach_height = 0.04;
   o.board = workspace::load_board(a.board);
   o.colours = vision::load_colour_model(a.colours.empty() ? vision::default_colour_model_path()
                                                           : std::filesystem::path(a.colours));
-  task::Cell cell(s.client, s.config, o);
-  const vision::Calibration cal = calibration_for(a, cell, o.board);
-  o.calibration = cal;
+  task::Cell uncalibrated(s.client, s.config, o);
+  o.calibration = calibration_for(a, uncalibrated, o.board);
+  return o;
+}
+
+int run_contest(const GlobalOptions& g, const ContestArgs& a) {
+  const contest::Contest c = contest::parse_contest(a.name);
+  contest::check_level(c, a.level);
+  const bool as_json = g.json || a.json;
+  ArmSession s(g, "armlab-host contest");
+  torque_on_if_off(s.client);
+  const task::CellOptions o = cell_options(s, a);
+  const vision::Calibration& cal = o.calibration;
   task::Cell calibrated(s.client, s.config, o);
   task::WorldModel model(o.board);
   task::PlanOptions po;
@@ -107,9 +117,64 @@ int run_contest(const GlobalOptions& g, const ContestArgs& a) {
   return r.goal_met ? 0 : 3;
 }
 
+std::string mm3(const Eigen::Vector3d& p) {
+  std::ostringstream out;
+  out << std::fixed << std::setprecision(1) << "(" << p.x() * 1e3 << ", " << p.y() * 1e3 << ", "
+      << p.z() * 1e3 << ") mm";
+  return out.str();
+}
+
+struct ClickArgs {
+  ContestArgs cell;
+  std::vector<double> pixels;  // U V [U2 V2]
+};
+
+int run_click(const GlobalOptions& g, const ClickArgs& a) {
+  if (a.pixels.size() != 2 && a.pixels.size() != 4)
+    throw Error("click: give U V (grab) or U V U2 V2 (grab and drop), not " +
+                std::to_string(a.pixels.size()) + " numbers");
+  const bool as_json = g.json || a.cell.json;
+  ArmSession s(g, "armlab-host click");
+  torque_on_if_off(s.client);
+  task::Cell cell(s.client, s.config, cell_options(s, a.cell));
+  std::optional<cv::Point2d> drop;
+  if (a.pixels.size() == 4) drop = cv::Point2d(a.pixels[2], a.pixels[3]);
+  const task::ClickResult r =
+      task::click_grab_drop(cell, cv::Point2d(a.pixels[0], a.pixels[1]), drop);
+  if (as_json) {
+    json j{{"block", r.block},
+           {"from_mm", {r.from.x() * 1e3, r.from.y() * 1e3, r.from.z() * 1e3}},
+           {"picked", r.picked},
+           {"placed", r.placed},
+           {"opening_mm", r.opening * 1e3},
+           {"why", r.why}};
+    if (r.placed)
+      j["to_mm"] = {r.to.surface.x() * 1e3, r.to.surface.y() * 1e3, r.to.surface.z() * 1e3};
+    std::cout << j.dump() << std::endl;
+  } else {
+    std::cout << "click: " << (r.picked ? "picked" : "missed") << " the " << r.block << " at "
+              << mm3(r.from);
+    if (r.placed) std::cout << "; placed it on " << mm3(r.to.surface);
+    if (!r.why.empty()) std::cout << " (" << r.why << ")";
+    std::cout << std::endl;
+  }
+  return r.picked && (r.placed || !drop) ? 0 : 3;
+}
+
+void add_cell_options(CLI::App* c, ContestArgs& a) {
+  c->add_option("--camera", a.camera, "RGB-D frames from HOST:PORT (armlab-hil --camera)")
+      ->required();
+  c->add_option(
+      "--calibration", a.calibration,
+      "Camera calibration YAML (calibrate --out); default: calibrate from the tags first");
+  c->add_option("--board", a.board, "Board description (YAML)")->capture_default_str();
+  c->add_option("--colours", a.colours, "Colour model YAML (default config/vision.yaml)");
+  c->add_flag("--json", a.json, "Events and the result as JSON lines");
+}
+
 }  // namespace
 
-void register_contest_command(Registry& r) {
+void register_task_commands(Registry& r) {
   const GlobalOptions& g = r.globals();
   auto a = std::make_shared<ContestArgs>();
   auto* c = r.add("contest",
@@ -119,19 +184,24 @@ void register_contest_command(Registry& r) {
                   [a, &g] { return run_contest(g, *a); });
   c->add_option("name", a->name, "The contest")->required();
   c->add_option("--level", a->level, "Level 1..3 (to-the-sky: 1)")->capture_default_str();
-  c->add_option("--camera", a->camera, "RGB-D frames from HOST:PORT (armlab-hil --camera)")
-      ->required();
-  c->add_option(
-      "--calibration", a->calibration,
-      "Camera calibration YAML (calibrate --out); default: calibrate from the tags first");
-  c->add_option("--board", a->board, "Board description (YAML)")->capture_default_str();
-  c->add_option("--colours", a->colours, "Colour model YAML (default config/vision.yaml)");
+  add_cell_options(c, *a);
   c->add_option("--budget", a->budget, "Time budget [s] (default: the contest's limit)")
       ->check(CLI::Range(0.0, 3600.0));
   c->add_option("--blocks", a->blocks, "to-the-sky: blocks to stack (default: all it can)")
       ->check(CLI::Range(0, 64));
-  c->add_flag("--json", a->json, "Events and the result as JSON lines");
   r.finite(c).value("--budget", a->budget);
+
+  auto k = std::make_shared<ClickArgs>();
+  auto* click = r.add("click",
+                      "Click to grab / drop: pick the block pixel U V of the camera's image shows "
+                      "(a frame taken with the arm at its look pose) and, with U2 V2, place it "
+                      "where that pixel points: on the board, or on top of the block there",
+                      [k, &g] { return run_click(g, *k); });
+  click->add_option("pixels", k->pixels, "U V [U2 V2]: image pixels (column, row)")
+      ->required()
+      ->expected(2, 4);
+  add_cell_options(click, k->cell);
+  r.finite(click).values({"U", "V", "U2", "V2"}, k->pixels);
 }
 
 }  // namespace armlab::host::cli

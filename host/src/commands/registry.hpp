@@ -103,6 +103,6 @@ void register_vision_commands(Registry& r);      // vision_commands.cpp: calibra
 void register_colour_command(Registry& r);       // commands/colour.cpp: calibrate-colours
 void register_intrinsics_command(Registry& r);   // intrinsics_command.cpp: calibrate-intrinsics
 void register_world_command(Registry& r);        // commands/world.cpp: world
-void register_contest_command(Registry& r);      // commands/contest.cpp: contest
+void register_task_commands(Registry& r);        // commands/contest.cpp: contest click
 
 }  // namespace armlab::host::cli

@@ -73,10 +73,10 @@ void Cell::go_to_look_pose() {
   run(planner_->go_to(q, look_q_, "to the look pose"), "look");
 }
 
-std::vector<vision::DetectedBlock> Cell::look_here() {
+Cell::Sight Cell::sight_here() {
   const Endpoint ep = parse_endpoint(options_.camera, "camera", false);
   vision::TwinFrameSource source(ep.host, ep.port);
-  const std::optional<vision::FrameData> frame = source.next();
+  std::optional<vision::FrameData> frame = source.next();
   if (!frame) throw IoError("camera " + options_.camera + ": no frame");
   // The arm's measured pose at the exposure (it is standing still) for the mask.
   const pb::JointState s = client_.state();
@@ -87,7 +87,14 @@ std::vector<vision::DetectedBlock> Cell::look_here() {
   const int g = config_.joint_index(config_.gripper.joint);
   const double angle = g >= 0 && g < s.joints_size() ? s.joints(g).position() : 0.0;
   mask.finger_offset = config_.finger_offset(angle) - config_.gripper.pad_thickness;
-  return detector_->detect(*frame, options_.calibration, mask);
+  Sight out;
+  out.blocks = detector_->detect(*frame, options_.calibration, mask);
+  out.frame = std::move(*frame);
+  return out;
+}
+
+std::vector<vision::DetectedBlock> Cell::look_here() {
+  return sight_here().blocks;
 }
 
 std::vector<vision::DetectedBlock> Cell::look() {

@@ -27,6 +27,7 @@
 #include "armlab/host/vision/calibration.hpp"
 #include "armlab/host/vision/colour_model.hpp"
 #include "armlab/host/vision/detection.hpp"
+#include "armlab/host/vision/frame_source.hpp"
 
 namespace armlab::host::task {
 
@@ -65,6 +66,12 @@ class Cell {
   [[nodiscard]] std::vector<vision::DetectedBlock> look();
   // A frame and its blocks without moving the arm (masked where it stands).
   [[nodiscard]] std::vector<vision::DetectedBlock> look_here();
+  // The same with the frame it was found in.
+  struct Sight {
+    vision::FrameData frame;
+    std::vector<vision::DetectedBlock> blocks;
+  };
+  [[nodiscard]] Sight sight_here();
   // Transits at transit_margin over `tallest` [m] (a block's top) from now on.
   void set_tallest(double tallest);
   // Picks the block; the grasp as measured. A pick that cannot be planned throws.

@@ -1,0 +1,155 @@
+// The task layer end to end on the twin: armlab-host click (grab and drop by pixels) and
+// armlab-host contest (look, plan, pick, place, verify), scored from the twin's ground truth.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "armlab/host/vision/calibration.hpp"
+#include "controller_fixture.hpp"
+
+namespace armlab::test {
+namespace {
+
+using namespace std::chrono_literals;
+
+const hil::v1::BlockState& block(const hil::v1::WorldState& w, int id) {
+  for (const auto& b : w.blocks())
+    if (b.id() == id) return b;
+  throw std::runtime_error("no block " + std::to_string(id));
+}
+
+std::string describe(const hil::v1::WorldState& w) {
+  std::ostringstream s;
+  for (const auto& b : w.blocks())
+    s << "  block " << b.id() << " " << b.colour() << " " << b.size() * 1e3 << " mm at ("
+      << b.x() * 1e3 << ", " << b.y() * 1e3 << ", " << b.z() * 1e3 << ") level " << b.level()
+      << (b.held() ? " held" : "") << "\n";
+  return s.str();
+}
+
+class TaskTest : public ControllerTest {
+ protected:
+  void SetUp() override {}
+  // The twin paced, with a camera, on `scene` (a scene file's text).
+  void start_with(const std::string& scene) {
+    const std::string path = scene_dir_.path() + "/scene.yaml";
+    std::ofstream(path) << scene;
+    start({"--pace", "--camera", "127.0.0.1:0", "--fps", "10", "--scene", path});
+    const auto c = hil_->process->wait_for_line("armlab-hil: camera ", 10s);
+    ASSERT_TRUE(c) << hil_->process->output();
+    camera_ = *c;
+  }
+  int run_host(std::vector<std::string> rest, std::chrono::milliseconds timeout) {
+    std::vector<std::string> a{"--config", std::string(ARMLAB_SOURCE_DIR) + "/config/rx200.yaml",
+                               "--controller", "127.0.0.1:" + std::to_string(port_)};
+    a.insert(a.end(), rest.begin(), rest.end());
+    ChildProcess p(ARMLAB_HOST_EXE, a, true);
+    const auto rc = p.wait_exit(timeout);
+    output_ += p.output();
+    return rc ? *rc : -1;
+  }
+  // Calibrates from the tags (the arm at its look pose first) and returns the calibration.
+  host::vision::Calibration calibrate() {
+    const std::string out = scene_dir_.path() + "/calibration.yaml";
+    EXPECT_EQ(run_host({"calibrate", "--camera", camera_, "--out", out}, 30s), 0) << output_;
+    calibration_ = out;
+    return host::vision::load_calibration(out);
+  }
+  TempDir scene_dir_;
+  std::string camera_, calibration_, output_;
+};
+
+TEST_F(TaskTest, TwoClicksMoveABlockToTheClickedPoint) {
+  start_with(
+      "blocks:\n"
+      "  - {id: 1, colour: red, size: 0.025, x: 0.12, y: 0.22, yaw: 0.3}\n"
+      "  - {id: 2, colour: blue, size: 0.038, x: -0.15, y: 0.18, yaw: -0.2}\n");
+  const host::vision::Calibration cal = calibrate();
+  const auto before = hil_control_->world();
+  const auto& red = block(before, 1);
+  const auto grab = cal.world_to_pixel(Eigen::Vector3d(red.x(), red.y(), 0.025));
+  const Eigen::Vector3d target(-0.05, 0.30, 0.0);
+  const auto drop = cal.world_to_pixel(target);
+  ASSERT_TRUE(grab && drop);
+  ASSERT_EQ(
+      run_host({"click", std::to_string(grab->x), std::to_string(grab->y), std::to_string(drop->x),
+                std::to_string(drop->y), "--camera", camera_, "--calibration", calibration_},
+               60s),
+      0)
+      << output_;
+  const auto after = hil_control_->world();
+  const auto& moved = block(after, 1);
+  const double off = std::hypot(moved.x() - target.x(), moved.y() - target.y());
+  EXPECT_LT(off, 0.005) << "the block landed " << off * 1e3 << " mm from the clicked point\n"
+                        << describe(after) << output_;
+  EXPECT_EQ(moved.level(), 0);
+  // A second pair of clicks: the blue block, dropped on top of the red one.
+  const auto& blue = block(after, 2);
+  const auto grab2 = cal.world_to_pixel(Eigen::Vector3d(blue.x(), blue.y(), 0.038));
+  const auto drop2 = cal.world_to_pixel(Eigen::Vector3d(moved.x(), moved.y(), 0.025));
+  ASSERT_EQ(run_host({"click", std::to_string(grab2->x), std::to_string(grab2->y),
+                      std::to_string(drop2->x), std::to_string(drop2->y), "--camera", camera_,
+                      "--calibration", calibration_},
+                     60s),
+            0)
+      << output_;
+  const auto stacked = hil_control_->world();
+  EXPECT_EQ(block(stacked, 2).level(), 1) << describe(stacked) << output_;
+  EXPECT_EQ(block(stacked, 2).support(), 1) << describe(stacked);
+}
+
+TEST_F(TaskTest, AClickOnTheBareBoardIsRefusedNamingThePoint) {
+  start_with("blocks:\n  - {id: 1, colour: red, size: 0.025, x: 0.12, y: 0.22, yaw: 0.3}\n");
+  const host::vision::Calibration cal = calibrate();
+  const auto bare = cal.world_to_pixel(Eigen::Vector3d(-0.2, 0.3, 0.0));
+  ASSERT_TRUE(bare);
+  EXPECT_EQ(run_host({"click", std::to_string(bare->x), std::to_string(bare->y), "--camera",
+                      camera_, "--calibration", calibration_},
+                     30s),
+            1)
+      << output_;
+  EXPECT_NE(output_.find("no block under pixel"), std::string::npos) << output_;
+  EXPECT_EQ(hil_control_->world().events().grasps(), 0U);
+}
+
+TEST_F(TaskTest, PickNSortLevelOneSortsTheLargeBlocksToTheRightOfTheArm) {
+  start_with(
+      "blocks:\n"
+      "  - {id: 1, colour: red, size: 0.038, x: -0.14, y: 0.21, yaw: 0.4}\n"
+      "  - {id: 2, colour: green, size: 0.038, x: 0.02, y: 0.27, yaw: -0.5}\n"
+      "  - {id: 3, colour: blue, size: 0.038, x: 0.17, y: 0.17, yaw: 0.1}\n");
+  ASSERT_EQ(run_host({"contest", "pick-n-sort", "--level", "1", "--camera", camera_}, 120s), 0)
+      << output_;
+  const auto w = hil_control_->world();
+  for (const auto& b : w.blocks()) {
+    EXPECT_LT(b.y() + b.size() / 2, 0.0) << describe(w) << output_;
+    EXPECT_GT(b.x() - b.size() / 2, 0.0) << describe(w) << output_;
+    EXPECT_FALSE(b.held());
+  }
+  EXPECT_EQ(w.events().misses(), 0U) << output_;
+  EXPECT_EQ(w.events().knocks(), 0U) << output_;
+}
+
+TEST_F(TaskTest, StackEmHighLevelOneBuildsTheRainbowRedAtTheBottom) {
+  start_with(
+      "blocks:\n"
+      "  - {id: 1, colour: violet, size: 0.038, x: -0.15, y: 0.20, yaw: 0.3}\n"
+      "  - {id: 2, colour: orange, size: 0.038, x: 0.00, y: 0.25, yaw: 0.5}\n"
+      "  - {id: 3, colour: yellow, size: 0.038, x: 0.18, y: 0.22, yaw: -0.3}\n"
+      "  - {id: 4, colour: green, size: 0.038, x: -0.05, y: 0.15, yaw: 0.1}\n"
+      "  - {id: 5, colour: blue, size: 0.038, x: 0.08, y: 0.30, yaw: -0.6}\n"
+      "  - {id: 6, colour: red, size: 0.038, x: -0.22, y: 0.12, yaw: 0.7}\n");
+  ASSERT_EQ(run_host({"contest", "stack-em-high", "--level", "1", "--camera", camera_}, 200s), 0)
+      << output_;
+  const auto w = hil_control_->world();
+  // Red (block 6) at the bottom, then orange, yellow, green, blue, violet.
+  const int order[] = {6, 2, 3, 4, 5, 1};
+  for (int level = 0; level < 6; ++level)
+    EXPECT_EQ(block(w, order[level]).level(), level) << describe(w) << output_;
+}
+
+}  // namespace
+}  // namespace armlab::test
