@@ -52,7 +52,7 @@ target_link_libraries(armlab_host_vision PRIVATE armlab::io)
 # verification and recovery.
 add_library(armlab_host_task src/task/world_model.cpp src/task/finger_room.cpp src/task/contest_plan.cpp
             src/task/plan_sort.cpp src/task/plan_stacks.cpp src/task/plan_line.cpp src/task/cell.cpp
-            src/task/sequencer.cpp src/task/click.cpp)
+            src/task/sequencer.cpp src/task/click.cpp src/task/reach.cpp)
 add_library(armlab::host_task ALIAS armlab_host_task)
 target_include_directories(armlab_host_task PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(armlab_host_task PUBLIC armlab::host armlab::host_vision armlab::common

@@ -15,7 +15,7 @@ target_compile_definitions(armlab_unit_tests PRIVATE ARMLAB_SOURCE_DIR="${PROJEC
 gtest_discover_tests(armlab_unit_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 # camera_test detects the rendered AprilTags with libapriltag (target from hil/CMakeLists.txt).
 target_link_libraries(armlab_unit_tests PRIVATE PkgConfig::ARMLAB_APRILTAG)
-target_link_libraries(armlab_unit_tests PRIVATE armlab::host_vision)
+target_link_libraries(armlab_unit_tests PRIVATE armlab::host_vision armlab::host_task)
 target_link_libraries(armlab_unit_tests PRIVATE armlab::io)
 
 # Functional tests: real processes speaking real bytes over a pty and protobuf over TCP.

@@ -14,6 +14,7 @@
 #include "armlab/common/endpoint.hpp"
 #include "armlab/host/task/cell.hpp"
 #include "armlab/host/task/click.hpp"
+#include "armlab/host/task/reach.hpp"
 #include "armlab/host/task/sequencer.hpp"
 #include "armlab/host/vision/frame_source.hpp"
 #include "registry.hpp"
@@ -77,13 +78,28 @@ int run_contest(const GlobalOptions& g, const ContestArgs& a) {
   const bool as_json = g.json || a.json;
   ArmSession s(g, "armlab-host contest");
   torque_on_if_off(s.client);
-  const task::CellOptions o = cell_options(s, a);
+  task::CellOptions o = cell_options(s, a);
+  if (c == contest::Contest::kToTheSky) {
+    o.motion.max_pitch_change = kPi / 2 - 0.05;  // down to the fingers level (reach.hpp)
+    o.motion.approach_height = 0.02;
+  }
   const vision::Calibration& cal = o.calibration;
   task::Cell calibrated(s.client, s.config, o);
   task::WorldModel model(o.board);
   task::PlanOptions po;
   po.fingers = task::finger_shape(s.config);
   po.blocks = a.blocks;
+  if (c == contest::Contest::kToTheSky) {
+    // The tower where the arm places highest, as high as it can be built (reach.hpp).
+    const task::StackBound bound = task::highest_stack(s.config, workspace::kSmallBlock);
+    po.tower = Eigen::Vector2d(-bound.distance, 0.0);
+    po.blocks = a.blocks > 0 ? std::min(a.blocks, bound.blocks) : bound.blocks;
+    if (!as_json)
+      std::cout << "to-the-sky: the arm can build " << bound.blocks << " cubes of 25 mm (top "
+                << bound.top * 1e3 << " mm, " << bound.distance * 1e3
+                << " mm from the base, the last placed at pitch " << deg(bound.pitch)
+                << " deg); stacking " << po.blocks << std::endl;
+  }
   const auto plan = task::make_plan(c, a.level, o.board, po);
   task::RunOptions ro;
   ro.time_budget = a.budget > 0 ? a.budget : contest::time_limit(c);

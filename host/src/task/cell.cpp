@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <thread>
@@ -60,7 +61,8 @@ void Cell::run(const PickPlacePlan& plan, const char* what) {
 
 void Cell::set_tallest(double tallest) {
   PickPlaceOptions m = options_.motion;
-  m.safe_height = std::max(options_.min_safe_height, tallest + options_.transit_margin);
+  m.safe_height = std::clamp(tallest + options_.transit_margin, options_.min_safe_height,
+                             options_.max_safe_height);
   if (std::abs(m.safe_height - planner_->options().safe_height) < 0.005) return;
   planner_ = std::make_unique<PickPlacePlanner>(config_, m);
 }

@@ -207,7 +207,7 @@ std::unique_ptr<ContestPlan> make_sky_plan(const workspace::Board& board,
   (void)board;
   Site s;
   s.name = "the tower";
-  s.xy = Eigen::Vector2d(0.0, -0.15);
+  s.xy = options.tower;
   s.capacity = options.blocks > 0 ? options.blocks : 40;
   s.accepts = size_rule;
   std::vector<Site> sites{s};

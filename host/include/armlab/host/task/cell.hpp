@@ -42,7 +42,8 @@ struct CellOptions {
   // board's halves (the tool 284 mm up over (0, 95) mm).
   std::vector<double> look_pose{0.0, -1.2, 0.35, 1.45, 0.0};
   // The transit height over the tallest block seen, and its least [m].
-  double transit_margin = 0.06, min_safe_height = 0.07;
+  // At most max_safe_height: a tall tower beside the base is passed by, not over.
+  double transit_margin = 0.06, min_safe_height = 0.07, max_safe_height = 0.22;
   // The pads' opening after a grasp, as a share of the block's edge, below which nothing is
   // held (a 25 mm cube holds them about 25 mm apart; closing on nothing, 22 mm).
   double held_share = 0.94;

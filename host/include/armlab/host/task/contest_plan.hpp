@@ -14,7 +14,8 @@
 //   distractors are left alone unless one stands on a place, and then moved away.
 // - stack-em-high: one stack per size in rainbow order (red at the bottom) beside the arm;
 //   a block that covers the next colour needed is moved aside first.
-// - to-the-sky: one stack of the blocks, straight-down places while they reach.
+// - to-the-sky: one tower of the blocks beside the base, where the arm places highest
+//   (reach.hpp: from the side near the top), as many as PlanOptions::blocks.
 #pragma once
 
 #include <memory>
@@ -50,9 +51,10 @@ class ContestPlan {
 };
 
 struct PlanOptions {
-  double clearance = 0.008;  // [m] kept between a placed block and its neighbours
-  FingerShape fingers;       // a place needs room for the open pads on one pair of faces
-  int blocks = 0;            // to the sky: blocks to stack (0: as many as there are)
+  double clearance = 0.008;           // [m] kept between a placed block and its neighbours
+  FingerShape fingers;                // a place needs room for the open pads on one pair of faces
+  int blocks = 0;                     // to the sky: blocks to stack (0: as many as there are)
+  Eigen::Vector2d tower{-0.09, 0.0};  // [m] to the sky: where the tower stands (reach.hpp)
 };
 
 // Throws armlab::Error for a level the contest does not have.

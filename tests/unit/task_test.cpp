@@ -1,0 +1,167 @@
+// The task layer's pure parts: the world model's tracking, the room for the open pads, the
+// contest plans' choices, and the stack height the arm can reach.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "armlab/common/arm_config.hpp"
+#include "armlab/host/task/contest_plan.hpp"
+#include "armlab/host/task/finger_room.hpp"
+#include "armlab/host/task/reach.hpp"
+#include "armlab/host/task/world_model.hpp"
+
+namespace armlab::host::task {
+namespace {
+
+using workspace::BlockSize;
+using workspace::Colour;
+
+vision::DetectedBlock seen(Colour c, BlockSize s, double x, double y, int level = 0,
+                           double yaw = 0) {
+  vision::DetectedBlock d;
+  d.colour = c;
+  d.size = s;
+  d.top_centre = Eigen::Vector3d(x, y, (level + 1) * workspace::edge_of(s));
+  d.level = level;
+  d.yaw = yaw;
+  return d;
+}
+
+workspace::Board board() {
+  return workspace::load_board(workspace::default_board_path());
+}
+
+ArmConfig arm() {
+  return load_arm_config(std::string(ARMLAB_SOURCE_DIR) + "/config/rx200.yaml");
+}
+
+TEST(WorldModel, KeepsABlocksIdWhileItStaysPutAndDropsItWhenItIsGone) {
+  WorldModel m(board());
+  m.update({seen(Colour::kRed, BlockSize::kSmall, 0.1, 0.2),
+            seen(Colour::kBlue, BlockSize::kLarge, -0.1, 0.25)});
+  ASSERT_EQ(m.blocks().size(), 2U);
+  const int red = m.blocks()[0].id;
+  // 4 mm of detection noise: the same block.
+  m.update({seen(Colour::kRed, BlockSize::kSmall, 0.104, 0.2),
+            seen(Colour::kBlue, BlockSize::kLarge, -0.1, 0.25)});
+  ASSERT_NE(m.find(red), nullptr);
+  EXPECT_NEAR(m.find(red)->top_centre.x(), 0.104, 1e-9);
+  EXPECT_EQ(m.find(red)->seen, 2);
+  // A red block 60 mm away is another block; the first is gone.
+  m.update({seen(Colour::kRed, BlockSize::kSmall, 0.16, 0.2),
+            seen(Colour::kBlue, BlockSize::kLarge, -0.1, 0.25)});
+  EXPECT_EQ(m.find(red), nullptr);
+  EXPECT_EQ(m.blocks().size(), 2U);
+  // Colour and size must agree: a green block where the blue was is new.
+  m.update({seen(Colour::kGreen, BlockSize::kLarge, -0.1, 0.25)});
+  ASSERT_EQ(m.blocks().size(), 1U);
+  EXPECT_EQ(m.blocks()[0].colour, Colour::kGreen);
+}
+
+TEST(WorldModel, APlaceIsFreeOnlyClearOfBlocksTagsAndTheBasePlate) {
+  WorldModel m(board());
+  m.update({seen(Colour::kRed, BlockSize::kLarge, 0.10, 0.20)});
+  const double r = 0.025 * 0.7072;
+  EXPECT_TRUE(m.is_free({0.10, 0.28}, r, 0.008));
+  EXPECT_FALSE(m.is_free({0.10, 0.23}, r, 0.008)) << "30 mm from a 38 mm cube's centre";
+  EXPECT_FALSE(m.is_free({0.0, 0.0}, r, 0.008)) << "the base plate";
+  EXPECT_FALSE(m.is_free({-0.25, -0.025}, r, 0.008)) << "tag 1";
+  EXPECT_FALSE(m.is_free({0.49, 0.2}, r, 0.0)) << "over the board's edge";
+  EXPECT_NEAR(m.top_near({0.10, 0.20}, 0.01), 0.038, 1e-9);
+  EXPECT_EQ(m.top_near({0.30, 0.30}, 0.01), 0.0);
+}
+
+TEST(FingerRoom, ANeighbourBesideOnePairOfFacesLeavesTheOtherPair) {
+  WorldModel m(board());
+  // A 25 mm cube with a neighbour 32 mm away along x: the open pads (inner faces 33 mm from
+  // the centre) cannot come down on its x faces, but can on its y faces.
+  m.update({seen(Colour::kRed, BlockSize::kSmall, 0.10, 0.20),
+            seen(Colour::kBlue, BlockSize::kSmall, 0.132, 0.20)});
+  const int target = m.blocks()[0].id;
+  const FingerShape f = finger_shape(arm());
+  const Eigen::Vector2d at(0.10, 0.20);
+  EXPECT_EQ(finger_collisions(m, f, at, 0.0, 0.0125, target), 1);
+  EXPECT_EQ(finger_collisions(m, f, at, kPi / 2, 0.0125, target), 0);
+  double yaw = 0;
+  bool either = true;
+  ASSERT_TRUE(choose_pair(m, f, at, 0.0125, target, yaw, either));
+  EXPECT_FALSE(either);
+  EXPECT_NEAR(yaw, kPi / 2, 1e-12);
+  // Boxed in on both axes: no pair has room.
+  m.update({seen(Colour::kRed, BlockSize::kSmall, 0.10, 0.20),
+            seen(Colour::kBlue, BlockSize::kSmall, 0.132, 0.20),
+            seen(Colour::kGreen, BlockSize::kSmall, 0.10, 0.232)});
+  EXPECT_FALSE(choose_pair(m, f, at, 0.0125, m.blocks()[0].id, yaw, either));
+}
+
+TEST(ContestPlans, PickNSortSendsSmallBlocksLeftAndLargeRightIntoTheNearHalf) {
+  WorldModel m(board());
+  m.update({seen(Colour::kRed, BlockSize::kSmall, 0.10, 0.20),
+            seen(Colour::kBlue, BlockSize::kLarge, -0.12, 0.25),
+            seen(Colour::kGreen, BlockSize::kSmall, 0.05, 0.30, 1)});
+  PlanOptions o;
+  o.fingers = finger_shape(arm());
+  auto plan = make_plan(contest::Contest::kPickNSort, 3, m.board(), o);
+  EXPECT_FALSE(plan->done(m));
+  const auto first = plan->next(m, {});
+  ASSERT_TRUE(first);
+  // The stacked block first (taken from the top), to the small side.
+  EXPECT_EQ(m.find(first->block)->colour, Colour::kGreen) << first->what;
+  EXPECT_LT(first->place.surface.x(), 0.0) << first->what;
+  EXPECT_LT(first->place.surface.y() + 0.025 * 0.7072, 0.0) << first->what;
+  // With the green one skipped, the red one: also left; the blue one goes right.
+  const auto second = plan->next(m, {first->block});
+  ASSERT_TRUE(second);
+  const auto third = plan->next(m, {first->block, second->block});
+  ASSERT_TRUE(third);
+  EXPECT_EQ(m.find(third->block)->colour, Colour::kBlue) << third->what;
+  EXPECT_GT(third->place.surface.x() - 0.019, 0.0) << third->what;
+  EXPECT_LT(third->place.surface.y() + 0.038 * 0.7072, 0.0) << third->what;
+}
+
+TEST(ContestPlans, StackEmHighTakesRedFirstAndOnlyTheNextColourAfter) {
+  WorldModel m(board());
+  m.update({seen(Colour::kOrange, BlockSize::kLarge, 0.10, 0.20),
+            seen(Colour::kRed, BlockSize::kLarge, -0.12, 0.25)});
+  PlanOptions o;
+  o.fingers = finger_shape(arm());
+  auto plan = make_plan(contest::Contest::kStackEmHigh, 1, m.board(), o);
+  const auto first = plan->next(m, {});
+  ASSERT_TRUE(first);
+  EXPECT_EQ(m.find(first->block)->colour, Colour::kRed) << first->what;
+  EXPECT_NEAR(first->place.surface.z(), 0.0, 1e-9);
+  // Red in place at the site: orange goes on its measured top.
+  const Eigen::Vector3d site = first->place.surface;
+  m.update({seen(Colour::kOrange, BlockSize::kLarge, 0.10, 0.20),
+            seen(Colour::kRed, BlockSize::kLarge, site.x() + 0.002, site.y())});
+  const auto second = plan->next(m, {});
+  ASSERT_TRUE(second);
+  EXPECT_EQ(m.find(second->block)->colour, Colour::kOrange) << second->what;
+  EXPECT_NEAR(second->place.surface.z(), 0.038, 1e-9) << second->what;
+  EXPECT_NEAR(second->place.surface.x(), site.x() + 0.002, 1e-9) << "on the top as it stands";
+}
+
+TEST(Reach, TheTallestStackIsBoundedByTheArmAndSideGraspsReachHigher) {
+  const ArmConfig a = arm();
+  ReachOptions down;
+  down.min_pitch = kPi / 2;  // straight down only
+  for (double size : {workspace::kSmallBlock, workspace::kLargeBlock}) {
+    const StackBound any = highest_stack(a, size);
+    const StackBound straight = highest_stack(a, size, down);
+    std::cout << "cubes of " << size * 1e3 << " mm: " << any.blocks << " (top " << any.top * 1e3
+              << " mm, " << any.distance * 1e3 << " mm from the base, pitch "
+              << any.pitch * 180 / kPi << " deg); straight down only " << straight.blocks
+              << " (top " << straight.top * 1e3 << " mm at " << straight.distance * 1e3 << " mm)\n";
+    EXPECT_GE(any.blocks, straight.blocks);
+    EXPECT_GT(straight.blocks, 3);
+    // The bound is tight where it was found: one more cube cannot be topped there.
+    double pitch = 0;
+    EXPECT_TRUE(can_place_on(a, size, (any.blocks - 1) * size, any.distance, {}, pitch));
+    EXPECT_FALSE(can_place_on(a, size, any.blocks * size, any.distance, {}, pitch));
+    // Never above what the links can reach: shoulder height plus both links and the tool.
+    EXPECT_LT(any.top, 0.7);
+  }
+}
+
+}  // namespace
+}  // namespace armlab::host::task
