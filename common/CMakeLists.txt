@@ -26,7 +26,8 @@ target_link_libraries(armlab_kinematics PUBLIC armlab::common Eigen3::Eigen PRIV
 # armlab::workspace: what the twin and the lab PC share about the world: the board and the
 # objects' vocabulary (workspace.hpp), the camera model (camera_model.hpp) and the arm's
 # link solids (arm_solids.hpp). Eigen, no I/O beyond reading the board's YAML.
-add_library(armlab_workspace src/workspace.cpp src/camera_model.cpp src/arm_solids.cpp)
+add_library(armlab_workspace src/workspace.cpp src/camera_model.cpp src/arm_solids.cpp
+            src/contest_geometry.cpp)
 add_library(armlab::workspace ALIAS armlab_workspace)
 target_compile_definitions(armlab_workspace PRIVATE ARMLAB_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 target_link_libraries(armlab_workspace PUBLIC armlab::kinematics PRIVATE armlab::options)

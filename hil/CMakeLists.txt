@@ -11,10 +11,12 @@ add_library(armlab_hil
   src/camera_target.cpp
   src/checkerboard.cpp
   src/camera_server.cpp
+  src/contest_scenes.cpp
   src/control_server.cpp
   src/pty.cpp
   src/recorder.cpp
   src/scene.cpp
+  src/scene_tracker.cpp
   src/serial_link.cpp
   src/servo.cpp
   src/world.cpp

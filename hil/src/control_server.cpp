@@ -5,8 +5,11 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <optional>
 
+#include "armlab/common/contests.hpp"
 #include "armlab/common/error.hpp"
+#include "armlab/hil/contest_scenes.hpp"
 #include "armlab/io/framed_server.hpp"
 #include "hil.pb.h"
 
@@ -92,6 +95,25 @@ void fill_world(const World& world, double time, pb::WorldState& out) {
   out.set_held(world.held().value_or(-1));
 }
 
+void fill_tracking(const SceneTracker* tracker, pb::WorldState& out) {
+  if (tracker == nullptr) return;
+  out.set_scene_time(tracker->scene_time());
+  out.set_last_change_time(tracker->last_change_time());
+  if (tracker->tool_seen()) {
+    for (int i = 0; i < 3; ++i) {
+      out.add_tool_min(tracker->tool_min()[i]);
+      out.add_tool_max(tracker->tool_max()[i]);
+    }
+  }
+  if (const auto& o = tracker->origin()) {
+    pb::ContestScene* c = out.mutable_contest();
+    c->set_contest(std::string(contest::to_string(o->contest)));
+    c->set_level(static_cast<std::uint32_t>(o->level));
+    c->set_seed(o->seed);
+    c->set_blocks(static_cast<std::uint32_t>(o->blocks));
+  }
+}
+
 // A count of the request as the spec's int, refused above the scene's limit (before the
 // conversion could wrap): "load_scene: random.blocks 1000000 is above the limit of 64 ...".
 int scene_count(std::uint32_t value, const char* field, int limit, const char* what) {
@@ -124,6 +146,43 @@ std::vector<Block> random_scene(const Board& board, const pb::RandomScene& r) {
   if (r.stack_share() > 0) spec.stack_share = r.stack_share();
   if (r.touch_share() > 0) spec.touch_share = r.touch_share();
   return generate_scene(board, spec, r.seed());
+}
+
+// The request's contest and level, refused naming the value and the rule; the scene from
+// contest_scene (which refuses a count the contest does not take).
+ContestOrigin contest_origin(const pb::ContestScene& r) {
+  ContestOrigin o;
+  o.contest = contest::parse_contest(r.contest());
+  const auto levels = static_cast<std::uint32_t>(contest::level_count(o.contest));
+  if (r.level() < 1 || r.level() > levels) {
+    throw Error("load_scene: contest " + r.contest() + " has no level " +
+                std::to_string(r.level()) + " (levels 1.." + std::to_string(levels) + ")");
+  }
+  o.level = static_cast<int>(r.level());
+  o.seed = r.seed();
+  if (r.blocks() > static_cast<std::uint32_t>(kMaxSkyBlocks)) {
+    throw Error("load_scene: contest.blocks " + std::to_string(r.blocks()) +
+                " is above the limit of " + std::to_string(kMaxSkyBlocks) +
+                " blocks in a contest scene");
+  }
+  o.blocks = static_cast<int>(r.blocks());  // contest_scene checks it against the contest
+  return o;
+}
+
+void load_scene(World& w, SceneTracker* tracker, const pb::LoadScene& l, double time) {
+  std::optional<ContestOrigin> origin;
+  if (l.scene_case() == pb::LoadScene::kYaml) {
+    w.load(parse_scene(l.yaml(), "scene"));
+  } else if (l.scene_case() == pb::LoadScene::kRandom) {
+    w.load(random_scene(w.board(), l.random()));
+  } else if (l.scene_case() == pb::LoadScene::kContest) {
+    origin = contest_origin(l.contest());
+    w.load(contest_scene(w.board(), origin->contest, origin->level, origin->seed, origin->blocks));
+    origin->blocks = static_cast<int>(w.blocks().size());
+  } else {
+    throw Error("load_scene: give yaml, random or contest");
+  }
+  if (tracker != nullptr) tracker->loaded(time, origin);
 }
 
 FaultSettings fault_settings(const pb::SetFaults& f) {
@@ -160,18 +219,14 @@ void dispatch(ServoBus& bus, const pb::HilRequest& req, const TwinAccess& twin,
       break;
     case pb::HilRequest::kLoadScene: {
       World& w = need_world();
-      const pb::LoadScene& l = req.load_scene();
-      if (l.scene_case() == pb::LoadScene::kYaml)
-        w.load(parse_scene(l.yaml(), "scene"));
-      else if (l.scene_case() == pb::LoadScene::kRandom)
-        w.load(random_scene(w.board(), l.random()));
-      else
-        throw Error("load_scene: give yaml or random");
+      load_scene(w, twin.tracker, req.load_scene(), bus.time());
       fill_world(w, bus.time(), *resp.mutable_world());
+      fill_tracking(twin.tracker, *resp.mutable_world());
       break;
     }
     case pb::HilRequest::kGetWorld:
       fill_world(need_world(), bus.time(), *resp.mutable_world());
+      fill_tracking(twin.tracker, *resp.mutable_world());
       break;
     case pb::HilRequest::kBackDrive:
       bus.back_drive(req.back_drive().joint(), req.back_drive().position(),

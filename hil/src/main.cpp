@@ -16,17 +16,23 @@
 #include <iostream>
 #include <memory>
 #include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
 
 #include "armlab/common/arm_config.hpp"
+#include "armlab/common/contests.hpp"
 #include "armlab/common/endpoint.hpp"
 #include "armlab/common/error.hpp"
 #include "armlab/hil/bus.hpp"
 #include "armlab/hil/camera.hpp"
 #include "armlab/hil/camera_server.hpp"
+#include "armlab/hil/contest_scenes.hpp"
 #include "armlab/hil/control_server.hpp"
 #include "armlab/hil/pty.hpp"
 #include "armlab/hil/recorder.hpp"
 #include "armlab/hil/scene.hpp"
+#include "armlab/hil/scene_tracker.hpp"
 #include "armlab/hil/serial_link.hpp"
 #include "armlab/hil/world.hpp"
 
@@ -67,6 +73,11 @@ struct Options {
   std::uint64_t random_seed = 0;  // 0: no random scene
   int random_blocks = 8;
   int random_stack = 1;
+  std::string contest;  // --contest NAME: its starting board at --level from --seed
+  int contest_level = 1;
+  std::uint64_t seed = 1;  // --contest's scene, or --render-checkerboards' poses
+  bool blocks_given = false;
+  bool seed_given = false;
   std::string camera;
   std::string camera_config = hil::default_camera_config_path().string();
   std::string record_dir;
@@ -75,7 +86,6 @@ struct Options {
   // --render-checkerboards
   std::string checkerboard_dir;
   std::size_t checkerboard_count = 15;
-  std::uint64_t checkerboard_seed = 1;
 };
 
 void add_bus_options(CLI::App& app, Options& o) {
@@ -113,19 +123,43 @@ void add_bus_options(CLI::App& app, Options& o) {
       ->capture_default_str();
 }
 
+// --contest NAME --level L [--seed S]: a contest's starting board instead of a scene file or
+// a random scene. --seed also seeds --render-checkerboards' poses.
+CLI::Option* add_contest_options(CLI::App& app, Options& o, std::vector<CLI::Option*> scenes) {
+  auto* contest = app.add_option("--contest", o.contest,
+                                 "Start with a contest's seeded starting board (" +
+                                     armlab::contest::contest_names() + "; see --level, --seed)");
+  for (CLI::Option* s : scenes) contest->excludes(s);
+  app.add_option("--level", o.contest_level, "With --contest: the level (1..3; to-the-sky: 1)")
+      ->needs(contest)
+      ->capture_default_str();
+  app.add_option("--seed", o.seed,
+                 "Seed of --contest's board, or of --render-checkerboards' poses (their noise "
+                 "follows the camera description's seed)")
+      ->each([&o](const std::string&) { o.seed_given = true; })
+      ->capture_default_str();
+  return contest;
+}
+
 void add_twin_options(CLI::App& app, Options& o) {
   app.add_option("--board", o.board_path, "Board description (YAML): size, grid, AprilTags")
       ->capture_default_str();
   auto* scene_opt =
       app.add_option("--scene", o.scene_path, "Scene file (YAML) with the blocks to start with");
-  app.add_option("--random-scene", o.random_seed,
-                 "Start with a seeded random scene (see --blocks, --max-stack)")
-      ->excludes(scene_opt);
-  app.add_option("--blocks", o.random_blocks, "Cubes in a random scene")
+  auto* random_opt = app.add_option("--random-scene", o.random_seed,
+                                    "Start with a seeded random scene (see --blocks, --max-stack)")
+                         ->excludes(scene_opt);
+  auto* contest_opt = add_contest_options(app, o, {scene_opt, random_opt});
+  app.add_option("--blocks", o.random_blocks,
+                 "Cubes in a random scene; with --contest to-the-sky, its small cubes (1.." +
+                     std::to_string(hil::kMaxSkyBlocks) + ", default " +
+                     std::to_string(hil::kSkyDefaultBlocks) + ")")
       ->check(CLI::Range(0, hil::kMaxSceneObjects))
+      ->each([&o](const std::string&) { o.blocks_given = true; })
       ->capture_default_str();
   app.add_option("--max-stack", o.random_stack, "Highest pre-stack in a random scene (1 = none)")
       ->check(CLI::Range(1, 10))
+      ->excludes(contest_opt)
       ->capture_default_str();
   app.add_option("--camera", o.camera,
                  "Stream the twin's RGB-D frames on HOST:PORT (armlab.camera.v1; port 0 picks a "
@@ -153,11 +187,6 @@ void add_checkerboard_options(CLI::App& app, Options& o) {
       ->check(CLI::Range(1, 1000))
       ->needs(checkerboards)
       ->capture_default_str();
-  app.add_option("--seed", o.checkerboard_seed,
-                 "With --render-checkerboards: seed of the poses (the noise follows the camera "
-                 "description's seed)")
-      ->needs(checkerboards)
-      ->capture_default_str();
 }
 
 // The default logger writes to stderr, so that stdout keeps only the lines programs read.
@@ -170,9 +199,9 @@ void setup_logging(const std::string& level) {
 
 int render_checkerboards(const Options& o) {
   const hil::CameraConfig cc = hil::load_camera_config(o.camera_config);
-  const auto poses = hil::record_checkerboard_views(
-      o.checkerboard_dir, cc, hil::load_board(o.board_path), hil::Checkerboard{},
-      o.checkerboard_count, o.checkerboard_seed);
+  const auto poses =
+      hil::record_checkerboard_views(o.checkerboard_dir, cc, hil::load_board(o.board_path),
+                                     hil::Checkerboard{}, o.checkerboard_count, o.seed);
   std::cout << "armlab-hil: wrote " << poses.size() << " checkerboard views to "
             << o.checkerboard_dir << std::endl;
   return 0;
@@ -187,8 +216,10 @@ hil::BusOptions bus_options(const Options& o, const armlab::ArmConfig& config) {
   return options;
 }
 
-// The blocks the twin starts with: a scene file, a seeded random scene, or none.
-void load_first_scene(hil::World& world, const Options& o) {
+// The blocks the twin starts with: a scene file, a seeded random scene, a contest's board,
+// or none.
+void load_first_scene(hil::SceneTracker& tracker, const Options& o) {
+  hil::World& world = tracker.world();
   if (!o.scene_path.empty()) world.load(hil::load_scene(o.scene_path));
   if (o.random_seed != 0) {
     hil::SceneSpec spec;
@@ -196,7 +227,25 @@ void load_first_scene(hil::World& world, const Options& o) {
     spec.max_stack = o.random_stack;
     world.load(hil::generate_scene(world.board(), spec, o.random_seed));
   }
+  std::optional<hil::ContestOrigin> origin;
+  if (!o.contest.empty()) {
+    origin = hil::ContestOrigin{armlab::contest::parse_contest(o.contest), o.contest_level, o.seed,
+                                o.blocks_given ? o.random_blocks : 0};
+    armlab::contest::check_level(origin->contest, origin->level);
+    world.load(hil::contest_scene(world.board(), origin->contest, origin->level, origin->seed,
+                                  origin->blocks));
+    origin->blocks = static_cast<int>(world.blocks().size());
+    spdlog::info("contest {} level {} from seed {}", o.contest, o.contest_level, o.seed);
+  }
+  tracker.loaded(0, origin);
   spdlog::info("{} blocks on the board", world.blocks().size());
+}
+
+// --seed seeds a contest's board or the checkerboards' poses, nothing else.
+void check_seed_use(const Options& o) {
+  if (o.seed_given && o.contest.empty() && o.checkerboard_dir.empty())
+    throw armlab::Error("--seed " + std::to_string(o.seed) +
+                        ": it seeds --contest's board or --render-checkerboards' poses; give one");
 }
 
 // The camera's stream (--camera) and recorder (--record), or none.
@@ -241,11 +290,13 @@ int run(const Options& o) {
   std::mutex mutex;
   // The workspace twin: the joints' physics reaches it through the bus.
   hil::World world(config, hil::load_board(o.board_path));
-  load_first_scene(world, o);
-  bus.attach(&world);
+  hil::SceneTracker tracker(world);  // the bus steps the world through it
+  load_first_scene(tracker, o);
+  bus.attach(&tracker);
   std::unique_ptr<hil::CameraServer> camera_server = make_camera_server(o, bus, world, mutex);
   hil::TwinAccess twin;
   twin.world = &world;
+  twin.tracker = &tracker;
   if (camera_server) {
     twin.set_lighting = [&camera_server](double b, double k) { camera_server->set_lighting(b, k); };
   }
@@ -294,6 +345,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   setup_logging(options.log_level);
   try {
+    check_seed_use(options);
     if (!options.checkerboard_dir.empty()) return render_checkerboards(options);
     return run(options);
   } catch (const armlab::Error& e) {

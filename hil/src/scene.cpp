@@ -79,20 +79,38 @@ void check_counts(const SceneSpec& spec) {
                 std::to_string(spec.distractors) + " distractors are more than the limit of " +
                 std::to_string(kMaxSceneObjects) + " objects in a random scene");
   }
-  if (spec.max_stack < 1 || spec.max_stack > kMaxSceneStack)
-    throw Error("scene: max_stack " + std::to_string(spec.max_stack) + " is outside 1.." +
-                std::to_string(kMaxSceneStack));
+}
+
+void check_size(double s) {
+  if (!(s >= kMinBlockSize && s <= kMaxBlockSize))
+    throw Error("scene: block size " + std::to_string(s) + " m is outside " +
+                std::to_string(kMinBlockSize) + ".." + std::to_string(kMaxBlockSize) + " m");
+}
+
+void check_objects(const SceneSpec& spec) {
+  if (spec.objects.size() > static_cast<std::size_t>(kMaxSceneObjects)) {
+    throw Error("scene: " + std::to_string(spec.objects.size()) +
+                " objects are more than the limit of " + std::to_string(kMaxSceneObjects) +
+                " objects in a random scene");
+  }
+  for (const SceneObject& o : spec.objects) check_size(o.size);
 }
 
 void check_spec(const SceneSpec& spec) {
-  check_counts(spec);
-  if (spec.sizes.empty() || spec.colours.empty())
-    throw Error("scene: give at least one size and one colour");
-  for (const double s : spec.sizes) {
-    if (!(s >= kMinBlockSize && s <= kMaxBlockSize))
-      throw Error("scene: block size " + std::to_string(s) + " m is outside " +
-                  std::to_string(kMinBlockSize) + ".." + std::to_string(kMaxBlockSize) + " m");
+  if (!spec.objects.empty()) {
+    check_objects(spec);
+  } else {
+    check_counts(spec);
+    if (spec.sizes.empty() || spec.colours.empty())
+      throw Error("scene: give at least one size and one colour");
+    for (const double s : spec.sizes) check_size(s);
   }
+  if (spec.max_stack < 1 || spec.max_stack > kMaxSceneStack)
+    throw Error("scene: max_stack " + std::to_string(spec.max_stack) + " is outside 1.." +
+                std::to_string(kMaxSceneStack));
+  if (!(spec.r_min >= 0 && spec.r_min < spec.r_max))
+    throw Error("scene: the ring r_min " + std::to_string(spec.r_min) + " .. r_max " +
+                std::to_string(spec.r_max) + " m is empty");
   if (!(spec.stack_share >= 0 && spec.stack_share <= 1 && spec.touch_share >= 0 &&
         spec.touch_share <= 1))
     throw Error("scene: stack_share " + std::to_string(spec.stack_share) + " and touch_share " +
@@ -114,10 +132,11 @@ class SceneGenerator {
         uy_(spec.y_min, spec.y_max) {}
 
   std::vector<Block> run() {
-    const int total = spec_.blocks + spec_.distractors;
+    const int total = spec_.objects.empty() ? spec_.blocks + spec_.distractors
+                                            : static_cast<int>(spec_.objects.size());
     for (int n = 0; n < total; ++n) {
-      Block b = draw(n);
-      const bool distractor = n >= spec_.blocks;
+      Block b = spec_.objects.empty() ? draw(n) : listed(n);
+      const bool distractor = b.shape != Shape::kCube;
       bool placed = false;
       if (!distractor && spec_.max_stack > 1 && u01_(rng_) < spec_.stack_share)
         placed = place_on_stack(b);
@@ -141,6 +160,17 @@ class SceneGenerator {
                          : Shape::kCube;
     b.colour = spec_.colours[rng_() % spec_.colours.size()];
     b.size = distractor ? 0.03 + 0.01 * u01_(rng_) : spec_.sizes[rng_() % spec_.sizes.size()];
+    return b;
+  }
+
+  // Object n of the spec's list.
+  [[nodiscard]] Block listed(int n) const {
+    const SceneObject& o = spec_.objects[static_cast<std::size_t>(n)];
+    Block b;
+    b.id = n + 1;
+    b.shape = o.shape;
+    b.colour = o.colour;
+    b.size = o.size;
     return b;
   }
 
@@ -199,9 +229,18 @@ class SceneGenerator {
     return false;
   }
 
+  // With spec.confine: the centre inside the region and the ring.
+  [[nodiscard]] bool confined(const Eigen::Vector3d& c) const {
+    if (!spec_.confine) return true;
+    const double r = std::hypot(c.x(), c.y());
+    return c.x() >= spec_.x_min && c.x() <= spec_.x_max && c.y() >= spec_.y_min &&
+           c.y() <= spec_.y_max && r >= spec_.r_min && r <= spec_.r_max;
+  }
+
   // On the board with its whole turning circle, clear of the base plate and the tags.
   [[nodiscard]] bool free_of_fixtures(const Block& b) const {
     const Eigen::Vector3d c = b.pose.translation();
+    if (!confined(c)) return false;
     const double r = b.half_extents().head<2>().norm();
     if (c.x() - r < board_.x_min || c.x() + r > board_.x_max || c.y() - r < board_.y_min ||
         c.y() + r > board_.y_max)

@@ -77,6 +77,21 @@ void HilClient::load_random_scene(const RandomScene& scene) {
   call(r);
 }
 
+pb::WorldState HilClient::load_contest_scene(const std::string& contest, int level,
+                                             std::uint64_t seed, std::uint32_t blocks) {
+  if (level < 1) {
+    throw Error("load_contest_scene: contest " + contest + " has no level " +
+                std::to_string(level) + " (levels start at 1)");
+  }
+  pb::HilRequest r;
+  pb::ContestScene* c = r.mutable_load_scene()->mutable_contest();
+  c->set_contest(contest);
+  c->set_level(static_cast<std::uint32_t>(level));
+  c->set_seed(seed);
+  c->set_blocks(blocks);
+  return call(r).world();
+}
+
 void HilClient::set_lighting(double brightness, double colour_temperature) {
   pb::HilRequest r;
   r.mutable_set_lighting()->set_brightness(brightness);

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "armlab/hil/bus.hpp"
+#include "armlab/hil/scene_tracker.hpp"
 #include "armlab/hil/world.hpp"
 
 namespace armlab::hil {
@@ -18,6 +19,9 @@ namespace armlab::hil {
 // guarded by the same mutex as the bus.
 struct TwinAccess {
   World* world = nullptr;
+  // When set (tracking `world`, attached to the bus in its place): told of every scene the
+  // interface loads, and its times, extremes and contest go into WorldState.
+  SceneTracker* tracker = nullptr;
   // Applies a lighting change (0 keeps a field); throws armlab::Error naming a value out of
   // range. Called without the mutex held.
   std::function<void(double brightness, double colour_temperature)> set_lighting;

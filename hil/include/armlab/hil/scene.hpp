@@ -74,6 +74,12 @@ inline constexpr double kMinBlockSize = 0.01, kMaxBlockSize = 0.1;  // [m] as sc
 // neighbours happen (a share are placed against an earlier block). Pre-stacks put a block
 // on top of an earlier one of the same or larger size, up to max_stack high. A spec outside
 // the limits above (or with shares outside 0..1) is refused, naming the value and the limit.
+// One object a scene is to hold, by its kind (SceneSpec::objects).
+struct SceneObject {
+  Shape shape = Shape::kCube;
+  Colour colour = Colour::kRed;
+  double size = kSmallBlock;  // [m] kMinBlockSize..kMaxBlockSize
+};
 struct SceneSpec {
   int blocks = 8;  // blocks + distractors <= kMaxSceneObjects
   std::vector<double> sizes{kSmallBlock, kLargeBlock};
@@ -83,6 +89,16 @@ struct SceneSpec {
   double stack_share = 0.3;  // of blocks placed on another when max_stack > 1
   double touch_share = 0.2;  // of board blocks placed against another
   int distractors = 0;       // extra non-cube shapes
+  // When not empty: exactly these objects, placed in this order (ids 1, 2, ...), instead of
+  // `blocks` cubes and `distractors` shapes drawn from `sizes` and `colours`. Only cubes
+  // are pre-stacked, and only onto cubes.
+  std::vector<SceneObject> objects;
+  // With `confine`, every centre (a block placed against another or on a stack too) stays
+  // inside the region and at a horizontal distance from the origin (the arm's base) within
+  // r_min..r_max [m]; without it (the default) only the centres drawn at random do, and the
+  // ring is not applied.
+  bool confine = false;
+  double r_min = 0, r_max = 1e9;  // [m]
 };
 [[nodiscard]] std::vector<Block> generate_scene(const Board& board, const SceneSpec& spec,
                                                 std::uint64_t seed);

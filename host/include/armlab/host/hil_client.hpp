@@ -54,6 +54,11 @@ class HilClient {
     std::uint32_t distractors = 0;
   };
   void load_random_scene(const RandomScene& scene);
+  // A contest's seeded starting board (pick-n-sort, pick-n-stack, line-em-up,
+  // stack-em-high, to-the-sky; docs/contests.md); `blocks` is to-the-sky's cube count (0:
+  // its default). Returns the truth just after the load.
+  armlab::hil::v1::WorldState load_contest_scene(const std::string& contest, int level,
+                                                 std::uint64_t seed, std::uint32_t blocks = 0);
   void set_lighting(double brightness, double colour_temperature);
 
   // Sends raw bytes as one frame and returns whether the emulator answered with an error
