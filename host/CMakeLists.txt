@@ -39,9 +39,9 @@ target_link_libraries(armlab_host_vision PUBLIC armlab::common armlab::workspace
                       PRIVATE armlab::proto armlab::options PkgConfig::ARMLAB_APRILTAG nlohmann_json::nlohmann_json yaml-cpp Threads::Threads)
 
 add_executable(armlab-host src/main.cpp src/commands/logging.cpp src/commands/arm_session.cpp src/commands/motion.cpp
-               src/commands/health_output.cpp src/commands/recovery.cpp src/commands/teach.cpp src/commands/pick_place.cpp src/commands/world.cpp src/commands/contest.cpp src/commands/colour.cpp src/vision_commands.cpp
+               src/commands/health_output.cpp src/commands/recovery.cpp src/commands/teach.cpp src/commands/pick_place.cpp src/commands/world.cpp src/commands/contest.cpp src/commands/score.cpp src/commands/colour.cpp src/vision_commands.cpp
                src/intrinsics_command.cpp src/colour_command.cpp)
-target_link_libraries(armlab-host PRIVATE armlab::host armlab::host_plot armlab::host_vision armlab::kinematics armlab::proto armlab::options CLI11::CLI11
+target_link_libraries(armlab-host PRIVATE armlab::host armlab::host_task_score armlab::host_plot armlab::host_vision armlab::kinematics armlab::proto armlab::options CLI11::CLI11
                       nlohmann_json::nlohmann_json yaml-cpp spdlog::spdlog)
 # The clients of armlab-controller, armlab-hil's control interface and its camera stream.
 target_link_libraries(armlab_host PRIVATE armlab::io)
@@ -58,3 +58,12 @@ target_include_directories(armlab_host_task PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/i
 target_link_libraries(armlab_host_task PUBLIC armlab::host armlab::host_vision armlab::common
                       PRIVATE armlab::proto armlab::options armlab::io spdlog::spdlog)
 target_link_libraries(armlab-host PRIVATE armlab::host_task)
+
+# Contest scoring from the twin's ground truth (task/score.hpp; docs/contests.md): the final
+# state of armlab-hil's WorldState judged by the rules. No OpenCV.
+add_library(armlab_host_task_score src/task/score.cpp src/task/score_pieces.cpp src/task/score_line.cpp
+            src/task/score_lines.cpp src/task/score_stacks.cpp src/task/score_report.cpp)
+add_library(armlab::host_task_score ALIAS armlab_host_task_score)
+target_include_directories(armlab_host_task_score PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(armlab_host_task_score PUBLIC armlab::common armlab::workspace armlab::proto
+                      PRIVATE armlab::options nlohmann_json::nlohmann_json)

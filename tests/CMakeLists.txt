@@ -17,6 +17,9 @@ gtest_discover_tests(armlab_unit_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS un
 target_link_libraries(armlab_unit_tests PRIVATE PkgConfig::ARMLAB_APRILTAG)
 target_link_libraries(armlab_unit_tests PRIVATE armlab::host_vision)
 target_link_libraries(armlab_unit_tests PRIVATE armlab::io)
+# Contest scoring (host/task/score.hpp), and its JSON read back.
+find_package(nlohmann_json REQUIRED)
+target_link_libraries(armlab_unit_tests PRIVATE armlab::host_task_score nlohmann_json::nlohmann_json)
 
 # Functional tests: real processes speaking real bytes over a pty and protobuf over TCP.
 file(GLOB ARMLAB_FUNCTIONAL_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/functional/*_test.cpp)

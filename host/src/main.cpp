@@ -35,6 +35,7 @@ int main(int argc, char** argv) {
   cli::register_intrinsics_command(commands);
   cli::register_world_command(commands);
   cli::register_contest_command(commands);
+  cli::register_score_command(commands);
   CLI11_PARSE(app, argc, argv);
 
   cli::start_logging(g.log_level);

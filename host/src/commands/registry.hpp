@@ -104,5 +104,6 @@ void register_colour_command(Registry& r);       // commands/colour.cpp: calibra
 void register_intrinsics_command(Registry& r);   // intrinsics_command.cpp: calibrate-intrinsics
 void register_world_command(Registry& r);        // commands/world.cpp: world
 void register_contest_command(Registry& r);      // commands/contest.cpp: contest
+void register_score_command(Registry& r);        // commands/score.cpp: score
 
 }  // namespace armlab::host::cli
