@@ -16,8 +16,9 @@
 namespace armlab::hil {
 
 inline constexpr int kSkyDefaultBlocks = 24;  // small cubes in a to-the-sky scene
-// The most cubes a to-the-sky scene may ask for: under half of what the region holds (every
-// seed of 1..200 placed 48 small cubes in it; see the contest scenes' tests).
+// The most cubes a to-the-sky scene may ask for: under the 48 small cubes the region held
+// for each seed the contest scenes' tests try (1..20), so that a count within it does not
+// fail for want of room.
 inline constexpr int kMaxSkyBlocks = 40;
 // [m] pick 'n stack's blocks start this far inside the tool box, so that the tool above a
 // block's centre keeps to the box.
