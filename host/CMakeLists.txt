@@ -58,6 +58,7 @@ target_include_directories(armlab_host_task PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/i
 target_link_libraries(armlab_host_task PUBLIC armlab::host armlab::host_vision armlab::common
                       PRIVATE armlab::proto armlab::options armlab::io spdlog::spdlog)
 target_link_libraries(armlab-host PRIVATE armlab::host_task)
+target_link_libraries(armlab_host_task PRIVATE armlab::host_task_score)
 
 # Contest scoring from the twin's ground truth (task/score.hpp; docs/contests.md): the final
 # state of armlab-hil's WorldState judged by the rules. No OpenCV.

@@ -12,11 +12,14 @@
 #include "arm_session.hpp"
 #include "armlab/common/contests.hpp"
 #include "armlab/common/endpoint.hpp"
+#include "armlab/host/hil_client.hpp"
 #include "armlab/host/task/cell.hpp"
 #include "armlab/host/task/click.hpp"
 #include "armlab/host/task/reach.hpp"
+#include "armlab/host/task/score.hpp"
 #include "armlab/host/task/sequencer.hpp"
 #include "armlab/host/vision/frame_source.hpp"
+#include "hil.pb.h"
 #include "registry.hpp"
 
 namespace armlab::host::cli {
@@ -35,6 +38,7 @@ struct ContestArgs {
   double budget = 0;  // [s] 0: the contest's time limit
   int blocks = 0;     // to the sky: how many to stack (0: all)
   bool json = false;
+  std::string hil;  // armlab-hil's control HOST:PORT: score from the twin's truth at the end
 };
 
 // The calibration from the file, or from a frame taken with the arm at the look pose.
@@ -70,6 +74,18 @@ task::CellOptions cell_options(ArmSession& s, const ContestArgs& a) {
   task::Cell uncalibrated(s.client, s.config, o);
   o.calibration = calibration_for(a, uncalibrated, o.board);
   return o;
+}
+
+// The points from the twin's ground truth, the run's own time used for the on-time bonus.
+void print_score(contest::Contest c, const ContestArgs& a, const task::RunReport& r, bool as_json) {
+  const Endpoint ep = parse_endpoint(a.hil, "--hil", false);
+  HilClient hil(ep.host, ep.port);
+  const task::ScoreReport score =
+      task::score(c, a.level, hil.world(), r.elapsed, workspace::load_board(a.board));
+  if (as_json)
+    std::cout << task::to_json(score) << std::endl;
+  else
+    std::cout << task::to_text(score) << std::flush;
 }
 
 int run_contest(const GlobalOptions& g, const ContestArgs& a) {
@@ -130,6 +146,7 @@ int run_contest(const GlobalOptions& g, const ContestArgs& a) {
               << r.elapsed << " s; " << r.moves << " places, " << r.misses << " missed grasps, "
               << r.off_target << " off target, " << r.given_up << " given up" << std::endl;
   }
+  if (!a.hil.empty()) print_score(c, a, r, as_json);
   return r.goal_met ? 0 : 3;
 }
 
@@ -201,6 +218,8 @@ void register_task_commands(Registry& r) {
   c->add_option("name", a->name, "The contest")->required();
   c->add_option("--level", a->level, "Level 1..3 (to-the-sky: 1)")->capture_default_str();
   add_cell_options(c, *a);
+  c->add_option("--hil", a->hil,
+                "armlab-hil control HOST:PORT: score the result from the twin's ground truth");
   c->add_option("--budget", a->budget, "Time budget [s] (default: the contest's limit)")
       ->check(CLI::Range(0.0, 3600.0));
   c->add_option("--blocks", a->blocks, "to-the-sky: blocks to stack (default: all it can)")

@@ -132,6 +132,10 @@ std::optional<std::string> Cell::clear_fault(std::chrono::milliseconds patience)
   for (;;) {
     try {
       client_.clear_fault();
+      // A fault leaves the arm limp where torque went off: on again, holding where it is.
+      if (client_.next_status(std::chrono::milliseconds(1000)).lifecycle() ==
+          pb::ControllerStatus::TORQUE_OFF)
+        client_.set_torque(true);
       return st.fault_reason();
     } catch (const CommandRejected& e) {
       if (std::chrono::steady_clock::now() > until)
