@@ -25,7 +25,7 @@ target_link_libraries(armlab_unit_tests PRIVATE armlab::host_task_score nlohmann
 file(GLOB ARMLAB_FUNCTIONAL_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/functional/*_test.cpp)
 find_package(nlohmann_json REQUIRED)
 add_executable(armlab_functional_tests ${ARMLAB_FUNCTIONAL_TESTS})
-target_link_libraries(armlab_functional_tests PRIVATE armlab::common armlab::controller armlab::hil armlab::host armlab::host_vision armlab::io armlab::kinematics armlab::proto nlohmann_json::nlohmann_json
+target_link_libraries(armlab_functional_tests PRIVATE armlab::common armlab::controller armlab::hil armlab::host armlab::host_vision armlab::host_task_score armlab::io armlab::kinematics armlab::proto nlohmann_json::nlohmann_json
                       armlab_test_support armlab::options GTest::gtest_main Threads::Threads)
 target_compile_definitions(armlab_functional_tests PRIVATE
   ARMLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "armlab/host/task/score.hpp"
 #include "armlab/host/vision/calibration.hpp"
 #include "controller_fixture.hpp"
 
@@ -41,6 +42,37 @@ class TaskTest : public ControllerTest {
     const auto c = hil_->process->wait_for_line("armlab-hil: camera ", 10s);
     ASSERT_TRUE(c) << hil_->process->output();
     camera_ = *c;
+  }
+  // The twin paced, with a camera, on the seeded board of a contest's level.
+  void start_contest(const std::string& name, int level, int seed,
+                     std::vector<std::string> more = {}) {
+    std::vector<std::string> args{"--pace",
+                                  "--camera",
+                                  "127.0.0.1:0",
+                                  "--fps",
+                                  "10",
+                                  "--contest",
+                                  name,
+                                  "--level",
+                                  std::to_string(level),
+                                  "--seed",
+                                  std::to_string(seed)};
+    args.insert(args.end(), more.begin(), more.end());
+    start(args);
+    const auto c = hil_->process->wait_for_line("armlab-hil: camera ", 10s);
+    ASSERT_TRUE(c) << hil_->process->output();
+    camera_ = *c;
+  }
+  // Runs the contest to its end and scores the twin's board from its truth.
+  host::task::ScoreReport run_contest(contest::Contest c, int level,
+                                      std::vector<std::string> more = {}) {
+    std::vector<std::string> args{"contest",  std::string(contest::to_string(c)),
+                                  "--level",  std::to_string(level),
+                                  "--camera", camera_};
+    args.insert(args.end(), more.begin(), more.end());
+    const int rc = run_host(args, 400s);
+    EXPECT_EQ(rc, 0) << output_;
+    return host::task::score(c, level, hil_control_->world(), std::nullopt);
   }
   int run_host(std::vector<std::string> rest, std::chrono::milliseconds timeout) {
     std::vector<std::string> a{"--config", std::string(ARMLAB_SOURCE_DIR) + "/config/rx200.yaml",
@@ -149,6 +181,31 @@ TEST_F(TaskTest, StackEmHighLevelOneBuildsTheRainbowRedAtTheBottom) {
   const int order[] = {6, 2, 3, 4, 5, 1};
   for (int level = 0; level < 6; ++level)
     EXPECT_EQ(block(w, order[level]).level(), level) << describe(w) << output_;
+}
+
+// One level of each remaining contest on its seeded board, scored from the twin's truth.
+TEST_F(TaskTest, PickNStackLevelOneReachesFullScore) {
+  start_contest("pick-n-stack", 1, 3);
+  const auto r = run_contest(contest::Contest::kPickNStack, 1);
+  EXPECT_EQ(r.points, r.full - r.bonus_available)
+      << host::task::to_text(r) << describe(hil_control_->world()) << output_;
+}
+
+TEST_F(TaskTest, LineEmUpLevelOneReachesFullScore) {
+  start_contest("line-em-up", 1, 5);
+  const auto r = run_contest(contest::Contest::kLineEmUp, 1);
+  EXPECT_EQ(r.points, r.full - r.bonus_available)
+      << host::task::to_text(r) << describe(hil_control_->world()) << output_;
+}
+
+TEST_F(TaskTest, ToTheSkyStacksTheBlocksItIsAskedFor) {
+  start_contest("to-the-sky", 1, 2, {"--blocks", "6"});
+  const auto r = run_contest(contest::Contest::kToTheSky, 1, {"--blocks", "5"});
+  int tallest = 0;
+  const auto w = hil_control_->world();
+  for (const auto& b : w.blocks()) tallest = std::max(tallest, b.level() + 1);
+  EXPECT_EQ(tallest, 5) << host::task::to_text(r) << describe(hil_control_->world()) << output_;
+  EXPECT_EQ(r.points, 5 * 30) << host::task::to_text(r);
 }
 
 }  // namespace

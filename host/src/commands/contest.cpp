@@ -98,6 +98,9 @@ int run_contest(const GlobalOptions& g, const ContestArgs& a) {
   if (c == contest::Contest::kToTheSky) {
     o.motion.max_pitch_change = kPi / 2 - 0.05;  // down to the fingers level (reach.hpp)
     o.motion.approach_height = 0.02;
+    // The tower stands beside the base at -x: the arm looks from over its base turned to +x,
+    // out of the camera's line to the tower.
+    o.look_pose[0] = -kPi / 2;
   }
   const vision::Calibration& cal = o.calibration;
   task::Cell calibrated(s.client, s.config, o);
