@@ -100,7 +100,7 @@ int run_contest(const GlobalOptions& g, const ContestArgs& a) {
     o.motion.approach_height = 0.02;
     // The tower stands beside the base at -x: the arm looks from over its base turned to +x,
     // out of the camera's line to the tower.
-    o.look_pose[0] = -kPi / 2;
+    o.look_pose[0] = kPi / 2;
   }
   const vision::Calibration& cal = o.calibration;
   task::Cell calibrated(s.client, s.config, o);
