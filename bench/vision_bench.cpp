@@ -1,8 +1,10 @@
 // Milliseconds per 1280x720 twin frame (noise on), single-threaded: libapriltag's
-// tagStandard41h12 detection at full resolution, the PnP solve from four tags, the whole
-// extrinsic calibration (detection + solve), and block detection on a seeded random scene of
-// 8 cubes with a stack and touching neighbours, without and with the arm mask (the arm in its
-// sleep pose, rendered and masked).
+// tagStandard41h12 detection over the whole frame at full resolution and with quad_decimate
+// 2, the same in the windows where the calibration expects the board's tags (the drift
+// check), the PnP solve from four tags, the whole extrinsic calibration (detection + solve),
+// block detection on a seeded random scene of 8 cubes with a stack and touching neighbours,
+// without and with the arm mask (the arm in its sleep pose, rendered and masked), and one
+// frame's perception (expected tags + blocks, BM_Perception: the 33 ms budget of a frame).
 //
 // Single-threaded means OpenCV's too: main() calls cv::setNumThreads(1) before any benchmark
 // runs, so that cvtColor, morphology, connected components and k-means inside the detector do
@@ -79,6 +81,40 @@ void BM_Calibration(benchmark::State& state) {
         armlab::host::vision::calibrate_extrinsics(detector, f.colour, f.board, f.intrinsics));
 }
 BENCHMARK(BM_Calibration)->Unit(benchmark::kMillisecond);
+
+// libapriltag with quad_decimate 2: quads found at half resolution, edges refined at full.
+void BM_TagDetectionDecimate2(benchmark::State& state) {
+  const Fixture& f = fixture();
+  const TagDetector detector(armlab::host::vision::TagDetectorOptions{1, 2.0F});
+  for (auto _ : state) benchmark::DoNotOptimize(detector.detect(f.colour));
+}
+BENCHMARK(BM_TagDetectionDecimate2)->Unit(benchmark::kMillisecond);
+
+// The drift check's detection: only the windows where the calibration expects the board's
+// tags (detect_expected_tags: 2x the projected square + 20 px each side), at full resolution
+// and with quad_decimate 2.
+void expected_tags(benchmark::State& state, float decimate) {
+  const Fixture& f = fixture();
+  const TagDetector detector(armlab::host::vision::TagDetectorOptions{1, decimate});
+  const auto calibration =
+      armlab::host::vision::calibrate_extrinsics(detector, f.colour, f.board, f.intrinsics);
+  std::size_t found = 0;
+  for (auto _ : state) {
+    const auto tags =
+        armlab::host::vision::detect_expected_tags(detector, f.colour, calibration, f.board);
+    found = tags.size();
+    benchmark::DoNotOptimize(tags.data());
+  }
+  state.counters["tags"] = static_cast<double>(found);
+}
+void BM_ExpectedTags(benchmark::State& state) {
+  expected_tags(state, 1.0F);
+}
+BENCHMARK(BM_ExpectedTags)->Unit(benchmark::kMillisecond);
+void BM_ExpectedTagsDecimate2(benchmark::State& state) {
+  expected_tags(state, 2.0F);
+}
+BENCHMARK(BM_ExpectedTagsDecimate2)->Unit(benchmark::kMillisecond);
 
 // ---- block detection ------------------------------------------------------------------------
 
@@ -203,6 +239,29 @@ void BM_BlockDetectionArmMasked(benchmark::State& state) {
   state.counters["opencv_threads"] = cv::getNumThreads();
 }
 BENCHMARK(BM_BlockDetectionArmMasked)->Unit(benchmark::kMillisecond);
+
+// One frame's perception: the board's tags where the calibration expects them (the drift
+// check, full resolution) and the blocks, on the scene's frame.
+void BM_Perception(benchmark::State& state) {
+  const SceneFixture& s = scene();
+  const TagDetector tags;
+  const armlab::host::vision::BlockDetector detector(armlab::host::vision::detector_options(
+      armlab::host::vision::load_colour_model(armlab::host::vision::default_colour_model_path()),
+      s.board));
+  std::size_t found = 0, seen = 0;
+  for (auto _ : state) {
+    const auto t =
+        armlab::host::vision::detect_expected_tags(tags, s.colour, s.calibration, s.board);
+    const auto blocks = detector.detect(s.colour, s.depth, s.calibration);
+    seen = t.size();
+    found = blocks.size();
+    benchmark::DoNotOptimize(blocks.data());
+  }
+  state.counters["tags"] = static_cast<double>(seen);
+  state.counters["found"] = static_cast<double>(found);
+  state.counters["opencv_threads"] = cv::getNumThreads();
+}
+BENCHMARK(BM_Perception)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -30,7 +30,8 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
 add_library(armlab_host_vision src/vision/frame_source.cpp src/vision/calibration.cpp src/vision/intrinsics.cpp
             src/vision/detection.cpp src/vision/detection_outline.cpp src/vision/detection_sides.cpp
             src/vision/detection_judge.cpp src/vision/detection_output.cpp src/vision/colour_model.cpp
-            src/vision/colour_learning.cpp)
+            src/vision/colour_learning.cpp src/vision/tag_detector.cpp
+            src/vision/tag_regions.cpp)
 add_library(armlab::host_vision ALIAS armlab_host_vision)
 target_include_directories(armlab_host_vision PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_include_directories(armlab_host_vision SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})

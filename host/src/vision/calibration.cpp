@@ -1,7 +1,5 @@
 #include "armlab/host/vision/calibration.hpp"
 
-#include <apriltag/apriltag.h>
-#include <apriltag/tagStandard41h12.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -16,62 +14,6 @@
 #include "intrinsics_yaml.hpp"
 
 namespace armlab::host::vision {
-
-// ---- tag detection --------------------------------------------------------------------------
-
-struct TagDetector::Impl {
-  apriltag_family_t* family = nullptr;
-  apriltag_detector_t* detector = nullptr;
-};
-
-TagDetector::TagDetector(int threads) : impl_(std::make_unique<Impl>()) {
-  impl_->family = tagStandard41h12_create();
-  impl_->detector = apriltag_detector_create();
-  if (impl_->family == nullptr || impl_->detector == nullptr)
-    throw Error("apriltag: cannot create the tagStandard41h12 detector");
-  apriltag_detector_add_family_bits(impl_->detector, impl_->family, 1);
-  impl_->detector->quad_decimate = 1.0F;  // full resolution
-  impl_->detector->quad_sigma = 0.0F;
-  impl_->detector->refine_edges = true;
-  impl_->detector->nthreads = std::max(1, threads);
-}
-
-TagDetector::~TagDetector() {
-  if (impl_->detector != nullptr) apriltag_detector_destroy(impl_->detector);
-  if (impl_->family != nullptr) tagStandard41h12_destroy(impl_->family);
-}
-
-std::vector<TagDetection> TagDetector::detect(const cv::Mat& image, int max_hamming) const {
-  cv::Mat grey;
-  if (image.type() == CV_8UC3) {
-    cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
-  } else if (image.type() == CV_8UC1) {
-    grey = image.isContinuous() ? image : image.clone();
-  } else {
-    throw Error("tag detection: image type " + std::to_string(image.type()) +
-                " is neither CV_8UC3 (BGR) nor CV_8UC1");
-  }
-  if (!grey.isContinuous()) grey = grey.clone();
-  image_u8_t im{grey.cols, grey.rows, static_cast<int>(grey.step[0]), grey.data};
-  zarray_t* found = apriltag_detector_detect(impl_->detector, &im);
-  std::vector<TagDetection> out;
-  for (int i = 0; i < zarray_size(found); ++i) {
-    apriltag_detection_t* d = nullptr;
-    zarray_get(found, i, &d);
-    if (d->hamming > max_hamming) continue;
-    TagDetection t;
-    t.id = d->id;
-    t.hamming = d->hamming;
-    t.decision_margin = static_cast<double>(d->decision_margin);
-    for (std::size_t k = 0; k < 4; ++k) t.corners[k] = {d->p[k][0] - 0.5, d->p[k][1] - 0.5};
-    t.centre = {d->c[0] - 0.5, d->c[1] - 0.5};
-    out.push_back(t);
-  }
-  apriltag_detections_destroy(found);
-  std::sort(out.begin(), out.end(),
-            [](const TagDetection& a, const TagDetection& b) { return a.id < b.id; });
-  return out;
-}
 
 // ---- conversions ----------------------------------------------------------------------------
 

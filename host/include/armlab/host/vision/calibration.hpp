@@ -36,22 +36,45 @@ struct TagDetection {
   int hamming = 0;                     // corrected bits
 };
 
-// libapriltag's detector for tagStandard41h12 at full resolution (quad_decimate 1), edges
-// refined, single-threaded by default, correcting up to 1 bit. Building it costs a few
-// hundred milliseconds (the family's decode table): make one and reuse it across frames.
-// Not thread-safe.
+struct TagDetectorOptions {
+  int threads = 1;
+  // libapriltag's quad_decimate: quads are found on an image decimated by this factor, then
+  // the edges are refined on the full-resolution image (refine_edges stays on). 1 = full
+  // resolution; 2 is about 3x faster at a corner cost measured in bench/vision_bench.
+  float quad_decimate = 1.0F;
+};
+
+// libapriltag's detector for tagStandard41h12 at full resolution (quad_decimate 1) unless
+// told otherwise, edges refined, single-threaded by default, correcting up to 1 bit.
+// Building it costs a few hundred milliseconds (the family's decode table): make one and
+// reuse it across frames. Not thread-safe.
 class TagDetector {
  public:
   explicit TagDetector(int threads = 1);
+  explicit TagDetector(const TagDetectorOptions& options);
   ~TagDetector();
   TagDetector(const TagDetector&) = delete;
   TagDetector& operator=(const TagDetector&) = delete;
 
   // `image`: CV_8UC3 BGR or CV_8UC1 grey. Detections with hamming > max_hamming are dropped.
+  // Sorted by id.
   [[nodiscard]] std::vector<TagDetection> detect(const cv::Mat& image, int max_hamming = 1) const;
+
+  // The same within `regions` of `image` only, in full-image coordinates: each region is
+  // clipped to the image, its origin moved down to libapriltag's threshold tiles (4 px times
+  // quad_decimate) so that the crop sees the same tiles as the whole frame, and overlapping
+  // regions are merged (a tag is reported once). A tag lying wholly inside a region with
+  // its threshold tiles is found as the full-frame detection finds it. Throws armlab::Error
+  // for an image of another type.
+  [[nodiscard]] std::vector<TagDetection> detect_in(const cv::Mat& image,
+                                                    const std::vector<cv::Rect>& regions,
+                                                    int max_hamming = 1) const;
+
+  [[nodiscard]] const TagDetectorOptions& options() const noexcept { return options_; }
 
  private:
   struct Impl;
+  TagDetectorOptions options_;
   std::unique_ptr<Impl> impl_;
 };
 
@@ -96,6 +119,30 @@ struct CalibrationOptions {
 [[nodiscard]] Calibration calibrate_extrinsics(const cv::Mat& colour, const workspace::Board& board,
                                                const Intrinsics& intrinsics,
                                                const CalibrationOptions& options = {});
+
+// ---- tags where the calibration expects them (the drift check) ----------------------------
+
+// The search window around each board tag's projected square.
+struct TagSearch {
+  double scale = 2.0;  // window side over the projected square's larger extent
+  int margin_px = 20;  // [px] added on each side
+};
+
+// One window per board tag (board order) whose four corners project in front of the camera:
+// a square of scale x the projected square's larger extent + 2 margin_px, centred on the
+// projected corners' box, clipped to `image`; tags whose window misses the image are left
+// out. Throws armlab::Error for a scale below 1 or a negative margin.
+[[nodiscard]] std::vector<cv::Rect> expected_tag_regions(const Calibration& calibration,
+                                                         const workspace::Board& board,
+                                                         cv::Size image,
+                                                         const TagSearch& search = {});
+
+// The board's tags detected only where `calibration` expects them (expected_tag_regions then
+// TagDetector::detect_in): what a full-frame detection reports for those tags while the
+// camera has not moved by more than the margin, in a small share of the time.
+[[nodiscard]] std::vector<TagDetection> detect_expected_tags(
+    const TagDetector& detector, const cv::Mat& image, const Calibration& calibration,
+    const workspace::Board& board, const TagSearch& search = {}, int max_hamming = 1);
 
 // Median z-depth [m] of the valid (non-zero) depth pixels within `radius` px of `pixel`
 // (CV_16UC1 millimetres); nullopt when none is valid. Median over a window tames the
