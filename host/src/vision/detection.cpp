@@ -203,6 +203,79 @@ void peel_component(const cv::Mat& comp, const cv::Rect& roi, std::size_t colour
   }
 }
 
+// The first 2 x 2 block (rows 2i, 2i + 1, columns 2j, 2j + 1 of the frame) in raster order that
+// `mask` (non-zero pixels, frame coordinates offset by `roi`) touches, as i * width + j: the
+// order in which block-based labelling (OpenCV's default for 8-connectivity) numbers the
+// components.
+long long first_block(const cv::Mat& mask, const cv::Rect& roi, int width) {
+  long long best = -1;
+  for (int r = 0; r < mask.rows; ++r) {
+    const long long block_row = (r + roi.y) / 2;
+    if (best >= 0 && block_row * width > best) break;
+    const auto* m = mask.ptr<std::uint8_t>(r);
+    for (int c = 0; c < mask.cols; ++c) {
+      if (m[c] == 0) continue;
+      const long long key = block_row * width + (c + roi.x) / 2;
+      if (best < 0 || key < best) best = key;
+      break;
+    }
+  }
+  return best;
+}
+
+// One connected component of one colour: its pixels (non-zero) in its bounding box padded
+// by 3 px and clipped to the frame, and its place in the order of a per-colour labelling of
+// the whole frame (colour, then the first 2 x 2 block of the raster scan that it touches).
+struct ColourComponent {
+  std::size_t colour = 0;  // index into workspace::kColours
+  long long order = 0;     // (block row * frame width + block column) of the first block
+  cv::Rect roi;
+  cv::Mat mask;
+};
+
+// The components of each colour with at least `min_pixels` pixels (smaller ones hold no top
+// face), ordered as connected components over each colour's mask of the whole frame would
+// give them. One labelling of the paint pixels of any colour, then each colour inside each of
+// its components' boxes only: a colour's component lies within one component of all paint,
+// and the frame-wide labelling of every colour apart costs six passes over the frame.
+std::vector<ColourComponent> colour_components(const cv::Mat& label, int min_pixels) {
+  const cv::Rect frame(0, 0, label.cols, label.rows);
+  const auto padded = [&](const cv::Mat& stats, int k, cv::Point shift) {
+    return cv::Rect(stats.at<int>(k, cv::CC_STAT_LEFT) + shift.x - 3,
+                    stats.at<int>(k, cv::CC_STAT_TOP) + shift.y - 3,
+                    stats.at<int>(k, cv::CC_STAT_WIDTH) + 6,
+                    stats.at<int>(k, cv::CC_STAT_HEIGHT) + 6) &
+           frame;
+  };
+  std::vector<ColourComponent> out;
+  cv::Mat comps, stats, centroids;
+  const int n = cv::connectedComponentsWithStats(label != 0, comps, stats, centroids, 8, CV_32S);
+  for (int k = 1; k < n; ++k) {
+    if (stats.at<int>(k, cv::CC_STAT_AREA) < min_pixels) continue;
+    const cv::Rect box = padded(stats, k, {0, 0});
+    const cv::Mat mine = comps(box) == k;
+    for (std::size_t ci = 0; ci < workspace::kColours.size(); ++ci) {
+      const cv::Mat mask = (label(box) == static_cast<int>(ci + 1)) & mine;
+      cv::Mat sub, sub_stats, sub_centroids;
+      const int m =
+          cv::connectedComponentsWithStats(mask, sub, sub_stats, sub_centroids, 8, CV_32S);
+      for (int j = 1; j < m; ++j) {
+        if (sub_stats.at<int>(j, cv::CC_STAT_AREA) < min_pixels) continue;
+        ColourComponent c;
+        c.colour = ci;
+        c.roi = padded(sub_stats, j, box.tl());
+        c.mask = sub(c.roi - box.tl()) == j;
+        c.order = first_block(c.mask, c.roi, label.cols);
+        out.push_back(std::move(c));
+      }
+    }
+  }
+  std::sort(out.begin(), out.end(), [](const ColourComponent& a, const ColourComponent& b) {
+    return a.colour != b.colour ? a.colour < b.colour : a.order < b.order;
+  });
+  return out;
+}
+
 }  // namespace
 
 DetectorOptions detector_options(const ColourModel& colours, const workspace::Board& board,
@@ -270,21 +343,9 @@ std::vector<DetectedBlock> BlockDetector::detect(const cv::Mat& colour, const cv
   // 3. Per colour: components, then peel top faces from the highest down, each inside the
   // component's bounding box (padded), in its own pixel coordinates.
   const FrameMaps maps{height, arm_mask, balanced, dmin, calibration, options_};
+  std::vector<ColourComponent> parts = colour_components(label, options_.min_pixels);
   std::vector<DetectedBlock> out;
-  for (std::size_t ci = 0; ci < workspace::kColours.size(); ++ci) {
-    cv::Mat mask = label == static_cast<int>(ci + 1);
-    if (cv::countNonZero(mask) < options_.min_pixels) continue;
-    cv::Mat comps, stats, centroids;
-    const int n = cv::connectedComponentsWithStats(mask, comps, stats, centroids, 8, CV_32S);
-    for (int k = 1; k < n; ++k) {
-      const cv::Rect roi =
-          cv::Rect(stats.at<int>(k, cv::CC_STAT_LEFT) - 3, stats.at<int>(k, cv::CC_STAT_TOP) - 3,
-                   stats.at<int>(k, cv::CC_STAT_WIDTH) + 6,
-                   stats.at<int>(k, cv::CC_STAT_HEIGHT) + 6) &
-          cv::Rect(0, 0, colour.cols, colour.rows);
-      peel_component(comps(roi) == k, roi, ci, maps, out);
-    }
-  }
+  for (ColourComponent& part : parts) peel_component(part.mask, part.roi, part.colour, maps, out);
   return out;
 }
 
