@@ -48,7 +48,8 @@ add_dependencies(controller_loop armlab-hil armlab-controller)
 add_executable(render_bench render_bench.cpp)
 target_link_libraries(render_bench PRIVATE armlab::hil armlab::kinematics benchmark::benchmark armlab::options)
 
-# Tag detection and extrinsic calibration per 1280x720 twin frame (bench/vision_bench.cpp).
+# Tags, calibration, blocks and one frame's perception per 1280x720 twin frame, one core
+# (bench/vision_bench.cpp).
 add_executable(vision_bench vision_bench.cpp)
 target_link_libraries(vision_bench PRIVATE armlab::host_vision armlab::hil benchmark::benchmark armlab::options)
 target_include_directories(vision_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)

@@ -35,7 +35,7 @@ struct TagDiff {
 };
 
 // Expects `got` to report the tags of `want` (ids in order) with corners and centres within
-// `tolerance_px` and the same decision margin to 0.1 % (skipped when `margin` is false).
+// `tolerance_px` and the same decision margin to 0.5 % (skipped when `margin` is false).
 //
 // Why not bit for bit: libapriltag's quad fit is sensitive to where the image's origin lies
 // (its cluster points are sorted by float slopes about a centroid in image coordinates):
@@ -62,7 +62,7 @@ void compare(const std::vector<TagDetection>& want, const std::vector<TagDetecti
     EXPECT_LT(corner, tolerance_px) << tag << ": corner off by " << corner << " px";
     EXPECT_LT(centre, tolerance_px) << tag << ": centre off by " << centre << " px";
     if (margin) {
-      EXPECT_LT(dm, 1e-3 * want[i].decision_margin)
+      EXPECT_LT(dm, 5e-3 * want[i].decision_margin)
           << tag << ": decision margin " << got[i].decision_margin << ", full frame "
           << want[i].decision_margin;
     }

@@ -291,8 +291,15 @@ DetectorOptions detector_options(const ColourModel& colours, const workspace::Bo
 
 cv::Mat white_balanced(const cv::Mat& colour, const cv::Mat& depth_mm,
                        const Calibration& calibration, const DetectorOptions& options) {
+  // A per-channel lookup table of what cv::multiply by the gains gives (the product rounded
+  // and saturated), at a fraction of its cost per pixel.
+  const cv::Scalar gains = board_gains(colour, depth_mm, calibration, options);
+  cv::Mat table(1, 256, CV_8UC3);
+  for (int v = 0; v < 256; ++v)
+    for (int k = 0; k < 3; ++k)
+      table.at<cv::Vec3b>(0, v)[k] = cv::saturate_cast<std::uint8_t>(v * gains[k]);
   cv::Mat balanced;
-  cv::multiply(colour, board_gains(colour, depth_mm, calibration, options), balanced);
+  cv::LUT(colour, table, balanced);
   return balanced;
 }
 
