@@ -15,17 +15,20 @@ namespace armlab::host::vision {
 
 namespace {
 
-// A continuous CV_8UC1 copy (or view) of a BGR or grey image.
-cv::Mat grey_of(const cv::Mat& image) {
-  cv::Mat grey;
-  if (image.type() == CV_8UC3) {
-    cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
-  } else if (image.type() == CV_8UC1) {
-    grey = image;
-  } else {
+void check_type(const cv::Mat& image) {
+  if (image.type() != CV_8UC3 && image.type() != CV_8UC1)
     throw Error("tag detection: image type " + std::to_string(image.type()) +
                 " is neither CV_8UC3 (BGR) nor CV_8UC1");
-  }
+}
+
+// A continuous CV_8UC1 copy (or view) of a BGR or grey image.
+cv::Mat grey_of(const cv::Mat& image) {
+  check_type(image);
+  cv::Mat grey;
+  if (image.type() == CV_8UC3)
+    cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
+  else
+    grey = image;
   return grey.isContinuous() ? grey : grey.clone();
 }
 
@@ -121,7 +124,7 @@ std::vector<TagDetection> TagDetector::detect(const cv::Mat& image, int max_hamm
 std::vector<TagDetection> TagDetector::detect_in(const cv::Mat& image,
                                                  const std::vector<cv::Rect>& regions,
                                                  int max_hamming) const {
-  if (image.type() != CV_8UC3 && image.type() != CV_8UC1) (void)grey_of(image);  // throws
+  check_type(image);
   // libapriltag thresholds on 4 x 4 tiles of the (decimated) image, counted from its origin.
   const int align = 4 * std::max(1, static_cast<int>(std::lround(options_.quad_decimate)));
   std::vector<TagDetection> out;
