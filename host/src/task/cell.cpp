@@ -24,7 +24,8 @@ Cell::Cell(ControllerClient& client, const ArmConfig& config, CellOptions option
       planner_(std::make_unique<PickPlacePlanner>(config_, options_.motion)),
       kinematics_(config_),
       detector_(std::make_unique<vision::BlockDetector>(
-          vision::detector_options(options_.colours, options_.board))) {
+          vision::detector_options(options_.colours, options_.board))),
+      tags_(std::make_unique<vision::TagDetector>()) {
   const std::vector<double>& pose = options_.look_pose;
   if (pose.size() < config_.arm_joint_count())
     throw Error("look pose: " + std::to_string(pose.size()) + " angles for " +
@@ -75,6 +76,30 @@ void Cell::go_to_look_pose() {
   run(planner_->go_to(q, look_q_, "to the look pose"), "look");
 }
 
+void Cell::drift_check(const vision::FrameData& frame, Sight& out) {
+  const auto found =
+      vision::detect_expected_tags(*tags_, frame.colour, options_.calibration, options_.board);
+  double sum = 0;
+  int corners = 0;
+  for (const vision::TagDetection& t : found) {
+    for (const workspace::BoardTag& bt : options_.board.tags) {
+      if (bt.id != t.id) continue;
+      const auto world = workspace::tag_corners(options_.board, bt);
+      for (std::size_t k = 0; k < world.size(); ++k) {
+        const auto px = options_.calibration.world_to_pixel(world[k]);
+        if (!px) continue;
+        const cv::Point2d d = *px - t.corners[k];
+        sum += d.dot(d);
+        ++corners;
+      }
+      ++out.tags;
+    }
+  }
+  out.tag_rms_px = corners > 0 ? std::sqrt(sum / corners) : 0.0;
+  last_tags_ = out.tags;
+  last_tag_rms_ = out.tag_rms_px;
+}
+
 Cell::Sight Cell::sight_here() {
   const Endpoint ep = parse_endpoint(options_.camera, "camera", false);
   vision::TwinFrameSource source(ep.host, ep.port);
@@ -91,6 +116,7 @@ Cell::Sight Cell::sight_here() {
   mask.finger_offset = config_.finger_offset(angle) - config_.gripper.pad_thickness;
   Sight out;
   out.blocks = detector_->detect(*frame, options_.calibration, mask);
+  drift_check(*frame, out);
   out.frame = std::move(*frame);
   return out;
 }

@@ -50,6 +50,15 @@ void Sequencer::look() {
     s << " and " << seen.size() - cubes << " distractors";
   s << " seen; " << plan_.progress(model_);
   say("look", s.str());
+  // More than a few pixels: the camera (or the board) moved since the calibration.
+  constexpr double kMovedPx = 2.0;
+  if (cell_.last_tags() > 0 && cell_.last_tag_rms_px() > kMovedPx) {
+    std::ostringstream d;
+    d.precision(2);
+    d << "the board's tags are " << cell_.last_tag_rms_px()
+      << " px RMS from where the calibration puts them: has the camera moved?";
+    say("drift", d.str());
+  }
   double tallest = 0;
   for (const TrackedBlock& b : model_.blocks()) tallest = std::max(tallest, b.top_centre.z());
   cell_.set_tallest(tallest);

@@ -67,10 +67,17 @@ class Cell {
   [[nodiscard]] std::vector<vision::DetectedBlock> look();
   // A frame and its blocks without moving the arm (masked where it stands).
   [[nodiscard]] std::vector<vision::DetectedBlock> look_here();
+  // The last sight's drift check.
+  [[nodiscard]] int last_tags() const noexcept { return last_tags_; }
+  [[nodiscard]] double last_tag_rms_px() const noexcept { return last_tag_rms_; }
   // The same with the frame it was found in.
+  // With the drift check: the board's tags found where the calibration expects them and
+  // their corners' RMS distance from there (a camera that moved shows here).
   struct Sight {
     vision::FrameData frame;
     std::vector<vision::DetectedBlock> blocks;
+    int tags = 0;
+    double tag_rms_px = 0;
   };
   [[nodiscard]] Sight sight_here();
   // Transits at transit_margin over `tallest` [m] (a block's top) from now on.
@@ -100,6 +107,7 @@ class Cell {
 
  private:
   void run(const PickPlacePlan& plan, const char* what);
+  void drift_check(const vision::FrameData& frame, Sight& out);
 
   ControllerClient& client_;
   ArmConfig config_;
@@ -108,6 +116,9 @@ class Cell {
   std::unique_ptr<PickPlacePlanner> planner_;
   kin::ArmKinematics kinematics_;
   std::unique_ptr<vision::BlockDetector> detector_;
+  std::unique_ptr<vision::TagDetector> tags_;
+  int last_tags_ = 0;
+  double last_tag_rms_ = 0;
   kin::JointAngles look_q_{};
 };
 
