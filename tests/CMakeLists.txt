@@ -35,6 +35,23 @@ target_compile_definitions(armlab_functional_tests PRIVATE
 add_dependencies(armlab_functional_tests armlab-hil armlab-controller armlab-host)
 gtest_discover_tests(armlab_functional_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS functional)
 
+# The tasks end to end (contests, click to grab / drop): the same kind of test, each a minute
+# or more of paced motion with the camera; run one at a time (RUN_SERIAL), so that a test
+# beside them does not starve their emulated bus.
+file(GLOB ARMLAB_TASK_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tasks/*_test.cpp)
+add_executable(armlab_task_tests ${ARMLAB_TASK_TESTS})
+target_link_libraries(armlab_task_tests PRIVATE armlab::common armlab::controller armlab::hil armlab::host
+                      armlab::host_vision armlab::host_task_score armlab::io armlab::proto
+                      armlab_test_support armlab::options GTest::gtest_main Threads::Threads)
+target_include_directories(armlab_task_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/functional)
+target_compile_definitions(armlab_task_tests PRIVATE
+  ARMLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  ARMLAB_HIL_EXE="$<TARGET_FILE:armlab-hil>"
+  ARMLAB_CONTROLLER_EXE="$<TARGET_FILE:armlab-controller>"
+  ARMLAB_HOST_EXE="$<TARGET_FILE:armlab-host>")
+add_dependencies(armlab_task_tests armlab-hil armlab-controller armlab-host)
+gtest_discover_tests(armlab_task_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS functional RUN_SERIAL TRUE TIMEOUT 900)
+
 # The controller's threads: the lock-free handoffs and the socket and loop threads in one
 # process (scripts/test-threads builds and runs these under ThreadSanitizer).
 file(GLOB ARMLAB_THREAD_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/threads/*_test.cpp)

@@ -79,9 +79,33 @@ PlaceTarget drop_at(const WorldModel& model, const Eigen::Vector3d& point, int m
   return t;
 }
 
+namespace {
+
+// Runs `step`; when the controller faulted or aborted the move under it, clears the fault,
+// waits for the arm to rest and runs it again (twice at most), as the sequencer does.
+template <class Step>
+auto recovering(Cell& cell, Step step) {
+  for (int tries = 0;; ++tries) {
+    try {
+      return step();
+    } catch (const std::exception& e) {
+      const bool aborted = dynamic_cast<const MoveAborted*>(&e) != nullptr;
+      const bool refused = dynamic_cast<const CommandRejected*>(&e) != nullptr;
+      if (tries >= 2 || !(aborted || refused)) throw;
+      if (!cell.clear_fault() && !aborted) throw;
+      cell.wait_until_still();
+    }
+  }
+}
+
+}  // namespace
+
 ClickResult click_grab_drop(Cell& cell, const cv::Point2d& grab,
                             const std::optional<cv::Point2d>& drop) {
-  cell.go_to_look_pose();
+  recovering(cell, [&] {
+    cell.go_to_look_pose();
+    return 0;
+  });
   const Cell::Sight sight = cell.sight_here();
   WorldModel model(cell.options().board);
   model.update(sight.blocks);
@@ -97,7 +121,7 @@ ClickResult click_grab_drop(Cell& cell, const cv::Point2d& grab,
   r.from = b.top_centre;
   std::optional<PlaceTarget> to;
   if (drop) to = drop_at(model, click_to_world(sight.frame, cal, *drop), b.id);
-  const Grasp g = cell.pick(pick_of(b));
+  const Grasp g = recovering(cell, [&] { return cell.pick(pick_of(b)); });
   r.opening = g.opening;
   r.picked = g.held;
   if (!g.held) {
@@ -107,7 +131,10 @@ ClickResult click_grab_drop(Cell& cell, const cv::Point2d& grab,
   }
   if (!to) return r;
   r.to = *to;
-  cell.place(*to, b.edge);
+  recovering(cell, [&] {
+    cell.place(*to, b.edge);
+    return 0;
+  });
   r.placed = true;
   return r;
 }

@@ -42,7 +42,7 @@ struct RunOptions {
   int max_attempts = 3;              // grasps of one block before it is given up
   double landing_tolerance = 0.010;  // [m] re-detected this near the place: landed
   int max_moves = 200;               // a bound on the run, whatever the plan says
-  int max_faults = 5;                // interruptions (faults, aborted moves) recovered
+  int max_faults = 8;                // interruptions (faults, aborted moves) recovered
 };
 
 struct RunReport {

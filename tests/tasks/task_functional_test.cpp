@@ -9,7 +9,7 @@
 
 #include "armlab/host/task/score.hpp"
 #include "armlab/host/vision/calibration.hpp"
-#include "controller_fixture.hpp"
+#include "functional/controller_fixture.hpp"
 
 namespace armlab::test {
 namespace {
