@@ -52,3 +52,8 @@ target_link_libraries(render_bench PRIVATE armlab::hil armlab::kinematics benchm
 add_executable(vision_bench vision_bench.cpp)
 target_link_libraries(vision_bench PRIVATE armlab::host_vision armlab::hil benchmark::benchmark armlab::options)
 target_include_directories(vision_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+
+# Microseconds per World::step of the workspace twin's physics (bench/world_bench.cpp).
+add_executable(world_bench world_bench.cpp)
+target_link_libraries(world_bench PRIVATE armlab::hil armlab::kinematics benchmark::benchmark)
+target_compile_definitions(world_bench PRIVATE ARMLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -20,6 +20,11 @@ add_library(armlab_hil
   src/serial_link.cpp
   src/servo.cpp
   src/world.cpp
+  src/world_contact.cpp
+  src/world_geometry.cpp
+  src/world_ride.cpp
+  src/world_settle.cpp
+  src/world_topple.cpp
 )
 add_library(armlab::hil ALIAS armlab_hil)
 target_include_directories(armlab_hil PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "armlab/common/error.hpp"
+#include "world_geometry.hpp"
 
 namespace armlab::hil {
 
@@ -48,8 +49,10 @@ std::optional<int> World::held() const noexcept {
 void World::load(std::vector<Block> blocks) {
   // All or nothing: a refused scene leaves the world as it was.
   const std::vector<Block> old_blocks = blocks_;
-  const std::vector<int> old_support = support_;
-  const std::vector<bool> old_off = off_board_, old_touching = touching_;
+  const std::vector<int> old_support = support_, old_under = under_;
+  const std::vector<bool> old_off = off_board_, old_touching = touching_, old_riding = riding_;
+  const std::vector<Eigen::Isometry3d> old_held_from = held_from_;
+  const int old_riders = riders_;
   const int old_held = held_;
   const WorldEvents old_events = events_;
   try {
@@ -57,8 +60,14 @@ void World::load(std::vector<Block> blocks) {
   } catch (...) {
     blocks_ = old_blocks;
     support_ = old_support;
+    under_ = old_under;
     off_board_ = old_off;
     touching_ = old_touching;
+    riding_ = old_riding;
+    held_from_ = old_held_from;
+    riders_ = old_riders;
+    placed_.assign(blocks_.size(), true);
+    counting_ = true;
     held_ = old_held;
     events_ = old_events;
     throw;
@@ -79,26 +88,34 @@ void World::load_checked(std::vector<Block> blocks) {
   blocks_ = std::move(blocks);
   events_ = {};
   miss_counted_ = false;
-  support_.assign(blocks_.size(), -1);
-  off_board_.assign(blocks_.size(), false);
-  touching_.assign(blocks_.size(), false);
+  const std::size_t n = blocks_.size();
+  support_.assign(n, -1);
+  under_.assign(n, -1);
+  off_board_.assign(n, false);
+  touching_.assign(n, false);
+  riding_.assign(n, false);
+  held_from_.assign(n, Eigen::Isometry3d::Identity());
+  mask_.assign(n, false);
+  placed_.assign(n, false);
+  order_.clear();
+  order_.reserve(n);
+  riders_ = 0;
   held_ = -1;
   stop_angle_ = -1e9;
   // Settle from the bottom up: each falls onto what is already settled under it.
-  std::vector<std::size_t> order(blocks_.size());
+  std::vector<std::size_t> order(n);
   std::iota(order.begin(), order.end(), 0);
   std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
     return blocks_[a].pose.translation().z() - blocks_[a].half_extents().z() <
            blocks_[b].pose.translation().z() - blocks_[b].half_extents().z();
   });
-  std::vector<bool> placed(blocks_.size(), false);
   for (const std::size_t i : order) {
     // Upright at the given yaw, falling from where it was given.
     Block& b = blocks_[i];
     const Eigen::Vector3d c = b.pose.translation();
     b.pose = upright_pose(c.x(), c.y(), c.z(), yaw_of(b.pose.linear()));
-    for (std::size_t j = 0; j < blocks_.size(); ++j) {
-      if (!placed[j] || support_[i] >= 0) continue;
+    for (std::size_t j = 0; j < n; ++j) {
+      if (!placed_[j]) continue;
       const double top_j = blocks_[j].pose.translation().z() + blocks_[j].half_extents().z();
       const double bottom_i = c.z() - b.half_extents().z();
       if (footprints_overlap(b, blocks_[j], 5e-4) && bottom_i < top_j - 2e-3) {
@@ -106,10 +123,14 @@ void World::load_checked(std::vector<Block> blocks) {
                     std::to_string(blocks_[j].id));
       }
     }
-    settle(i, false);
-    placed[i] = true;
+    b.pose.translation().z() = landing_height(i) + b.half_extents().z();
+    placed_[i] = true;
   }
-  spdlog::debug("world: {} blocks loaded", blocks_.size());
+  // Then the stability rules, uncounted: a scene that cannot stand comes to rest first.
+  counting_ = false;
+  settle_all();
+  counting_ = true;
+  spdlog::debug("world: {} blocks loaded", n);
 }
 
 std::vector<BlockTruth> World::truth() const {
@@ -119,8 +140,9 @@ std::vector<BlockTruth> World::truth() const {
     t.block = blocks_[i];
     t.held = static_cast<int>(i) == held_;
     t.off_board = off_board_[i];
+    t.riding = riding_[i];
     t.support = support_[i];
-    if (t.held || t.off_board) {
+    if (t.held || t.off_board || t.riding) {
       t.level = -1;
     } else {
       int level = 0, s = support_[i];
@@ -234,6 +256,7 @@ void World::step(const kin::JointAngles& q, double gripper_angle) {
   closing_ = finger_ < last_finger_ - 1e-7;
   if (held_ >= 0) {
     blocks_[static_cast<std::size_t>(held_)].pose = tool_ * tool_from_held_;
+    if (riders_ > 0) carry_riders();
     if (inner > held_half_width_ + 1e-3) release();
   } else {
     double w = 0;
@@ -265,6 +288,7 @@ void World::step(const kin::JointAngles& q, double gripper_angle) {
 
 void World::grasp(std::size_t i) {
   Block& b = blocks_[i];
+  const Eigen::Isometry3d before = b.pose;
   Eigen::Isometry3d rel = tool_.inverse() * b.pose;
   // The pads push it to the middle and square it up: its axis nearest the closing
   // direction turns onto it.
@@ -283,159 +307,32 @@ void World::grasp(std::size_t i) {
   held_ = static_cast<int>(i);
   const int id = b.id;
   support_[i] = -1;
+  under_[i] = -1;
   ++events_.grasps;
   spdlog::debug("world: block {} taken, {:.1f} mm between the pads", id, 2e3 * held_half_width_);
   b.pose = tool_ * tool_from_held_;
-  drop_dependents(id, 0);
+  pick_up_riders(before);
+  // What it leaves (a block it bridged to a neighbour, say) may no longer stand.
+  settle_all();
 }
 
 void World::release() {
   const std::size_t i = static_cast<std::size_t>(held_);
   Block& b = blocks_[i];
-  // Upright: the body axis nearest vertical becomes z (cubes look the same either way).
-  const Eigen::Matrix3d r = b.pose.linear();
-  int k = 2;
-  for (int c = 0; c < 3; ++c) {
-    if (std::abs(r(2, c)) > std::abs(r(2, k))) k = c;
-  }
-  const Eigen::Vector3d x = r.col((k + 1) % 3);
-  const Eigen::Vector3d c = b.pose.translation();
-  b.pose = upright_pose(c.x(), c.y(), c.z(), std::atan2(x.y(), x.x()));
+  geom::make_upright(b);
   held_ = -1;
   stop_angle_ = -1e9;
   ++events_.releases;
   spdlog::debug("world: block {} let go", b.id);
-  settle(i, true);
-}
-
-double World::support_under(std::size_t i, int& support) const {
-  const Block& b = blocks_[i];
-  const double centre_z = b.pose.translation().z();
-  double top = 0;
-  support = -1;
-  // The highest top under the block's footprint; among blocks whose tops are level with it
-  // (within 1 mm: the block rests on all of them), the one whose face holds the block's
-  // centre of mass best, so that a block overlapping a neighbour's corner is not judged
-  // against that corner.
-  double best_outside = 1e9;  // [m] how far the centre lies outside the support's top face
-  const Eigen::Vector3d c = b.pose.translation();
-  for (std::size_t j = 0; j < blocks_.size(); ++j) {
-    if (j == i || off_board_[j] || static_cast<int>(j) == held_) continue;
-    const Block& o = blocks_[j];
-    const double o_top = o.pose.translation().z() + o.half_extents().z();
-    if (o_top > centre_z) continue;  // not below it
-    if (!footprints_overlap(b, o, 1e-4)) continue;
-    const Eigen::Vector3d local = o.pose.inverse() * c;
-    const Eigen::Vector3d oh = o.half_extents();
-    const double outside = std::max(std::abs(local.x()) - oh.x(), std::abs(local.y()) - oh.y());
-    if (o_top > top + 1e-3 || (o_top > top - 1e-3 && outside < best_outside)) {
-      top = std::max(top, o_top);
-      support = o.id;
-      best_outside = outside;
-    }
+  // The riders go down with it, upright on it as they rode.
+  for (std::size_t k = 0; k < blocks_.size(); ++k) {
+    if (!riding_[k]) continue;
+    riding_[k] = false;
+    blocks_[k].pose = b.pose * held_from_[k];
+    geom::make_upright(blocks_[k]);
   }
-  return top;
-}
-
-void World::settle(std::size_t i, bool count_topple, int depth) {
-  Block& b = blocks_[i];
-  int sup = -1;
-  const double top = support_under(i, sup);
-  Eigen::Vector3d c = b.pose.translation();
-  c.z() = top + b.half_extents().z();
-  b.pose.translation() = c;
-  support_[i] = sup;
-  if (sup >= 0 && depth < 4) {
-    const Block& s = blocks_[static_cast<std::size_t>(index_of(sup))];
-    const Eigen::Vector3d local = s.pose.inverse() * c;
-    const Eigen::Vector3d sh = s.half_extents();
-    if (std::abs(local.x()) > sh.x() - kSupportMargin ||
-        std::abs(local.y()) > sh.y() - kSupportMargin) {
-      // Tips over the edge: lands beside the support, turned a quarter about the edge.
-      Eigen::Vector3d d = c - s.pose.translation();
-      d.z() = 0;
-      d = d.norm() > 1e-9 ? d.normalized() : Eigen::Vector3d::UnitX();
-      const Eigen::Vector3d beside =
-          s.pose.translation() + d * (sh.head<2>().norm() + b.half_extents().x() + 2e-3);
-      const Eigen::Vector3d edge = Eigen::Vector3d::UnitZ().cross(d);
-      const Eigen::Matrix3d turned =
-          Eigen::AngleAxisd(kPi / 2, edge).toRotationMatrix() * b.pose.linear();
-      // A cube turned a quarter still stands on a face: upright again, its yaw that of its
-      // most nearly horizontal axis.
-      int flat = 0;
-      for (int k = 1; k < 3; ++k) {
-        if (std::abs(turned(2, k)) < std::abs(turned(2, flat))) flat = k;
-      }
-      const Eigen::Vector3d x = turned.col(flat);
-      b.pose =
-          upright_pose(beside.x(), beside.y(), s.pose.translation().z(), std::atan2(x.y(), x.x()));
-      if (count_topple) {
-        ++events_.topples;
-        spdlog::debug("world: block {} topples off block {}", b.id, s.id);
-      }
-      settle(i, count_topple, depth + 1);
-      return;
-    }
-  }
-  if (!board_.on_board(c.x(), c.y())) {
-    if (!off_board_[i]) {
-      ++events_.off_board;
-      spdlog::debug("world: block {} ends off the board", b.id);
-    }
-    off_board_[i] = true;
-    support_[i] = -1;
-    b.pose.translation().z() = -b.half_extents().z() - 0.05;  // on the floor beside the board
-  }
-}
-
-void World::drop_dependents(int id, int depth) {
-  if (depth > 10) return;
-  for (std::size_t j = 0; j < blocks_.size(); ++j) {
-    if (support_[j] != id || static_cast<int>(j) == held_) continue;
-    support_[j] = -1;
-    const int jid = blocks_[j].id;
-    settle(j, true, 0);
-    drop_dependents(jid, depth + 1);
-  }
-}
-
-void World::knock_check() {
-  if (blocks_.empty()) return;
-  double w = 0;
-  const int grasp_candidate = held_ < 0 ? graspable(w) : -1;
-  const Box fingers[2] = {finger_box(-1), finger_box(+1)};
-  for (std::size_t i = 0; i < blocks_.size(); ++i) {
-    if (static_cast<int>(i) == held_ || off_board_[i]) continue;
-    Box box = box_of(blocks_[i]);
-    box.half.array() -= 5e-4;  // touching is not pushing
-    int hit = -1;
-    for (int f = 0; f < 2; ++f) {
-      if (overlap(fingers[f], box)) hit = f;
-    }
-    if (hit < 0 || static_cast<int>(i) == grasp_candidate) {
-      touching_[i] = false;
-      continue;
-    }
-    if (!touching_[i]) {
-      ++events_.knocks;
-      spdlog::debug("world: a finger knocks block {}", blocks_[i].id);
-    }
-    touching_[i] = true;
-    // Pushed out of the finger's way, horizontally.
-    Block& b = blocks_[i];
-    Eigen::Vector3d d = b.pose.translation() - fingers[hit].pose.translation();
-    d.z() = 0;
-    d = d.norm() > 1e-9 ? d.normalized() : Eigen::Vector3d::UnitX();
-    for (int k = 0; k < 60; ++k) {
-      b.pose.translation() += d * 1e-3;
-      box = box_of(b);
-      box.half.array() -= 5e-4;
-      if (!overlap(fingers[hit], box)) break;
-    }
-    const int id = b.id;
-    settle(i, true, 0);
-    drop_dependents(id, 0);
-  }
+  riders_ = 0;
+  settle_all();
 }
 
 }  // namespace armlab::hil

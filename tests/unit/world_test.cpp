@@ -9,88 +9,10 @@
 #include "armlab/common/error.hpp"
 #include "armlab/host/ik.hpp"
 #include "armlab/host/pick_place.hpp"
+#include "world_test_support.hpp"
 
 namespace armlab::hil {
 namespace {
-
-const ArmConfig& config() {
-  static const ArmConfig c = load_arm_config(std::string(ARMLAB_SOURCE_DIR) + "/config/rx200.yaml");
-  return c;
-}
-const Board& board() {
-  static const Board b = load_board(std::string(ARMLAB_SOURCE_DIR) + "/config/board.yaml");
-  return b;
-}
-
-Block cube(int id, double x, double y, double z_bottom, double yaw = 0, double size = kSmallBlock,
-           Colour c = Colour::kRed) {
-  Block b;
-  b.id = id;
-  b.colour = c;
-  b.size = size;
-  b.pose = Eigen::Isometry3d::Identity();
-  b.pose.translation() = Eigen::Vector3d(x, y, z_bottom + size / 2);
-  b.pose.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  return b;
-}
-
-// Drives the world as the emulated joints would: the tool pointing down at a world point
-// with the fingers' closing direction at `yaw`, and the gripper joint, which stalls where
-// the world's travel says.
-class Arm {
- public:
-  explicit Arm(World& w) : world_(w), ik_(config()) {
-    gripper_ = config().joint_index(config().gripper.joint);
-    angle_ = config().joints[static_cast<std::size_t>(gripper_)].upper;
-    // Pointing down over the middle of the board.
-    host::IkTarget start =
-        host::world_to_base_target(world_.kinematics(), {0, 0.25, 0.15}, kPi / 2, 0);
-    start.fold_cube_symmetry = true;
-    q_ = ik_.solve(start, kin::JointAngles{}).solutions.front().q;
-    world_.step(q_, angle_);
-  }
-  // Moves the tool point in 1 mm steps along a straight line.
-  void move_to(const Eigen::Vector3d& p, double yaw) {
-    const Eigen::Vector3d from = world_.tool().translation();
-    const int steps = std::max(1, static_cast<int>((p - from).norm() / 1e-3));
-    for (int k = 1; k <= steps; ++k) {
-      const Eigen::Vector3d x = from + (p - from) * (static_cast<double>(k) / steps);
-      // The fingers are symmetric and so are cubes: any quarter turn of the roll will do.
-      host::IkTarget t = host::world_to_base_target(world_.kinematics(), x, kPi / 2, yaw);
-      t.fold_cube_symmetry = true;
-      q_ = ik_.solve(t, q_).solutions.front().q;
-      world_.step(q_, angle_);
-    }
-  }
-  void close() { drive(-1); }
-  void open() { drive(+1); }
-  [[nodiscard]] double inner() const {
-    return config().finger_offset(angle_) - config().gripper.pad_thickness;
-  }
-
- private:
-  void drive(int direction) {
-    const JointConfig& jc = config().joints[static_cast<std::size_t>(gripper_)];
-    for (int k = 0; k < 400; ++k) {
-      double lo = jc.lower, hi = jc.upper;
-      world_.travel(static_cast<std::size_t>(gripper_), lo, hi);
-      angle_ = std::clamp(angle_ + direction * 0.01, std::min(lo, angle_), hi);
-      world_.step(q_, angle_);
-    }
-  }
-  World& world_;
-  host::InverseKinematics ik_;
-  int gripper_ = 0;
-  double angle_ = 0;
-  kin::JointAngles q_{};
-};
-
-const BlockTruth& truth_of(const std::vector<BlockTruth>& t, int id) {
-  for (const BlockTruth& b : t) {
-    if (b.block.id == id) return b;
-  }
-  throw Error("no block " + std::to_string(id));
-}
 
 TEST(World, ACentredGraspHoldsTheBlockAndTheFingersStopAtItsWidth) {
   for (const double size : {kSmallBlock, kLargeBlock}) {
@@ -217,8 +139,10 @@ TEST(World, AFingerPushedIntoABlockKnocksItAside) {
   arm.move_to({0.15, 0.21, 0.10}, kPi / 2);
   arm.move_to({0.15, 0.21, 0.005}, kPi / 2);
   EXPECT_EQ(w.events().knocks, 1U);
+  // Pushed the shortest way out of the finger's way: just clear of it, still on the board.
   const Eigen::Vector3d c = truth_of(w.truth(), 1).block.pose.translation();
-  EXPECT_GT(std::hypot(c.x() - 0.15, c.y() - 0.20), 0.005) << "moved " << c.transpose();
+  EXPECT_GT(std::hypot(c.x() - 0.15, c.y() - 0.20), 0.001) << "moved " << c.transpose();
+  EXPECT_NEAR(c.z(), 0.0125, 1e-9);
   EXPECT_FALSE(w.held().has_value());
 }
 
