@@ -67,6 +67,8 @@ void World::load(std::vector<Block> blocks) {
     held_from_ = old_held_from;
     riders_ = old_riders;
     placed_.assign(blocks_.size(), true);
+    mask_.assign(blocks_.size(), false);
+    left_.assign(blocks_.size(), false);
     counting_ = true;
     held_ = old_held;
     events_ = old_events;
@@ -96,6 +98,7 @@ void World::load_checked(std::vector<Block> blocks) {
   riding_.assign(n, false);
   held_from_.assign(n, Eigen::Isometry3d::Identity());
   mask_.assign(n, false);
+  left_.assign(n, false);
   placed_.assign(n, false);
   order_.clear();
   order_.reserve(n);

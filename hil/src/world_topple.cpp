@@ -2,6 +2,7 @@
 // on that is not above the level it fell from, stopped by any block standing higher.
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "armlab/hil/world.hpp"
@@ -32,51 +33,102 @@ double landing_yaw(const Block& b, const Eigen::Vector2d& dir) {
 
 }  // namespace
 
+World::Spot World::spot_for(std::size_t i, double from, double& surface) const {
+  const Block& b = blocks_[i];
+  const Eigen::Vector2d p = b.pose.translation().head<2>();
+  const geom::Polygon f = geom::footprint(b);
+  surface = 0;
+  Spot spot = Spot::kFree;
+  for (std::size_t j = 0; j < blocks_.size(); ++j) {
+    if (j == i || !resting(j) || mask_[j]) continue;
+    const Block& o = blocks_[j];
+    const double r = geom::footprint_radius(b) + geom::footprint_radius(o);
+    if ((o.pose.translation().head<2>() - p).squaredNorm() >= r * r) continue;
+    if (geom::area(geom::clip(f, geom::footprint(o))) <= kMinPatch) continue;
+    const double top = geom::top_of(o);
+    if (top <= from + kLevel) {
+      surface = std::max(surface, top);
+      if (left_[j]) spot = Spot::kStillOn;
+    } else if (geom::bottom_of(o) < from + b.height() - kLevel) {
+      return Spot::kBlocked;  // standing higher than the edge it goes over
+    }
+  }
+  return spot;
+}
+
+bool World::load_clear(std::size_t i, const Eigen::Vector3d& shift) const {
+  for (std::size_t k = 0; k < blocks_.size(); ++k) {
+    if (!mask_[k]) continue;
+    Block m = blocks_[k];
+    m.pose.translation() += shift;
+    const geom::Polygon f = geom::footprint(m);
+    for (std::size_t j = 0; j < blocks_.size(); ++j) {
+      if (j == i || mask_[j] || !resting(j)) continue;
+      const Block& o = blocks_[j];
+      const double r = geom::footprint_radius(m) + geom::footprint_radius(o);
+      if ((o.pose.translation() - m.pose.translation()).head<2>().squaredNorm() >= r * r) continue;
+      const double gap = std::min(geom::top_of(m), geom::top_of(o)) -
+                         std::max(geom::bottom_of(m), geom::bottom_of(o));
+      if (gap > kLevel && geom::area(geom::clip(f, geom::footprint(o))) > kMinPatch) return false;
+    }
+  }
+  return true;
+}
+
 bool World::topple(std::size_t i, const Eigen::Vector2d& dir) {
   Block& b = blocks_[i];
   const Block before = b;
-  const double from = geom::bottom_of(b), height = b.height();
-  // What rests on it falls after it: not a surface or an obstacle for it.
-  for (std::size_t k = 0; k < blocks_.size(); ++k) mask_[k] = resting(k) && rests_on(k, i);
-  const double yaw = landing_yaw(b, dir);
-  const Eigen::Vector2d start = b.pose.translation().head<2>();
-  const double reach = 3 * geom::footprint_radius(b) + 0.05;
-  bool moved = false, landed = false;
-  Eigen::Vector3d last = b.pose.translation();
-  for (double t = kScanStep; t <= reach && !landed; t += kScanStep) {
-    const Eigen::Vector2d p = start + t * dir;
-    b.pose = upright_pose(p.x(), p.y(), 0, yaw);
-    const geom::Polygon f = geom::footprint(b);
-    double surface = 0;
-    bool blocked = false;
-    for (std::size_t j = 0; j < blocks_.size() && !blocked; ++j) {
-      if (j == i || !resting(j) || mask_[j]) continue;
-      const Block& o = blocks_[j];
-      const double r = geom::footprint_radius(b) + geom::footprint_radius(o);
-      if ((o.pose.translation().head<2>() - p).squaredNorm() >= r * r) continue;
-      if (geom::area(geom::clip(f, geom::footprint(o))) <= kMinPatch) continue;
-      const double top = geom::top_of(o);
-      if (top <= from + kLevel) {
-        surface = std::max(surface, top);
-      } else if (geom::bottom_of(o) < from + height - kLevel) {
-        blocked = true;  // standing higher than the edge it goes over: it leans there
-      }
-    }
-    if (blocked) break;
-    b.pose.translation().z() = surface + b.half_extents().z();
-    last = b.pose.translation();
-    moved = true;
-    landed = stable_alone(i);
+  const double from = geom::bottom_of(b);
+  // What rests on it goes over with it; what it rests on it leaves: it lands only where it
+  // touches none of those.
+  const geom::Polygon f0 = geom::footprint(b);
+  double load_mass = 0;
+  Eigen::Vector3d load_sum = Eigen::Vector3d::Zero();
+  for (std::size_t k = 0; k < blocks_.size(); ++k) {
+    mask_[k] = k != i && resting(k) && rests_on(k, i);
+    left_[k] = k != i && resting(k) && std::abs(geom::top_of(blocks_[k]) - from) <= kLevel &&
+               geom::area(geom::clip(f0, geom::footprint(blocks_[k]))) > kMinPatch;
+    if (!mask_[k]) continue;
+    load_mass += geom::mass_of(blocks_[k]);
+    load_sum += geom::mass_of(blocks_[k]) * geom::com_of(blocks_[k]);
   }
-  if (!moved) {
+  const double yaw = landing_yaw(b, dir), mass = geom::mass_of(b);
+  const Eigen::Vector3d start = b.pose.translation();
+  const double reach = 3 * geom::footprint_radius(b) + 0.05;
+  bool landed = false;
+  Eigen::Vector3d shift = Eigen::Vector3d::Zero();
+  for (double t = kScanStep; t <= reach && !landed; t += kScanStep) {
+    const Eigen::Vector2d p = start.head<2>() + t * dir;
+    b.pose = upright_pose(p.x(), p.y(), 0, yaw);
+    double surface = 0;
+    const Spot spot = spot_for(i, from, surface);
+    // Stopped by a block standing higher: it leans on that one where it is, held up by it.
+    if (spot == Spot::kBlocked) break;
+    b.pose.translation().z() = surface + b.half_extents().z();
+    if (spot == Spot::kStillOn && surface > from - kLevel) continue;
+    shift = b.pose.translation() - start;
+    if (!load_clear(i, shift)) break;
+    // Where it and its load stand over its new support.
+    const Eigen::Vector3d com =
+        (mass * geom::com_of(b) + load_sum + load_mass * shift) / (mass + load_mass);
+    int primary = -1;
+    landed = surface < kLevel ||
+             geom::outside(support_region(i, primary), com.head<2>()) <= -kSupportMargin;
+  }
+  if (!landed) {
     b = before;
     return false;
   }
-  b.pose.translation() = last;
-  if (counting_ && landed) ++events_.topples;
-  spdlog::debug("world: block {} topples to ({:.1f}, {:.1f}, {:.1f}) mm{}", b.id, 1e3 * last.x(),
-                1e3 * last.y(), 1e3 * last.z(), landed ? "" : ", leaning on a neighbour");
-  check_off_board(i);
+  for (std::size_t k = 0; k < blocks_.size(); ++k) {
+    if (mask_[k]) blocks_[k].pose.translation() += shift;
+  }
+  if (counting_) ++events_.topples;
+  const Eigen::Vector3d at = b.pose.translation();
+  spdlog::debug("world: block {} topples to ({:.1f}, {:.1f}, {:.1f}) mm", b.id, 1e3 * at.x(),
+                1e3 * at.y(), 1e3 * at.z());
+  for (std::size_t k = 0; k < blocks_.size(); ++k) {
+    if (k == i || mask_[k]) check_off_board(k);
+  }
   return true;
 }
 

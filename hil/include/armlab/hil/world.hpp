@@ -28,9 +28,9 @@
 //   block does not). Masses are volumes at one density.
 // - Toppling: the block goes over the edge its centre of mass crossed and lands where its
 //   footprint, moved on in that direction, first finds a surface it is stable on that is
-//   not above the level it fell from (a block standing higher there stops it: it stays
-//   against that neighbour, leaning, never inside it). A cube turns a quarter about the edge;
-//   other shapes keep their yaw. What rested on it then falls straight down onto whatever is
+//   not above the level it fell from (a block standing higher in the way stops it: it stays
+//   where it is, leaning on that neighbour, never inside it). A cube turns a quarter about the
+//   edge; other shapes keep their yaw. What rested on it then falls straight down onto whatever is
 //   under it and is judged the same way. A block whose support is taken away falls straight
 //   down with its load. Blocks that end off the board are counted and lie beside it (below
 //   z = 0).
@@ -162,6 +162,13 @@ class World : public JointContact {
   // Topples block i over the edge in direction `dir` (world x-y); false when it cannot move.
   [[nodiscard]] bool topple(std::size_t i, const Eigen::Vector2d& dir);
   [[nodiscard]] bool stable_alone(std::size_t i) const;
+  // Where a toppling block i stands now (world_topple.cpp): the surface under it not above
+  // `from`, whether a block standing higher is in the way, or whether it still touches one
+  // of the blocks it goes over (left_); its load (mask_) neither.
+  enum class Spot : std::uint8_t { kFree, kBlocked, kStillOn };
+  [[nodiscard]] Spot spot_for(std::size_t i, double from, double& surface) const;
+  // Whether block i's load (mask_) moved by `shift` meets no other block.
+  [[nodiscard]] bool load_clear(std::size_t i, const Eigen::Vector3d& shift) const;
   void check_off_board(std::size_t i);
 
   // Knocks (world_contact.cpp).
@@ -203,6 +210,7 @@ class World : public JointContact {
   std::vector<Eigen::Isometry3d> held_from_;  // per rider: its pose in the held block's frame
   std::vector<std::size_t> order_;            // scratch: resting blocks, lowest first
   std::vector<bool> mask_;                    // scratch: a block's load
+  std::vector<bool> left_;                    // scratch: what a toppling block leaves
   std::vector<bool> placed_;  // while loading: blocks already settled (the rest are not there)
   int riders_ = 0;
   bool counting_ = true;  // count topples (not while loading a scene)
