@@ -110,13 +110,12 @@ inline std::string describe(const World& w) {
   return s.str();
 }
 
-// Whether two blocks' boxes overlap by more than `shrink` [m] on every side (separating
-// axis test of the oriented boxes).
-inline bool boxes_overlap(const Block& a, const Block& b, double shrink = 5e-4) {
-  const Eigen::Matrix3d ra = a.pose.linear(), rb = b.pose.linear();
-  const Eigen::Vector3d ha = a.half_extents().array() - shrink;
-  const Eigen::Vector3d hb = b.half_extents().array() - shrink;
-  const Eigen::Vector3d d = b.pose.translation() - a.pose.translation();
+// Whether two oriented boxes (world_from_box, half extents [m]) overlap: the separating
+// axis test.
+inline bool obb_overlap(const Eigen::Isometry3d& pa, const Eigen::Vector3d& ha,
+                        const Eigen::Isometry3d& pb, const Eigen::Vector3d& hb) {
+  const Eigen::Matrix3d ra = pa.linear(), rb = pb.linear();
+  const Eigen::Vector3d d = pb.translation() - pa.translation();
   const auto separated = [&](const Eigen::Vector3d& n) {
     if (n.squaredNorm() < 1e-12) return false;
     double r = 0;
@@ -133,6 +132,12 @@ inline bool boxes_overlap(const Block& a, const Block& b, double shrink = 5e-4) 
     }
   }
   return true;
+}
+
+// Whether two blocks' boxes overlap by more than `shrink` [m] on every side.
+inline bool boxes_overlap(const Block& a, const Block& b, double shrink = 5e-4) {
+  return obb_overlap(a.pose, a.half_extents().array() - shrink, b.pose,
+                     b.half_extents().array() - shrink);
 }
 
 // The first pair of blocks on the board (or held) whose boxes overlap, or "".
