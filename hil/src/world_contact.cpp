@@ -15,8 +15,8 @@ namespace armlab::hil {
 
 namespace {
 
-constexpr double kTouch = 5e-4;  // [m] within this a box touches; deeper it pushes
-constexpr int kMaxChainPush = 3;
+constexpr double kTouch = 5e-4;   // [m] within this a box touches; deeper it pushes
+constexpr int kMaxChainPush = 8;  // blocks in a row pushed on by one push
 
 double radius(const Eigen::Vector3d& half) {
   return half.norm();
@@ -170,14 +170,18 @@ void World::shove(std::size_t i, const Eigen::Vector3d& by, int depth) {
   // Pushed into a neighbour: that one is pushed on in turn.
   for (std::size_t m = 0; m < blocks_.size(); ++m) {
     if (m != i && !(resting(m) && rests_on(m, i))) continue;
+    // Overlapping by more than the touch margin on both (what pushing clears): pushed out of
+    // the whole of the mover.
     const Box mover = box_of(blocks_[m]);
+    Box inner = mover;
+    inner.half.array() -= kTouch;
     for (std::size_t j = 0; j < blocks_.size(); ++j) {
       if (j == m || j == i || !resting(j) || rests_on(j, i)) continue;
       Box other = box_of(blocks_[j]);
       other.half.array() -= kTouch;
       const double r = radius(mover.half) + radius(other.half);
       if ((mover.pose.translation() - other.pose.translation()).squaredNorm() >= r * r) continue;
-      if (overlap(mover, other)) push_out(j, mover, depth + 1);
+      if (overlap(inner, other)) push_out(j, mover, depth + 1);
     }
   }
 }

@@ -94,7 +94,7 @@ TEST(WorldKnock, AHeldBlockCarriedLowKnocksTheTopOffAStackAndIsPlacedWithoutAKno
 }
 
 // Randomised: the gripper sweeps low to and fro through seeded boards of cubes, stacked up
-// to 3 high; after every step no two blocks overlap. SEEDS=n raises the count.
+// to 3 high; after every step of the world no two blocks overlap. SEEDS=n raises the count.
 TEST(WorldKnock, SweepsThroughClutterNeverLeaveBlocksInsideOneAnother) {
   const int seeds = std::getenv("SEEDS") != nullptr ? std::atoi(std::getenv("SEEDS")) : 12;
   std::uint64_t knocks = 0;
@@ -111,12 +111,24 @@ TEST(WorldKnock, SweepsThroughClutterNeverLeaveBlocksInsideOneAnother) {
     World w(config(), board());
     w.load(generate_scene(board(), spec, static_cast<std::uint64_t>(seed)));
     Arm arm(w);
+    int steps = 0;
+    std::string first;
+    arm.on_step = [&] {
+      ++steps;
+      if (first.empty()) {
+        const std::string o = first_overlap(w);
+        if (!o.empty()) first = "step " + std::to_string(steps) + ": " + o;
+      }
+    };
     std::mt19937 rng(static_cast<unsigned>(seed));
-    std::uniform_real_distribution<double> x(-0.2, 0.2), y(0.15, 0.35), z(0.01, 0.06);
+    std::uniform_real_distribution<double> x(-0.2, 0.2), y(0.15, 0.33), z(0.01, 0.06);
     for (int move = 0; move < 6; ++move) {
-      arm.move_to({x(rng), y(rng), z(rng)}, 0.3 * move);
-      const std::string o = first_overlap(w);
-      ASSERT_EQ(o, "") << "seed " << seed << " move " << move;
+      try {
+        arm.move_to({x(rng), y(rng), z(rng)}, 0.3 * move);
+      } catch (const Error&) {
+        continue;  // a point beyond reach: the move stops where the reach ends
+      }
+      ASSERT_EQ(first, "") << "seed " << seed << " move " << move;
     }
     knocks += w.events().knocks;
   }

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -64,8 +65,10 @@ class Arm {
       t.fold_cube_symmetry = true;
       q_ = ik_.solve(t, q_).solutions.front().q;
       world_.step(q_, angle_);
+      if (on_step) on_step();
     }
   }
+  std::function<void()> on_step;  // called after every step of the world
   void close() { drive(-1); }
   void open() { drive(+1); }
   [[nodiscard]] double inner() const {
