@@ -257,6 +257,7 @@ void World::step(const kin::JointAngles& q, double gripper_angle) {
   finger_ = config_.finger_offset(gripper_angle);
   const double inner = finger_ - config_.gripper.pad_thickness;
   closing_ = finger_ < last_finger_ - 1e-7;
+  int candidate = -1;  // the block between the pads the grasp rules accept
   if (held_ >= 0) {
     blocks_[static_cast<std::size_t>(held_)].pose = tool_ * tool_from_held_;
     if (riders_ > 0) carry_riders();
@@ -264,6 +265,7 @@ void World::step(const kin::JointAngles& q, double gripper_angle) {
   } else {
     double w = 0;
     const int g = graspable(w);
+    candidate = g;
     if (g >= 0) {
       // A closing pad pushes it toward the middle; the pads stop on its faces.
       Block& b = blocks_[static_cast<std::size_t>(g)];
@@ -286,7 +288,7 @@ void World::step(const kin::JointAngles& q, double gripper_angle) {
     }
   }
   if (finger_ > config_.gripper.finger_min + 2e-3) miss_counted_ = false;
-  knock_check();
+  knock_check(held_ < 0 ? candidate : -1);
 }
 
 void World::grasp(std::size_t i) {

@@ -115,10 +115,8 @@ void World::contact(std::size_t i, const Box* parts, std::size_t count, bool& to
   }
 }
 
-void World::knock_check() {
+void World::knock_check(int candidate) {
   if (blocks_.empty()) return;
-  double w = 0;
-  const int candidate = held_ < 0 ? graspable(w) : -1;
   // The links (arm_solids, their fingers left to the grasp rules' own) and the fingers.
   const std::vector<kin::Solid> solids =
       kin::arm_solids(fk_, q_, finger_ - config_.gripper.pad_thickness);

@@ -172,7 +172,8 @@ class World : public JointContact {
   void check_off_board(std::size_t i);
 
   // Knocks (world_contact.cpp).
-  void knock_check();
+  // `candidate`: the block being grasped (its pads are not knocks), -1 none.
+  void knock_check(int candidate);
   // Pushes block i (and its load) out of `pusher`, then what it was pushed into.
   // Along `along` (world, horizontal) when given, else the shortest way out.
   void push_out(std::size_t i, const Box& pusher, int depth,
