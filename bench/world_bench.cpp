@@ -8,6 +8,7 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -65,12 +66,14 @@ void sweep(benchmark::State& state, double height, bool reload) {
   armlab::kin::JointAngles q = pose_at(w, height, 0);
   // 1.5 rad/s at 2 kHz: 0.75 mrad a step, from -1.2 to 1.2 rad and back.
   double waist = -1.2, rate = 0.00075;
+  std::uint64_t knocks = 0;
   for (auto _ : state) {
     waist += rate;
     if (std::abs(waist) > 1.2) {
       rate = -rate;
       if (reload) {
         state.PauseTiming();
+        knocks += w.events().knocks;
         w.load(scene());
         state.ResumeTiming();
       }
@@ -79,7 +82,7 @@ void sweep(benchmark::State& state, double height, bool reload) {
     w.step(q, open);
     benchmark::DoNotOptimize(w.events());
   }
-  state.counters["knocks"] = static_cast<double>(w.events().knocks);
+  state.counters["knocks"] = static_cast<double>(knocks + w.events().knocks);
 }
 
 void BM_StepClear(benchmark::State& state) {
