@@ -146,7 +146,13 @@ void World::knock_check(int candidate) {
     touching_[i] = touch && (touching_[i] || hit >= 0);
     if (hit < 0) continue;
     if (riding_[i]) drop_rider(i, false);
-    push_out(i, pusher, 0);
+    // Out of each part in turn: pushed out of one it may be in another.
+    for (int round = 0; round < 4 && hit >= 0; ++round) {
+      push_out(i, pusher, 0);
+      if (off_board_[i]) break;
+      bool again = false;
+      contact(i, parts.data(), count, again, hit, pusher);
+    }
     moved = true;
   }
   if (moved) settle_all();

@@ -47,14 +47,14 @@ TEST(WorldKnock, TheWristAndGripperBodyKnockABlockTheySwingInto) {
       qq[0] += d;
       w.step(qq, open_angle());
     }
-    const BlockTruth& t = truth_of(w.truth(), 1);
+    const BlockTruth t = truth_of(w.truth(), 1);
     EXPECT_EQ(w.events().knocks, 1U) << "link " << link << describe(w);
     const Eigen::Vector3d p = t.block.pose.translation();
     EXPECT_GT((p - Eigen::Vector3d(c.x(), c.y(), 0.0125)).norm(), 0.010)
         << "link " << link << describe(w);
     EXPECT_NEAR(p.z(), 0.0125, 1e-9) << "link " << link;
     // Clear of every link at the end.
-    const auto now = kin::arm_solids(w.kinematics(), q, finger);
+    const auto now = kin::arm_solids(w.kinematics(), w.arm_joints(), finger);
     for (std::size_t k = 0; k + 2 < now.size(); ++k) {
       EXPECT_FALSE(obb_overlap(now[k].pose, now[k].half_extents, t.block.pose,
                                t.block.half_extents().array() - 5e-4))

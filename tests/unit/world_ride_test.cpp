@@ -28,7 +28,7 @@ TEST(WorldRide, ABlockOnTheHeldBlockRidesAlongAndIsSetDownWithIt) {
   Arm arm(w);
   take_lower(w, arm);
   arm.move_to({-0.10, 0.25, 0.15}, 0.4);
-  const BlockTruth& top = truth_of(w.truth(), 2);
+  const BlockTruth top = truth_of(w.truth(), 2);
   EXPECT_TRUE(top.riding) << describe(w);
   EXPECT_EQ(top.level, -1);
   const Eigen::Vector3d rel =
@@ -56,7 +56,7 @@ TEST(WorldRide, ARiderSlidesOffWhenTheHeldBlockTiltsTooFar) {
   for (; tilt < 0.6 && truth_of(w.truth(), 2).riding; tilt += 0.01) {
     arm.move_to({0.15, 0.20, 0.15}, 0, kPi / 2 - tilt);
   }
-  const BlockTruth& top = truth_of(w.truth(), 2);
+  const BlockTruth top = truth_of(w.truth(), 2);
   EXPECT_FALSE(top.riding) << describe(w);
   EXPECT_GT(tilt, World::kMaxRideTilt - 0.02) << "it rode while the face was shallow";
   EXPECT_LT(tilt, World::kMaxRideTilt + 0.05) << "tilt " << tilt;

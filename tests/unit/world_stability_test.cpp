@@ -28,7 +28,7 @@ TEST(WorldStability, ABlockOverTwoLevelNeighboursBridgesThemAndNeverEndsInsideOn
           cube(2, 0.245, 0.300, 0, 0, kLargeBlock, Colour::kGreen),
           cube(3, 0.2185, 0.300, 0.038, 0, kSmallBlock, Colour::kBlue)});
   EXPECT_EQ(first_overlap(w), "");
-  const BlockTruth& blue = truth_of(w.truth(), 3);
+  const BlockTruth blue = truth_of(w.truth(), 3);
   EXPECT_EQ(blue.level, 1) << describe(w);
   EXPECT_EQ(blue.support, 1) << "the red one holds its centre best" << describe(w);
   EXPECT_NEAR(blue.block.pose.translation().x(), 0.2185, 1e-9) << describe(w);
@@ -42,7 +42,7 @@ TEST(WorldStability, AToppledBlockLandsOnALowerNeighbour) {
   w.load({cube(1, 0.200, 0.300, 0, 0, kLargeBlock), cube(2, 0.240, 0.300, 0, 0, kSmallBlock),
           cube(3, 0.2185, 0.300, 0.038, 0, kSmallBlock)});
   EXPECT_EQ(first_overlap(w), "");
-  const BlockTruth& blue = truth_of(w.truth(), 3);
+  const BlockTruth blue = truth_of(w.truth(), 3);
   EXPECT_EQ(blue.support, 2) << describe(w);
   EXPECT_NEAR(blue.block.pose.translation().z(), 0.025 + 0.0125, 1e-9) << describe(w);
   // Just past the red one's face (x 219 mm), over the green one's with the margin to spare.
@@ -58,7 +58,7 @@ TEST(WorldStability, AToppleTowardATallerNeighbourLeansOnIt) {
   w.load({cube(1, 0.200, 0.300, 0, 0, kLargeBlock), cube(2, 0.258, 0.300, 0, 0, 0.050),
           cube(3, 0.2185, 0.300, 0.038, 0, kSmallBlock)});
   EXPECT_EQ(first_overlap(w), "");
-  const BlockTruth& blue = truth_of(w.truth(), 3);
+  const BlockTruth blue = truth_of(w.truth(), 3);
   EXPECT_EQ(blue.support, 1) << describe(w);
   EXPECT_NEAR(blue.block.pose.translation().z(), 0.038 + 0.0125, 1e-9) << describe(w);
   EXPECT_LT(blue.block.pose.translation().x() + 0.0125, 0.258 - 0.025 + 1e-3) << describe(w);
@@ -133,7 +133,7 @@ TEST(WorldStability, ABlockIsSupportedByTheShapeUnderItNotItsBoundingBox) {
     World w(config(), board());
     const double x = 0.10, y = 0.30;
     w.load({shape(1, c.under, x, y, kLargeBlock), cube(2, x + c.dx, y + c.dy, 0.038)});
-    const BlockTruth& top = truth_of(w.truth(), 2);
+    const BlockTruth top = truth_of(w.truth(), 2);
     EXPECT_EQ(top.level, c.stands ? 1 : 0)
         << to_string(c.under) << " dx " << c.dx << " dy " << c.dy << describe(w);
     if (c.stands) {
