@@ -68,6 +68,22 @@ std::vector<const TrackedBlock*> by_height_then_reach(
   return out;
 }
 
+std::optional<Move> board_move(const WorldModel& model, const PlanOptions& options,
+                               const TrackedBlock& b, const Eigen::Vector2d& at, std::string what) {
+  double yaw = 0;
+  bool either = true;
+  if (!choose_pair(model, options.fingers, at, b.edge * 0.5, b.id, yaw, either))
+    return std::nullopt;
+  Move m;
+  m.block = b.id;
+  m.pick = pick_of(b);
+  m.place.surface = Eigen::Vector3d(at.x(), at.y(), 0);
+  m.place.yaw = yaw;
+  m.place.either_pair = either;
+  m.what = std::move(what);
+  return m;
+}
+
 }  // namespace plans
 
 }  // namespace armlab::host::task

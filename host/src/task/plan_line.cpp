@@ -56,18 +56,11 @@ class LinePlan final : public ContestPlan {
       const int k = plans::rainbow_index(b->colour);
       const Eigen::Vector2d p = place_of(b->size, k);
       if (on_place(model, b->size, k) != nullptr) continue;  // taken: it moves first
-      double yaw = 0;
-      bool either = true;
-      if (!choose_pair(model, options_.fingers, p, b->edge * 0.5, b->id, yaw, either)) continue;
-      Move m;
-      m.block = b->id;
-      m.pick = pick_of(*b);
-      m.place.surface = Eigen::Vector3d(p.x(), p.y(), 0);
-      m.place.yaw = yaw;
-      m.place.either_pair = either;
-      m.what = name_of(*b) + " to place " + std::to_string(k + 1) + " of the " +
-               std::string(workspace::to_string(b->size)) + " line at " + mm_xy(p);
-      return m;
+      if (auto m = plans::board_move(model, options_, *b, p,
+                                     name_of(*b) + " to place " + std::to_string(k + 1) +
+                                         " of the " + std::string(workspace::to_string(b->size)) +
+                                         " line at " + mm_xy(p)))
+        return m;
     }
     return std::nullopt;
   }

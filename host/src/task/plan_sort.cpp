@@ -41,18 +41,10 @@ class SortPlan final : public ContestPlan {
         const Eigen::Vector2d at(side * p.x(), p.y());
         if (at.y() + b->radius() + kZoneMargin > 0) continue;  // wholly in the -y half
         if (!model.is_free(at, b->radius(), options_.clearance, b->id)) continue;
-        double yaw = 0;
-        bool either = true;
-        if (!choose_pair(model, options_.fingers, at, b->edge * 0.5, b->id, yaw, either)) continue;
-        Move m;
-        m.block = b->id;
-        m.pick = pick_of(*b);
-        m.place.surface = Eigen::Vector3d(at.x(), at.y(), 0);
-        m.place.yaw = yaw;
-        m.place.either_pair = either;
-        m.what =
-            name_of(*b) + " to the " + (side > 0 ? "large" : "small") + " side at " + mm_xy(at);
-        return m;
+        if (auto m = plans::board_move(model, options_, *b, at,
+                                       name_of(*b) + " to the " + (side > 0 ? "large" : "small") +
+                                           " side at " + mm_xy(at)))
+          return m;
       }
     }
     return std::nullopt;

@@ -113,14 +113,9 @@ class StackPlan final : public ContestPlan {
         bool near_site = false;
         for (const Site& s : sites_) near_site |= (at - s.xy).norm() < 0.07;
         if (near_site || !model.is_free(at, b.radius(), options_.clearance, b.id)) continue;
-        double yaw = 0;
-        bool either = true;
-        if (!choose_pair(model, options_.fingers, at, b.edge * 0.5, b.id, yaw, either)) continue;
-        m.place.surface = Eigen::Vector3d(at.x(), at.y(), 0);
-        m.place.yaw = yaw;
-        m.place.either_pair = either;
-        m.what = name_of(b) + " " + why + " to " + mm_xy(at);
-        return m;
+        if (auto placed = plans::board_move(model, options_, b, at,
+                                            name_of(b) + " " + why + " to " + mm_xy(at)))
+          return *placed;
       }
     }
     m.block = -1;

@@ -3,7 +3,9 @@
 
 #include <functional>
 #include <memory>
+#include <optional>
 #include <set>
+#include <string>
 #include <vector>
 
 #include "armlab/host/task/contest_plan.hpp"
@@ -32,6 +34,12 @@ namespace plans {
 [[nodiscard]] std::vector<const TrackedBlock*> by_height_then_reach(
     const WorldModel& model, const std::set<int>& skip,
     const std::function<bool(const TrackedBlock&)>& want);
+
+// The move of `b` onto the board at `at`, holding a pair of faces with room for the open
+// pads there; nullopt when neither pair has room. `what` describes it.
+[[nodiscard]] std::optional<Move> board_move(const WorldModel& model, const PlanOptions& options,
+                                             const TrackedBlock& b, const Eigen::Vector2d& at,
+                                             std::string what);
 
 }  // namespace plans
 
