@@ -96,8 +96,6 @@ int run_contest(const GlobalOptions& g, const ContestArgs& a) {
   torque_on_if_off(s.client);
   task::CellOptions o = cell_options(s, a);
   if (c == contest::Contest::kToTheSky) {
-    o.motion.max_pitch_change = kPi / 2 - 0.05;  // down to the fingers level (reach.hpp)
-    o.motion.approach_height = 0.02;
     // The tower stands beside the base at -x: the arm looks from over its base turned to +x,
     // out of the camera's line to the tower.
     o.look_pose[0] = kPi / 2;
@@ -109,15 +107,19 @@ int run_contest(const GlobalOptions& g, const ContestArgs& a) {
   po.fingers = task::finger_shape(s.config);
   po.blocks = a.blocks;
   if (c == contest::Contest::kToTheSky) {
-    // The tower where the arm places highest, as high as it can be built (reach.hpp).
-    const task::StackBound bound = task::highest_stack(s.config, workspace::kSmallBlock);
+    // The tower where the arm places highest straight down, as high as that reaches
+    // (reach.hpp). The tilted and side places reach higher only next to the base, where
+    // the arm's own links sweep through the tower (the twin knocks it over).
+    task::ReachOptions straight_down;
+    straight_down.min_pitch = kPi / 2;
+    const task::StackBound bound =
+        task::highest_stack(s.config, workspace::kSmallBlock, straight_down);
     po.tower = Eigen::Vector2d(-bound.distance, 0.0);
     po.blocks = a.blocks > 0 ? std::min(a.blocks, bound.blocks) : bound.blocks;
     if (!as_json)
       std::cout << "to-the-sky: the arm can build " << bound.blocks << " cubes of 25 mm (top "
                 << bound.top * 1e3 << " mm, " << bound.distance * 1e3
-                << " mm from the base, the last placed at pitch " << deg(bound.pitch)
-                << " deg); stacking " << po.blocks << std::endl;
+                << " mm from the base, straight down); stacking " << po.blocks << std::endl;
   }
   const auto plan = task::make_plan(c, a.level, o.board, po);
   task::RunOptions ro;
