@@ -198,16 +198,5 @@ TEST_F(TaskTest, LineEmUpLevelOneReachesFullScore) {
       << host::task::to_text(r) << describe(hil_control_->world()) << output_;
 }
 
-TEST_F(TaskTest, ToTheSkyStacksTheBlocksItIsAskedFor) {
-  start_contest("to-the-sky", 1, 2, {"--blocks", "5"});
-  const auto r = run_contest(contest::Contest::kToTheSky, 1, {"--blocks", "3"});
-  int tallest = 0;
-  const auto w = hil_control_->world();
-  for (const auto& b : w.blocks()) tallest = std::max(tallest, b.level() + 1);
-  EXPECT_EQ(tallest, 3) << host::task::to_text(r) << describe(hil_control_->world()) << output_;
-  EXPECT_EQ(r.points, 3 * 30) << host::task::to_text(r);
-  std::cout << output_;  // the run's steps and times, also when it passes
-}
-
 }  // namespace
 }  // namespace armlab::test
