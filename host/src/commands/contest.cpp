@@ -155,13 +155,6 @@ int run_contest(const GlobalOptions& g, const ContestArgs& a) {
   return r.goal_met ? 0 : 3;
 }
 
-std::string mm3(const Eigen::Vector3d& p) {
-  std::ostringstream out;
-  out << std::fixed << std::setprecision(1) << "(" << p.x() * 1e3 << ", " << p.y() * 1e3 << ", "
-      << p.z() * 1e3 << ") mm";
-  return out.str();
-}
-
 struct ClickArgs {
   ContestArgs cell;
   std::vector<double> pixels;  // U V [U2 V2]
@@ -191,8 +184,8 @@ int run_click(const GlobalOptions& g, const ClickArgs& a) {
     std::cout << j.dump() << std::endl;
   } else {
     std::cout << "click: " << (r.picked ? "picked" : "missed") << " the " << r.block << " at "
-              << mm3(r.from);
-    if (r.placed) std::cout << "; placed it on " << mm3(r.to.surface);
+              << task::mm_xyz(r.from);
+    if (r.placed) std::cout << "; placed it on " << task::mm_xyz(r.to.surface);
     if (!r.why.empty()) std::cout << " (" << r.why << ")";
     std::cout << std::endl;
   }

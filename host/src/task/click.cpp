@@ -17,14 +17,6 @@ std::string px(const cv::Point2d& p) {
   return s.str();
 }
 
-std::string mm3(const Eigen::Vector3d& p) {
-  std::ostringstream s;
-  s.setf(std::ios::fixed);
-  s.precision(1);
-  s << "(" << p.x() * 1e3 << ", " << p.y() * 1e3 << ", " << p.z() * 1e3 << ") mm";
-  return s.str();
-}
-
 }  // namespace
 
 Eigen::Vector3d click_to_world(const vision::FrameData& frame,
@@ -113,7 +105,7 @@ ClickResult click_grab_drop(Cell& cell, const cv::Point2d& grab,
   const Eigen::Vector3d at = click_to_world(sight.frame, cal, grab);
   const std::optional<int> id = block_at(model, at);
   if (!id)
-    throw Error("no block under " + px(grab) + " (the world point " + mm3(at) + "); " +
+    throw Error("no block under " + px(grab) + " (the world point " + mm_xyz(at) + "); " +
                 std::to_string(model.blocks().size()) + " blocks seen");
   const TrackedBlock& b = *model.find(*id);
   ClickResult r;

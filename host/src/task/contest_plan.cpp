@@ -31,6 +31,14 @@ std::string mm_xy(const Eigen::Vector2d& xy) {
   return s.str();
 }
 
+std::string mm_xyz(const Eigen::Vector3d& p) {
+  std::ostringstream s;
+  s.setf(std::ios::fixed);
+  s.precision(1);
+  s << "(" << p.x() * 1e3 << ", " << p.y() * 1e3 << ", " << p.z() * 1e3 << ") mm";
+  return s.str();
+}
+
 std::unique_ptr<ContestPlan> make_plan(contest::Contest c, int level, const workspace::Board& board,
                                        PlanOptions options) {
   contest::check_level(c, level);

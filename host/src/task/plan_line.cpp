@@ -36,22 +36,20 @@ class LinePlan final : public ContestPlan {
       if ((b.xy() - p).norm() < 0.03) return &b;
     return nullptr;
   }
-  static bool in_place(const WorldModel& m, const TrackedBlock& b) {
-    if (b.distractor) return false;
-    return at(b, place_of(b.size, plans::rainbow_index(b.colour)));
-    (void)m;
+  static bool in_place(const TrackedBlock& b) {
+    return !b.distractor && at(b, place_of(b.size, plans::rainbow_index(b.colour)));
   }
 
   std::optional<Move> next(const WorldModel& model, const std::set<int>& skip) override {
     // A distractor or a wrong block on a place first.
     for (const TrackedBlock& b : model.blocks()) {
-      if (skip.contains(b.id) || in_place(model, b)) continue;
+      if (skip.contains(b.id) || in_place(b)) continue;
       for (auto size : {workspace::BlockSize::kLarge, workspace::BlockSize::kSmall})
         for (int k = 0; k < 6; ++k)
           if (on_place(model, size, k) == &b) return away(model, b);
     }
     const auto todo = plans::by_height_then_reach(
-        model, skip, [&](const TrackedBlock& b) { return !b.distractor && !in_place(model, b); });
+        model, skip, [&](const TrackedBlock& b) { return !b.distractor && !in_place(b); });
     for (const TrackedBlock* b : todo) {
       const int k = plans::rainbow_index(b->colour);
       const Eigen::Vector2d p = place_of(b->size, k);
@@ -85,7 +83,7 @@ class LinePlan final : public ContestPlan {
 
   bool done(const WorldModel& model) const override {
     for (const TrackedBlock& b : model.blocks())
-      if (!b.distractor && !in_place(model, b)) return false;
+      if (!b.distractor && !in_place(b)) return false;
     return true;
   }
 
@@ -94,7 +92,7 @@ class LinePlan final : public ContestPlan {
     for (const TrackedBlock& b : model.blocks()) {
       if (b.distractor) continue;
       ++n;
-      ok += in_place(model, b) ? 1 : 0;
+      ok += in_place(b) ? 1 : 0;
     }
     std::ostringstream s;
     s << ok << " of " << n << " blocks seen are in line";

@@ -68,5 +68,7 @@ struct PlanOptions {
 [[nodiscard]] std::string name_of(const TrackedBlock& b);
 // "(150, -100) mm"
 [[nodiscard]] std::string mm_xy(const Eigen::Vector2d& xy);
+// "(150.0, -100.0, 25.0) mm"
+[[nodiscard]] std::string mm_xyz(const Eigen::Vector3d& p);
 
 }  // namespace armlab::host::task
