@@ -555,5 +555,34 @@ TEST(DetectionJson, ListsTheFields) {
   EXPECT_EQ(j[0]["distractor"], false);
 }
 
+// Levels from the top's height: mixed stacks (larger lower) up to six, and the tall
+// one-size towers of to the sky, twenty high, with the top measured 0.4 mm off (the twin's
+// depth at the board's distance; two large cubes and three small ones differ by 1 mm, so
+// mixed stacks cannot be told apart beyond half of that).
+TEST(StackLevel, MixedStacksUpToSixAndOneSizeTowersToTwenty) {
+  constexpr double s = workspace::kSmallBlock, l = workspace::kLargeBlock;
+  struct Case {
+    int small_below, large_below;
+    double top;
+  };
+  const std::vector<Case> cases{{0, 0, s}, {0, 1, s}, {0, 2, s}, {2, 0, s}, {0, 0, l},
+                                {0, 3, l}, {1, 3, s}, {0, 6, s}, {0, 6, l}};
+  for (const Case& c : cases) {
+    const double top = c.small_below * s + c.large_below * l + c.top;
+    for (const double noise : {-0.0004, 0.0, 0.0004}) {
+      EXPECT_EQ(stack_level(top + noise, c.top), c.small_below + c.large_below)
+          << c.small_below << " small and " << c.large_below << " large under a " << c.top * 1e3
+          << " mm top at " << (top + noise) * 1e3 << " mm";
+    }
+  }
+  for (int n = 0; n < 20; ++n) {
+    for (const double noise : {-0.0004, 0.0, 0.0004}) {
+      const double top = (n + 1) * s + noise;
+      EXPECT_EQ(stack_level(top, s), n) << "a small top at " << top * 1e3 << " mm";
+    }
+  }
+  EXPECT_EQ(stack_level(0.004, s), 0) << "a top below its own height is on the board";
+}
+
 }  // namespace
 }  // namespace armlab::host::vision

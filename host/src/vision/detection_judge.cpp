@@ -18,26 +18,6 @@ double fold_quarter(double a) {
   return a - kPi / 4;
 }
 
-// Stack level under a top of edge `size` [m] at height `h` [m]: the number of cubes
-// (25 or 38 mm, the same or larger size below) whose heights sum closest to h - size.
-int level_of(double h, double size) {
-  const double below = h - size;
-  int best = 0;
-  double best_err = std::abs(below);
-  for (int n = 1; n <= 6; ++n) {
-    const int k_min = size > 0.03 ? n : 0;  // a large top: only large below
-    for (int k = k_min; k <= n; ++k) {
-      const double s = (n - k) * workspace::kSmallBlock + k * workspace::kLargeBlock;
-      const double e = std::abs(below - s);
-      if (e < best_err - 1e-4) {
-        best_err = e;
-        best = n;
-      }
-    }
-  }
-  return best;
-}
-
 // A top's sides and what they give: the edge, the size class and the centre.
 struct TopMeasure {
   SideFit fit;
@@ -144,7 +124,7 @@ std::optional<DetectedBlock> judge(const Outline& face, const std::optional<cv::
   blk.edge_mm = m->edge;
   blk.size = m->size;
   blk.colour = workspace::kColours[colour_index];
-  blk.level = level_of(face.z, m->size_mm * 1e-3);
+  blk.level = stack_level(face.z, m->size_mm * 1e-3);
   blk.pixels = face.pixels;
   blk.fill = fill;
   blk.aspect = aspect;
@@ -322,3 +302,32 @@ std::vector<DetectedBlock> split_touching(const Outline& face, const cv::Rect& r
 }
 
 }  // namespace armlab::host::vision::detail
+
+namespace armlab::host::vision {
+
+int stack_level(double top_height, double size) {
+  // Up to kMixedStackLevels, any mix of 25 and 38 mm cubes no smaller than the top (the
+  // contests stack larger lower); above it only cubes of the top's size: there the sums of
+  // mixed sizes lie within a millimetre or two of each other (14 small and 2 large come to
+  // 376 mm, 15 small to 375 mm), closer than the depth can tell, and the only tall stacks a
+  // contest builds are one size (to the sky).
+  const double below = top_height - size;
+  int best = 0;
+  double best_err = std::abs(below);
+  for (int n = 1; n <= kMixedStackLevels; ++n) {
+    const int k_min = size > 0.03 ? n : 0;  // a large top: only large below
+    for (int k = k_min; k <= n; ++k) {
+      const double s = (n - k) * workspace::kSmallBlock + k * workspace::kLargeBlock;
+      const double e = std::abs(below - s);
+      if (e < best_err - 1e-4) {
+        best_err = e;
+        best = n;
+      }
+    }
+  }
+  if (best < kMixedStackLevels || size <= 0) return best;
+  const int same = static_cast<int>(std::lround(below / size));
+  return std::abs(below - same * size) < best_err - 1e-4 ? same : best;
+}
+
+}  // namespace armlab::host::vision

@@ -63,6 +63,13 @@ struct DetectedBlock {
   bool occluded = false;    // part of the top is hidden behind something higher
 };
 
+// The stack level (cubes under it) of a cube top of edge `size` [m] whose top face is at
+// `top_height` [m] above the board: the count of cubes whose heights sum closest to
+// top_height - size. Up to kMixedStackLevels any mix of 25 and 38 mm cubes no smaller than
+// the top; above, cubes of the top's size (see the definition for why).
+inline constexpr int kMixedStackLevels = 6;
+[[nodiscard]] int stack_level(double top_height, double size);
+
 struct DetectorOptions {
   ColourModel colours;               // the paints (config/vision.yaml); none by default
   double min_height = 0.010;         // [m] above the board to count as an object
