@@ -80,4 +80,27 @@ std::vector<Solid> arm_solids(const ArmKinematics& kinematics, const JointAngles
   return out;
 }
 
+bool boxes_overlap(const Eigen::Isometry3d& a, const Eigen::Vector3d& a_half,
+                   const Eigen::Isometry3d& b, const Eigen::Vector3d& b_half) {
+  const Eigen::Matrix3d ra = a.linear(), rb = b.linear();
+  const Eigen::Vector3d d = b.translation() - a.translation();
+  const auto separated = [&](const Eigen::Vector3d& n) {
+    if (n.squaredNorm() < 1e-12) return false;  // parallel edges: covered by the faces
+    double r = 0;
+    for (int k = 0; k < 3; ++k) {
+      r += a_half[k] * std::abs(n.dot(ra.col(k))) + b_half[k] * std::abs(n.dot(rb.col(k)));
+    }
+    return std::abs(d.dot(n)) > r;
+  };
+  for (int k = 0; k < 3; ++k) {
+    if (separated(ra.col(k)) || separated(rb.col(k))) return false;
+  }
+  for (int i = 0; i < 3; ++i) {
+    for (int k = 0; k < 3; ++k) {
+      if (separated(ra.col(i).cross(rb.col(k)))) return false;
+    }
+  }
+  return true;
+}
+
 }  // namespace armlab::kin

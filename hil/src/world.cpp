@@ -8,6 +8,7 @@
 #include <set>
 #include <sstream>
 
+#include "armlab/common/arm_solids.hpp"
 #include "armlab/common/error.hpp"
 #include "world_geometry.hpp"
 
@@ -175,26 +176,7 @@ World::Box World::finger_box(int side) const {
 }
 
 bool World::overlap(const Box& a, const Box& b) {
-  // Separating axis test of two oriented boxes: 3 + 3 face normals and 9 edge products.
-  const Eigen::Matrix3d ra = a.pose.linear(), rb = b.pose.linear();
-  const Eigen::Vector3d d = b.pose.translation() - a.pose.translation();
-  const auto separated = [&](const Eigen::Vector3d& n) {
-    if (n.squaredNorm() < 1e-12) return false;
-    double r = 0;
-    for (int k = 0; k < 3; ++k) {
-      r += a.half[k] * std::abs(n.dot(ra.col(k))) + b.half[k] * std::abs(n.dot(rb.col(k)));
-    }
-    return std::abs(d.dot(n)) > r;
-  };
-  for (int k = 0; k < 3; ++k) {
-    if (separated(ra.col(k)) || separated(rb.col(k))) return false;
-  }
-  for (int i = 0; i < 3; ++i) {
-    for (int k = 0; k < 3; ++k) {
-      if (separated(ra.col(i).cross(rb.col(k)))) return false;
-    }
-  }
-  return true;
+  return kin::boxes_overlap(a.pose, a.half, b.pose, b.half);
 }
 
 int World::graspable(double& half_width) const {

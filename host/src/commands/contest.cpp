@@ -88,6 +88,38 @@ void print_score(contest::Contest c, const ContestArgs& a, const task::RunReport
     std::cout << task::to_text(score) << std::flush;
 }
 
+// To the sky's places onto the tower: a short descent and a grasp tilted at most to
+// near level, so that the tower's last places, far above the shoulder, stay in reach.
+constexpr double kTowerApproach = 0.02;  // [m]
+constexpr double kMinTowerPitch = 0.1;    // [rad] below horizontal
+
+// To the sky: the tower where the arm places highest straight down (its lower part goes on
+// straight down), as high as the cell's places reach there (reach.hpp), tilted and then from
+// the side: the planner's approach, clearance and grasp depth, tilted to near level.
+void plan_tower(const ArmConfig& config, const ContestArgs& a, bool as_json, task::CellOptions& o,
+                task::PlanOptions& po) {
+  o.motion.approach_height = kTowerApproach;
+  o.motion.max_pitch_change = kPi / 2 - kMinTowerPitch;
+  task::ReachOptions places;
+  places.approach = o.motion.approach_height;
+  places.clearance = o.motion.release_clearance;
+  places.grasp_depth = o.motion.grasp_depth;
+  places.min_pitch = kMinTowerPitch;
+  task::ReachOptions straight_down = places;
+  straight_down.min_pitch = kPi / 2;
+  const double site = task::highest_stack(config, workspace::kSmallBlock, straight_down).distance;
+  task::ReachOptions there = places;
+  there.min_distance = there.max_distance = site;
+  const task::StackBound bound = task::highest_stack(config, workspace::kSmallBlock, there);
+  po.tower = Eigen::Vector2d(-site, 0.0);
+  po.blocks = a.blocks > 0 ? std::min(a.blocks, bound.blocks) : bound.blocks;
+  if (!as_json)
+    std::cout << "to-the-sky: the arm can build " << bound.blocks << " cubes of 25 mm (top "
+              << bound.top * 1e3 << " mm, " << bound.distance * 1e3
+              << " mm from the base, the last at pitch " << bound.pitch * 180 / kPi
+              << " deg); stacking " << po.blocks << std::endl;
+}
+
 int run_contest(const GlobalOptions& g, const ContestArgs& a) {
   const contest::Contest c = contest::parse_contest(a.name);
   contest::check_level(c, a.level);
@@ -95,32 +127,13 @@ int run_contest(const GlobalOptions& g, const ContestArgs& a) {
   ArmSession s(g, "armlab-host contest");
   torque_on_if_off(s.client);
   task::CellOptions o = cell_options(s, a);
-  if (c == contest::Contest::kToTheSky) {
-    // The tower stands beside the base at -x: the arm looks from over its base turned to +x,
-    // out of the camera's line to the tower.
-    o.look_pose[0] = kPi / 2;
-  }
-  const vision::Calibration& cal = o.calibration;
-  task::Cell calibrated(s.client, s.config, o);
-  task::WorldModel model(o.board);
   task::PlanOptions po;
   po.fingers = task::finger_shape(s.config);
   po.blocks = a.blocks;
-  if (c == contest::Contest::kToTheSky) {
-    // The tower where the arm places highest straight down, as high as that reaches
-    // (reach.hpp). The tilted and side places reach higher only next to the base, where
-    // the arm's own links sweep through the tower (the twin knocks it over).
-    task::ReachOptions straight_down;
-    straight_down.min_pitch = kPi / 2;
-    const task::StackBound bound =
-        task::highest_stack(s.config, workspace::kSmallBlock, straight_down);
-    po.tower = Eigen::Vector2d(-bound.distance, 0.0);
-    po.blocks = a.blocks > 0 ? std::min(a.blocks, bound.blocks) : bound.blocks;
-    if (!as_json)
-      std::cout << "to-the-sky: the arm can build " << bound.blocks << " cubes of 25 mm (top "
-                << bound.top * 1e3 << " mm, " << bound.distance * 1e3
-                << " mm from the base, straight down); stacking " << po.blocks << std::endl;
-  }
+  if (c == contest::Contest::kToTheSky) plan_tower(s.config, a, as_json, o, po);
+  const vision::Calibration& cal = o.calibration;
+  task::Cell calibrated(s.client, s.config, o);
+  task::WorldModel model(o.board);
   const auto plan = task::make_plan(c, a.level, o.board, po);
   task::RunOptions ro;
   ro.time_budget = a.budget > 0 ? a.budget : contest::time_limit(c);

@@ -1,7 +1,9 @@
 #include "armlab/host/task/reach.hpp"
 
 #include <cmath>
+#include <optional>
 
+#include "armlab/common/arm_solids.hpp"
 #include "armlab/common/kinematics.hpp"
 #include "armlab/host/ik.hpp"
 #include "armlab/host/pick_place.hpp"
@@ -10,19 +12,35 @@ namespace armlab::host::task {
 
 namespace {
 
-bool reachable(const InverseKinematics& ik, const kin::ArmKinematics& fk, double distance, double z,
-               double pitch) {
+// A joint solution for the tool point `distance` straight ahead of the base at height z,
+// at `pitch`, or none.
+std::optional<kin::JointAngles> solve(const InverseKinematics& ik, const kin::ArmKinematics& fk,
+                                      double distance, double z, double pitch) {
   // Straight ahead of the base (the waist turns the same reach to any side).
-  const Eigen::Vector3d base_point(distance, 0, z);
-  const Eigen::Vector3d world = fk.world_from_base() * base_point;
+  const Eigen::Vector3d world = fk.world_from_base() * Eigen::Vector3d(distance, 0, z);
   IkTarget t = world_to_base_target(fk, world, pitch, 0.0);
   t.fold_cube_symmetry = true;  // a cube: any pair of faces
   try {
-    (void)ik.solve(t, kin::JointAngles{});
-    return true;
+    return ik.solve(t, kin::JointAngles{}).solutions.front().q;
   } catch (const Error&) {
-    return false;
+    return std::nullopt;
   }
+}
+
+// Whether a link, the gripper or a finger at `q` runs into the stack under the place: a
+// column of the stack's height, as wide as the cube at any yaw (its half diagonal), less
+// `margin` all round.
+bool hits_stack(const kin::ArmKinematics& fk, const kin::JointAngles& q, double size, double top,
+                double distance, double margin) {
+  Eigen::Isometry3d column = fk.world_from_base();
+  column.translate(Eigen::Vector3d(distance, 0, top / 2));
+  const double r = size / std::sqrt(2.0) - margin;
+  const Eigen::Vector3d half(r, r, top / 2 - margin);
+  if (half.z() <= 0) return false;
+  for (const kin::Solid& solid : kin::arm_solids(fk, q, size / 2)) {
+    if (kin::boxes_overlap(solid.pose, solid.half_extents, column, half)) return true;
+  }
+  return false;
 }
 
 }  // namespace
@@ -34,11 +52,12 @@ bool can_place_on(const ArmConfig& config, double size, double top, double dista
   const double release = top + o.clearance + (1 - o.grasp_depth) * size;
   constexpr double kStep = 0.02;  // [rad]
   for (double p = kPi / 2; p >= o.min_pitch - 1e-9; p -= kStep) {
-    if (reachable(ik, fk, distance, release, p) &&
-        reachable(ik, fk, distance, release + o.approach, p)) {
-      pitch = p;
-      return true;
-    }
+    const auto low = solve(ik, fk, distance, release, p);
+    if (!low || hits_stack(fk, *low, size, top, distance, o.link_margin)) continue;
+    const auto high = solve(ik, fk, distance, release + o.approach, p);
+    if (!high || hits_stack(fk, *high, size, top, distance, o.link_margin)) continue;
+    pitch = p;
+    return true;
   }
   return false;
 }

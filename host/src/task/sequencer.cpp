@@ -119,6 +119,15 @@ bool Sequencer::attempt(Move m) {
     say("give-up", name_of(*b) + ": already where the plan puts it, yet not counted done");
     return false;
   }
+  // A place the arm cannot reach is found before the block is taken, not with it held.
+  try {
+    (void)cell_.planner().place(cell_.joints(), m.place, m.pick.size);
+  } catch (const Error& e) {
+    skip_.insert(m.block);
+    ++report_.given_up;
+    say("give-up", name_of(*b) + ": its place cannot be reached: " + e.what());
+    return false;
+  }
   const int n = ++attempts_[m.block];
   say("move", m.what + (n > 1 ? " (attempt " + std::to_string(n) + ")" : ""));
   Grasp g;

@@ -28,4 +28,9 @@ inline constexpr std::size_t kArmSolids = 8;
 [[nodiscard]] std::vector<Solid> arm_solids(const ArmKinematics& kinematics, const JointAngles& q,
                                             double finger_offset);
 
+// Whether two oriented boxes (world_from_box at the centre, half extents [m]) overlap: the
+// separating axis test over the 3 + 3 face normals and the 9 edge products.
+[[nodiscard]] bool boxes_overlap(const Eigen::Isometry3d& a, const Eigen::Vector3d& a_half,
+                                 const Eigen::Isometry3d& b, const Eigen::Vector3d& b_half);
+
 }  // namespace armlab::kin

@@ -4,8 +4,11 @@
 // A place is a vertical descent of the tool point onto the stack's top at a fixed grasp
 // pitch (straight down, tilted, or from the side: pitch 0, the fingers level), ending with
 // the held cube's bottom `clearance` over the top; the descent starts `approach` above. Both
-// ends need an inverse-kinematics solution inside the joint limits. The search runs over the
-// stack's horizontal distance from the base and over the pitch, and keeps the best.
+// ends need an inverse-kinematics solution inside the joint limits in which no link, the
+// gripper nor a finger (kin::arm_solids) runs into the stack below: a place beside the base
+// at a steep tilt reaches high, but the upper arm and forearm lean through the tower there.
+// The search runs over the stack's horizontal distance from the base and over the pitch, and
+// keeps the best.
 #pragma once
 
 #include "armlab/common/arm_config.hpp"
@@ -22,10 +25,12 @@ struct StackBound {
 };
 
 struct ReachOptions {
-  double approach = 0.02;    // [m] the descent's length
-  double clearance = 0.003;  // [m] the cube's bottom over the top when released
-  double grasp_depth = 0.5;  // the tool point this share of the edge below the cube's top
-  double min_pitch = 0;      // [rad] the most tilted grasp considered (0: from the side)
+  double approach = 0.02;      // [m] the descent's length
+  double clearance = 0.003;    // [m] the cube's bottom over the top when released
+  double grasp_depth = 0.5;    // the tool point this share of the edge below the cube's top
+  double min_pitch = 0;        // [rad] the most tilted grasp considered (0: from the side)
+  double link_margin = 0.001;  // [m] a link may graze the stack by this much (its boxes are
+                               // drawn around the real parts)
   // [m] where a stack may stand: clear of the base plate (0.06 m square half width) by a
   // 25 mm cube's half diagonal and 5 mm, out to the arm's reach.
   double min_distance = 0.083, max_distance = 0.40;
