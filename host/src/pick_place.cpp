@@ -187,22 +187,32 @@ void PickPlacePlanner::vertical_visit(kin::JointAngles& q, const Eigen::Vector3d
         }
         continue;
       }
+      // The lines down and up may still cross a singularity at this pitch: then the next.
+      PickPlacePlan tried = plan;
+      kin::JointAngles qt = q;
       if (std::abs(pitch - shape.pitch) > 1e-9 || rise < full_rise) {
         std::ostringstream note;
         note.precision(3);
         note << "approach from " << rise * 1e3 << " mm above at pitch " << pitch
              << " rad (the point above is out of reach at pitch " << shape.pitch << " rad)";
-        plan.note += (plan.note.empty() ? "" : "; ") + note.str();
+        tried.note += (tried.note.empty() ? "" : "; ") + note.str();
       }
-      plan.pitch = pitch;
-      append_move(q, ra.solutions.front().q, "approach", plan);
-      append_line(q, at, down, plan);
-      PlanStep g;
-      g.kind = action;
-      g.label = action == PlanStep::Kind::kClose ? "close" : "open";
-      g.end = q;
-      plan.steps.push_back(g);
-      append_line(q, above, up, plan);
+      try {
+        tried.pitch = pitch;
+        append_move(qt, ra.solutions.front().q, "approach", tried);
+        append_line(qt, at, down, tried);
+        PlanStep g;
+        g.kind = action;
+        g.label = action == PlanStep::Kind::kClose ? "close" : "open";
+        g.end = qt;
+        tried.steps.push_back(g);
+        append_line(qt, above, up, tried);
+      } catch (const Error& e) {
+        if (!first_error) first_error = std::string(down) + ": " + e.what();
+        continue;
+      }
+      plan = std::move(tried);
+      q = qt;
       return;
     }
   }

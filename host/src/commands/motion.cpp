@@ -94,7 +94,22 @@ void add_fk(Registry& r) {
   r.finite(fk).joints(*q);
 }
 
-// state: the lifecycle (with the fault's reason), the joints, each servo's health, the tool.
+// The control loop's statistics as the controller keeps them (since it started).
+json loop_json(const pb::LoopStatistics& l) {
+  return {{"rate_hz", l.rate()},
+          {"cycles", l.cycles()},
+          {"overruns", l.overruns()},
+          {"period_mean_s", l.period_mean()},
+          {"jitter_p99_s", l.jitter_p99()},
+          {"jitter_max_s", l.jitter_max()},
+          {"cycle_time_max_s", l.cycle_time_max()},
+          {"read_timeouts", l.read_timeouts()},
+          {"crc_errors", l.crc_errors()},
+          {"fast_sync_read", l.using_fast_sync_read()}};
+}
+
+// state: the lifecycle (with the fault's reason), the loop, the joints, each servo's health,
+// the tool.
 int run_state(const GlobalOptions& g) {
   ArmSession s(g, "armlab-host state", false);
   const pb::JointState js = s.client.state();
@@ -108,6 +123,7 @@ int run_state(const GlobalOptions& g) {
     j["lifecycle"] = pb::ControllerStatus::Lifecycle_Name(st.lifecycle());
     j["fault_reason"] = st.fault_reason();
     j["age_s"] = js.age();
+    j["loop"] = loop_json(st.loop());
     for (const auto& joint : js.joints())
       j["joints"][joint.name()] = {{"position", joint.position()},
                                    {"velocity", joint.velocity()},
@@ -118,6 +134,10 @@ int run_state(const GlobalOptions& g) {
     return 0;
   }
   std::cout << "controller " << lifecycle_text(st) << ", data age " << js.age() * 1e3 << " ms\n";
+  const pb::LoopStatistics& l = st.loop();
+  std::cout << "loop " << l.rate() << " Hz: " << l.cycles() << " cycles, " << l.overruns()
+            << " overruns, jitter p99 " << l.jitter_p99() * 1e6 << " us, " << l.read_timeouts()
+            << " read timeouts, " << l.crc_errors() << " CRC errors\n";
   for (const auto& joint : js.joints()) {
     std::cout << "  " << std::setw(13) << std::left << joint.name() << std::right << std::fixed
               << std::setprecision(4) << std::setw(9) << joint.position() << " rad " << std::setw(8)

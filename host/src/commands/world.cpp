@@ -70,22 +70,42 @@ void print_world_table(const hpb::WorldState& w) {
 
 void register_world_command(Registry& r) {
   const GlobalOptions& g = r.globals();
-  auto hil = std::make_shared<std::string>("127.0.0.1:47700");
+  struct Args {
+    std::string hil = "127.0.0.1:47700";
+    std::string contest;  // load this contest's starting board first
+    int level = 1;
+    std::uint64_t seed = 1;
+    std::uint32_t blocks = 0;
+  };
+  auto a = std::make_shared<Args>();
   auto* world = r.add(
-      "world", "Print the twin's ground truth from armlab-hil: blocks, levels and event counts",
-      [hil, &g] {
+      "world",
+      "Print the twin's ground truth from armlab-hil: blocks, levels and event counts; with "
+      "--contest, first set the board to that contest's seeded start",
+      [a, &g] {
         (void)load_config(g);  // as every arm command: a broken --config is refused first
-        const Endpoint ep = parse_endpoint(*hil, "--hil", false);
+        const Endpoint ep = parse_endpoint(a->hil, "--hil", false);
         spdlog::debug("reading the twin from armlab-hil {}:{}", ep.host, ep.port);
         HilClient h(ep.host, ep.port);
-        const hpb::WorldState w = h.world();
+        const hpb::WorldState w =
+            a->contest.empty() ? h.world()
+                               : h.load_contest_scene(a->contest, a->level, a->seed, a->blocks);
         if (g.json)
           print_world_json(w);
         else
           print_world_table(w);
         return 0;
       });
-  world->add_option("--hil", *hil, "armlab-hil control interface HOST:PORT")->capture_default_str();
+  world->add_option("--hil", a->hil, "armlab-hil control interface HOST:PORT")
+      ->capture_default_str();
+  world->add_option("--contest", a->contest,
+                    "Load this contest's seeded starting board into the twin first (pick-n-sort, "
+                    "pick-n-stack, line-em-up, stack-em-high, to-the-sky); the twin refuses an "
+                    "unknown name or level, naming it");
+  world->add_option("--level", a->level, "With --contest: the level")->capture_default_str();
+  world->add_option("--seed", a->seed, "With --contest: the board's seed")->capture_default_str();
+  world->add_option("--blocks", a->blocks, "With --contest to-the-sky: its small cubes (0: 24)")
+      ->capture_default_str();
 }
 
 }  // namespace armlab::host::cli

@@ -7,6 +7,7 @@
 #include "armlab/common/kinematics.hpp"
 #include "armlab/host/ik.hpp"
 #include "armlab/host/pick_place.hpp"
+#include "armlab/host/planner.hpp"
 
 namespace armlab::host::task {
 
@@ -43,12 +44,28 @@ bool hits_stack(const kin::ArmKinematics& fk, const kin::JointAngles& q, double 
   return false;
 }
 
+// Whether the straight descent from `from` to the release point holds its branch all the way
+// (CartesianPlanner::line, as the cell's places move).
+bool line_works(const kin::ArmKinematics& fk, const CartesianPlanner& line,
+                const kin::JointAngles& from, double distance, double z, double pitch) {
+  const Eigen::Vector3d world = fk.world_from_base() * Eigen::Vector3d(distance, 0, z);
+  IkTarget t = world_to_base_target(fk, world, pitch, 0.0);
+  t.fold_cube_symmetry = true;
+  try {
+    (void)line.line(std::vector<double>(from.begin(), from.end()), t);
+    return true;
+  } catch (const Error&) {
+    return false;
+  }
+}
+
 }  // namespace
 
 bool can_place_on(const ArmConfig& config, double size, double top, double distance,
                   const ReachOptions& o, double& pitch) {
   const kin::ArmKinematics fk(config);
   const InverseKinematics ik(config);
+  const CartesianPlanner line(config);
   const double release = top + o.clearance + (1 - o.grasp_depth) * size;
   constexpr double kStep = 0.02;  // [rad]
   for (double p = kPi / 2; p >= o.min_pitch - 1e-9; p -= kStep) {
@@ -56,6 +73,7 @@ bool can_place_on(const ArmConfig& config, double size, double top, double dista
     if (!low || hits_stack(fk, *low, size, top, distance, o.link_margin)) continue;
     const auto high = solve(ik, fk, distance, release + o.approach, p);
     if (!high || hits_stack(fk, *high, size, top, distance, o.link_margin)) continue;
+    if (!line_works(fk, line, *high, distance, release, p)) continue;
     pitch = p;
     return true;
   }
