@@ -198,5 +198,134 @@ TEST_F(TaskTest, LineEmUpLevelOneReachesFullScore) {
       << host::task::to_text(r) << describe(hil_control_->world()) << output_;
 }
 
+// The course team's failure modes (../shared/CONTESTS.md): grips that fail, stacks that
+// fall, runs over time. Each test makes the cause happen in the twin and checks the recovery.
+
+// Grip offsets: a calibration that no longer matches the camera (bumped, or from another
+// day) puts every grip off the blocks. The cause: detections 10 mm and more from the truth.
+// The recovery: the tags, seen away from where the calibration expects them, calibrate the
+// camera again before the first pick; every block is then sorted with no miss and no knock.
+TEST_F(TaskTest, AnOffCalibrationIsFoundByTheTagsAndRedoneSoNoGripMisses) {
+  start_with(
+      "blocks:\n"
+      "  - {id: 1, colour: red, size: 0.025, x: -0.12, y: 0.22, yaw: 0.4}\n"
+      "  - {id: 2, colour: blue, size: 0.025, x: 0.10, y: 0.26, yaw: -0.3}\n");
+  host::vision::Calibration cal = calibrate();
+  cal.world_from_camera.pretranslate(Eigen::Vector3d(0.012, -0.009, 0.0));
+  const std::string off = scene_dir_.path() + "/off.yaml";
+  host::vision::save_calibration(off, cal);
+  // The cause: detected through the off calibration, the blocks are that far off.
+  ASSERT_EQ(run_host({"--json", "detect", "--camera", camera_, "--calibration", off}, 30s), 0)
+      << output_;
+  const auto first = output_.find("\"blocks\"");
+  ASSERT_NE(first, std::string::npos) << output_;
+  const auto x_at = output_.find("\"x\":", first);
+  const auto y_at = output_.find("\"y\":", first);
+  ASSERT_TRUE(x_at != std::string::npos && y_at != std::string::npos) << output_;
+  const Eigen::Vector2d seen(std::stod(output_.substr(x_at + 4)),
+                             std::stod(output_.substr(y_at + 4)));
+  double nearest = 1;
+  const auto truth = hil_control_->world();
+  for (const auto& b : truth.blocks())
+    nearest = std::min(nearest, std::hypot(seen.x() - b.x(), seen.y() - b.y()));
+  EXPECT_GT(nearest, 0.010) << "the off calibration should put a block 10 mm or more away; "
+                            << nearest * 1e3 << " mm";
+  output_.clear();
+  ASSERT_EQ(run_host({"contest", "pick-n-sort", "--level", "1", "--camera", camera_,
+                      "--calibration", off},
+                     180s),
+            0)
+      << output_;
+  EXPECT_NE(output_.find("recalibrated"), std::string::npos) << output_;
+  const auto w = hil_control_->world();
+  for (const auto& b : w.blocks()) {
+    EXPECT_LT(b.y() + b.size() / 2, 0.0) << describe(w) << output_;
+    EXPECT_LT(b.x() + b.size() / 2, 0.0) << "small blocks go left\n" << describe(w);
+  }
+  EXPECT_EQ(w.events().misses(), 0U) << output_;
+  EXPECT_EQ(w.events().knocks(), 0U) << output_;
+}
+
+// Stacking collisions: a stack knocked down while the contest runs (its top block thrown
+// onto the board between two moves). The recovery: the next look finds the stack short, and
+// the plan builds it again; the contest still reaches full score.
+TEST_F(TaskTest, AStackKnockedDownMidRunIsBuiltAgain) {
+  start_contest("pick-n-stack", 1, 3);
+  std::vector<std::string> args{"--config",
+                                std::string(ARMLAB_SOURCE_DIR) + "/config/rx200.yaml",
+                                "--controller",
+                                "127.0.0.1:" + std::to_string(port_),
+                                "--json",
+                                "contest",
+                                "pick-n-stack",
+                                "--level",
+                                "1",
+                                "--camera",
+                                camera_};
+  ChildProcess run(ARMLAB_HOST_EXE, args, true);
+  // After the second landing a stack has two blocks: knock its top one down.
+  bool knocked = false;
+  for (int landed = 0; landed < 2;) {
+    if (!run.wait_for_line("{\"event\":\"landed\"", 200s)) break;
+    ++landed;
+  }
+  auto w = hil_control_->world();
+  std::ostringstream scene;
+  scene << "blocks:\n";
+  for (const auto& b : w.blocks()) {
+    double x = b.x(), y = b.y(), z = b.z() - b.size() / 2;
+    if (b.level() >= 1 && !knocked) {
+      x = 0.22;  // off the stack, onto the board's free right edge
+      y = 0.35;
+      z = 0;
+      knocked = true;
+    }
+    scene << "  - {id: " << b.id() << ", shape: " << b.shape() << ", colour: " << b.colour()
+          << ", size: " << b.size() << ", x: " << x << ", y: " << y << ", z: " << z
+          << ", yaw: " << b.yaw() << "}\n";
+  }
+  ASSERT_TRUE(knocked) << "no stacked block after two landings\n" << describe(w) << run.output();
+  hil_control_->load_scene_yaml(scene.str());
+  const auto rc = run.wait_exit(400s);
+  output_ = run.output();
+  ASSERT_TRUE(rc && *rc == 0) << output_;
+  const auto r =
+      host::task::score(contest::Contest::kPickNStack, 1, hil_control_->world(), std::nullopt);
+  EXPECT_EQ(r.points, r.full - r.bonus_available)
+      << host::task::to_text(r) << describe(hil_control_->world()) << output_;
+}
+
+// Over time: a budget too short for the task. The run does not begin a move it cannot finish
+// (one takes about as long as the ones before), ends inside the budget holding nothing, says
+// why (exit status 3: the goal not met), and the score counts what was done.
+TEST_F(TaskTest, ARunOverItsBudgetStopsOnTimeAndHoldsNothing) {
+  start_with(
+      "blocks:\n"
+      "  - {id: 1, colour: red, size: 0.038, x: -0.14, y: 0.21, yaw: 0.4}\n"
+      "  - {id: 2, colour: green, size: 0.038, x: 0.02, y: 0.27, yaw: -0.5}\n"
+      "  - {id: 3, colour: blue, size: 0.038, x: 0.17, y: 0.17, yaw: 0.1}\n");
+  const auto t0 = std::chrono::steady_clock::now();
+  ASSERT_EQ(
+      run_host({"contest", "pick-n-sort", "--level", "1", "--camera", camera_, "--budget", "25"},
+               120s),
+      3)
+      << output_;
+  const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_NE(output_.find("out of time"), std::string::npos) << output_;
+  const auto end = output_.find("goal not met in ");
+  ASSERT_NE(end, std::string::npos) << output_;
+  const double run_s = std::stod(output_.substr(end + 16));
+  EXPECT_LE(run_s, 25.0) << "the run ended over its budget\n" << output_;
+  EXPECT_LT(took, 25 + 15) << "the budget and the start (calibration) " << output_;
+  const auto w = hil_control_->world();
+  int sorted = 0;
+  for (const auto& b : w.blocks()) {
+    EXPECT_FALSE(b.held()) << describe(w);
+    if (b.y() + b.size() / 2 < 0 && b.x() - b.size() / 2 > 0) ++sorted;
+  }
+  EXPECT_GE(sorted, 1) << "what was done in time counts\n" << describe(w) << output_;
+  EXPECT_LT(sorted, 3) << "25 s is too short for three blocks\n" << describe(w) << output_;
+}
+
 }  // namespace
 }  // namespace armlab::test

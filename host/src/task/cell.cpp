@@ -98,6 +98,20 @@ void Cell::drift_check(const vision::FrameData& frame, Sight& out) {
   out.tag_rms_px = corners > 0 ? std::sqrt(sum / corners) : 0.0;
   last_tags_ = out.tags;
   last_tag_rms_ = out.tag_rms_px;
+  last_found_ = found;
+}
+
+bool Cell::recalibrate(std::string& why) {
+  vision::CalibrationOptions co;
+  co.min_tags = 3;  // the arm at its look pose may hide one
+  try {
+    options_.calibration = vision::calibrate_extrinsics(last_found_, options_.board,
+                                                        options_.calibration.intrinsics, co);
+  } catch (const Error& e) {
+    why = e.what();
+    return false;
+  }
+  return true;
 }
 
 Cell::Sight Cell::sight_here() {

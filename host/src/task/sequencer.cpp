@@ -41,6 +41,28 @@ void Sequencer::look() {
     if (!recover(e)) throw;
     seen = cell_.look();
   }
+  // More than a few pixels: the camera (or the board) moved since the calibration. The
+  // blocks are then seen from the tags again, before the model takes them.
+  constexpr double kMovedPx = 2.0;
+  if (cell_.last_tags() > 0 && cell_.last_tag_rms_px() > kMovedPx) {
+    std::ostringstream d;
+    d.precision(2);
+    d << "the board's tags are " << cell_.last_tag_rms_px()
+      << " px RMS from where the calibration puts them: has the camera moved?";
+    say("drift", d.str());
+    std::string why;
+    if (cell_.recalibrate(why)) {
+      seen = cell_.look_here();
+      std::ostringstream r;
+      r.precision(2);
+      r << "the camera calibrated again from " << cell_.calibration().tags_used.size()
+        << " tags: " << cell_.calibration().reprojection_rms << " px RMS; now "
+        << cell_.last_tag_rms_px() << " px from them";
+      say("recalibrated", r.str());
+    } else {
+      say("drift", "not calibrated again: " + why);
+    }
+  }
   model_.update(seen);
   int cubes = 0;
   for (const auto& b : seen) cubes += b.distractor ? 0 : 1;
@@ -50,15 +72,6 @@ void Sequencer::look() {
     s << " and " << seen.size() - cubes << " distractors";
   s << " seen; " << plan_.progress(model_);
   say("look", s.str());
-  // More than a few pixels: the camera (or the board) moved since the calibration.
-  constexpr double kMovedPx = 2.0;
-  if (cell_.last_tags() > 0 && cell_.last_tag_rms_px() > kMovedPx) {
-    std::ostringstream d;
-    d.precision(2);
-    d << "the board's tags are " << cell_.last_tag_rms_px()
-      << " px RMS from where the calibration puts them: has the camera moved?";
-    say("drift", d.str());
-  }
   double tallest = 0;
   for (const TrackedBlock& b : model_.blocks()) tallest = std::max(tallest, b.top_centre.z());
   cell_.set_tallest(tallest);
@@ -194,6 +207,18 @@ RunReport Sequencer::run() {
       report_.why = "out of time after " + std::to_string(static_cast<int>(elapsed())) + " s";
       break;
     }
+    // A move that cannot end inside the budget is not begun: the run would end over time
+    // with it (a place takes about as long as the ones before it).
+    const double typical = timed_moves_ > 0 ? move_seconds_ / timed_moves_ : 0.0;
+    if (elapsed() + typical > options_.time_budget) {
+      report_.out_of_time = true;
+      std::ostringstream w;
+      w.precision(3);
+      w << "out of time: " << options_.time_budget - elapsed() << " s left, and a move takes about "
+        << typical << " s";
+      report_.why = w.str();
+      break;
+    }
     const std::optional<Move> m = plan_.next(model_, skip_);
     if (!m) {
       report_.why = "nothing more can be done: " + plan_.progress(model_);
@@ -203,8 +228,13 @@ RunReport Sequencer::run() {
       report_.why = m->what;
       break;
     }
-    attempt(*m);
+    const double began = elapsed();
+    const bool placed = attempt(*m);
     look();
+    if (placed) {
+      ++timed_moves_;
+      move_seconds_ += elapsed() - began;
+    }
   }
   report_.elapsed = elapsed();
   say(report_.goal_met ? "done" : "stopped", report_.why);

@@ -70,6 +70,13 @@ class Cell {
   // The last sight's drift check.
   [[nodiscard]] int last_tags() const noexcept { return last_tags_; }
   [[nodiscard]] double last_tag_rms_px() const noexcept { return last_tag_rms_; }
+  // Solves the camera's extrinsics again from the tags the last sight found (at least three;
+  // a camera that was bumped, or a calibration from another day): the new calibration
+  // replaces the cell's. False, with the reason in `why`, when too few tags were found.
+  bool recalibrate(std::string& why);
+  [[nodiscard]] const vision::Calibration& calibration() const noexcept {
+    return options_.calibration;
+  }
   // The same with the frame it was found in.
   // With the drift check: the board's tags found where the calibration expects them and
   // their corners' RMS distance from there (a camera that moved shows here).
@@ -119,6 +126,7 @@ class Cell {
   std::unique_ptr<vision::TagDetector> tags_;
   int last_tags_ = 0;
   double last_tag_rms_ = 0;
+  std::vector<vision::TagDetection> last_found_;  // the board's tags in the last sight
   kin::JointAngles look_q_{};
 };
 

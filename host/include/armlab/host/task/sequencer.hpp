@@ -85,6 +85,9 @@ class Sequencer {
   RunReport report_;
   // The last place, checked at the next look.
   std::optional<Move> placed_;
+  // Moves that placed their block, and the time they took with the look after [s].
+  int timed_moves_ = 0;
+  double move_seconds_ = 0;
 };
 
 }  // namespace armlab::host::task
