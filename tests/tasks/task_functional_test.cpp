@@ -198,6 +198,18 @@ TEST_F(TaskTest, LineEmUpLevelOneReachesFullScore) {
       << host::task::to_text(r) << describe(hil_control_->world()) << output_;
 }
 
+// To the sky's tower on the twin: four of six cubes, each counted from the tower's height.
+TEST_F(TaskTest, ToTheSkyStacksTheBlocksItIsAskedFor) {
+  start_contest("to-the-sky", 1, 2, {"--blocks", "6"});
+  const auto r = run_contest(contest::Contest::kToTheSky, 1, {"--blocks", "4"});
+  int tallest = 0;
+  const auto w = hil_control_->world();
+  for (const auto& b : w.blocks()) tallest = std::max(tallest, b.level() + 1);
+  EXPECT_EQ(tallest, 4) << host::task::to_text(r) << describe(w) << output_;
+  EXPECT_EQ(r.points, 4 * 30) << host::task::to_text(r);
+  EXPECT_EQ(w.events().knocks(), 0U) << output_;
+}
+
 // The course team's failure modes (../shared/CONTESTS.md): grips that fail, stacks that
 // fall, runs over time. Each test makes the cause happen in the twin and checks the recovery.
 
