@@ -179,11 +179,15 @@ bool Sequencer::attempt(Move m) {
   }
   say("grasp", "holding it, pads " + mm(g.opening) + " apart");
   model_.forget(m.block);
-  try {
-    cell_.place(m.place, m.pick.size);
-  } catch (const std::exception& e) {
-    if (!recover(e)) throw;
-    cell_.place(m.place, m.pick.size);
+  // An interrupted place is planned again from where the arm stopped, block in hand, for
+  // as long as the run's interruptions last (recover() counts them).
+  for (;;) {
+    try {
+      cell_.place(m.place, m.pick.size);
+      break;
+    } catch (const std::exception& e) {
+      if (!recover(e)) throw;
+    }
   }
   ++report_.moves;
   placed_ = m;
