@@ -221,12 +221,16 @@ Calibration load_calibration(const std::filesystem::path& path) {
   if (!in) throw ConfigError("calibration: cannot read " + path.string());
   std::stringstream text;
   text << in.rdbuf();
-  const std::string where = path.string() + ": calibration.";
+  return parse_calibration(text.str(), path.string());
+}
+
+Calibration parse_calibration(const std::string& yaml_text, const std::string& source_name) {
+  const std::string where = source_name + ": calibration.";
   std::string field = "calibration";
   try {
-    const YAML::Node root = YAML::Load(text.str());
+    const YAML::Node root = YAML::Load(yaml_text);
     const YAML::Node c = root["calibration"];
-    if (!c || !c.IsMap()) throw ConfigError(path.string() + ": no 'calibration' map");
+    if (!c || !c.IsMap()) throw ConfigError(source_name + ": no 'calibration' map");
     Calibration out;
     const auto number = [&](const YAML::Node& parent, const std::string& name,
                             const std::string& prefix) {

@@ -87,6 +87,11 @@ std::pair<std::string, std::uint16_t> split_host_port(const std::string& host_po
 
 }  // namespace
 
+bool decode_camera_frame(std::string_view message, FrameData& out) {
+  pb::CameraFrame f;
+  return f.ParseFromArray(message.data(), static_cast<int>(message.size())) && to_frame(f, out);
+}
+
 TwinFrameSource::TwinFrameSource(const std::string& host_port, std::chrono::milliseconds timeout)
     : TwinFrameSource(split_host_port(host_port).first, split_host_port(host_port).second,
                       timeout) {}
@@ -138,6 +143,43 @@ std::string basename(std::uint64_t index) {
 
 }  // namespace
 
+FrameData parse_recorded_frame(const std::string& json_text, const std::string& where,
+                               std::uint64_t index) {
+  FrameData out;
+  try {
+    const nlohmann::json j = nlohmann::json::parse(json_text);
+    const nlohmann::json& k = j.at("intrinsics");
+    out.intrinsics.width = k.at("width").get<int>();
+    out.intrinsics.height = k.at("height").get<int>();
+    out.intrinsics.fx = k.at("fx").get<double>();
+    out.intrinsics.fy = k.at("fy").get<double>();
+    out.intrinsics.cx = k.at("cx").get<double>();
+    out.intrinsics.cy = k.at("cy").get<double>();
+    if (k.contains("distortion")) {
+      const auto& d = k.at("distortion");
+      if (!d.is_array() || d.size() != 5)
+        throw ConfigError(where + ": intrinsics.distortion: expected 5 numbers");
+      for (std::size_t i = 0; i < 5; ++i) out.intrinsics.distortion[i] = d[i].get<double>();
+    }
+    out.index = j.contains("index") ? j.at("index").get<std::uint64_t>() : index;
+    out.stamp = j.contains("stamp_s") ? j.at("stamp_s").get<double>() : 0.0;
+    if (j.contains("joints")) {
+      const auto& q = j.at("joints");
+      if (!q.is_array() || q.size() != kin::kArmJoints)
+        throw ConfigError(where + ": joints: expected " + std::to_string(kin::kArmJoints) +
+                          " angles [rad], got " + q.dump());
+      kin::JointAngles angles{};
+      for (std::size_t i = 0; i < angles.size(); ++i) angles[i] = q[i].get<double>();
+      out.joints = angles;
+    }
+    if (j.contains("gripper")) out.gripper = j.at("gripper").get<double>();
+    if (j.contains("finger_offset")) out.finger_offset = j.at("finger_offset").get<double>();
+  } catch (const nlohmann::json::exception& e) {
+    throw ConfigError(where + ": " + e.what());
+  }
+  return out;
+}
+
 FolderFrameSource::FolderFrameSource(std::filesystem::path dir) : dir_(std::move(dir)) {
   std::error_code ec;
   if (!std::filesystem::is_directory(dir_, ec))
@@ -169,7 +211,6 @@ FrameData FolderFrameSource::read(std::uint64_t index) const {
   const std::filesystem::path json_path = dir_ / (base + ".json");
   const std::filesystem::path colour_path = dir_ / (base + "_colour.png");
   const std::filesystem::path depth_path = dir_ / (base + "_depth.png");
-  FrameData out;
   std::ifstream in(json_path);
   if (!in && !std::filesystem::exists(json_path))
     throw IoError("recorded folder " + dir_.string() + ": no frame " + std::to_string(index) +
@@ -177,37 +218,9 @@ FrameData FolderFrameSource::read(std::uint64_t index) const {
                   " frames listed, indices " + std::to_string(indices_.front()) + ".." +
                   std::to_string(indices_.back()) + ")");
   if (!in) throw IoError("recorded frame: cannot read " + json_path.string());
-  try {
-    const nlohmann::json j = nlohmann::json::parse(in);
-    const nlohmann::json& k = j.at("intrinsics");
-    out.intrinsics.width = k.at("width").get<int>();
-    out.intrinsics.height = k.at("height").get<int>();
-    out.intrinsics.fx = k.at("fx").get<double>();
-    out.intrinsics.fy = k.at("fy").get<double>();
-    out.intrinsics.cx = k.at("cx").get<double>();
-    out.intrinsics.cy = k.at("cy").get<double>();
-    if (k.contains("distortion")) {
-      const auto& d = k.at("distortion");
-      if (!d.is_array() || d.size() != 5)
-        throw ConfigError(json_path.string() + ": intrinsics.distortion: expected 5 numbers");
-      for (std::size_t i = 0; i < 5; ++i) out.intrinsics.distortion[i] = d[i].get<double>();
-    }
-    out.index = j.contains("index") ? j.at("index").get<std::uint64_t>() : index;
-    out.stamp = j.contains("stamp_s") ? j.at("stamp_s").get<double>() : 0.0;
-    if (j.contains("joints")) {
-      const auto& q = j.at("joints");
-      if (!q.is_array() || q.size() != kin::kArmJoints)
-        throw ConfigError(json_path.string() + ": joints: expected " +
-                          std::to_string(kin::kArmJoints) + " angles [rad], got " + q.dump());
-      kin::JointAngles angles{};
-      for (std::size_t i = 0; i < angles.size(); ++i) angles[i] = q[i].get<double>();
-      out.joints = angles;
-    }
-    if (j.contains("gripper")) out.gripper = j.at("gripper").get<double>();
-    if (j.contains("finger_offset")) out.finger_offset = j.at("finger_offset").get<double>();
-  } catch (const nlohmann::json::exception& e) {
-    throw ConfigError(json_path.string() + ": " + e.what());
-  }
+  std::stringstream text;
+  text << in.rdbuf();
+  FrameData out = parse_recorded_frame(text.str(), json_path.string(), index);
   if (!std::filesystem::exists(colour_path))
     throw IoError("recorded frame: missing " + colour_path.string());
   if (!std::filesystem::exists(depth_path))

@@ -400,18 +400,22 @@ Intrinsics load_intrinsics(const std::filesystem::path& path) {
   if (!in) throw ConfigError("intrinsics: cannot read " + path.string());
   std::stringstream text;
   text << in.rdbuf();
+  return parse_intrinsics_file(text.str(), path.string());
+}
+
+Intrinsics parse_intrinsics_file(const std::string& yaml_text, const std::string& source_name) {
   YAML::Node root;
   try {
-    root = YAML::Load(text.str());
+    root = YAML::Load(yaml_text);
   } catch (const YAML::Exception& e) {
-    throw ConfigError(path.string() + ": " + e.what());
+    throw ConfigError(source_name + ": " + e.what());
   }
   if (root.IsMap() && root["intrinsics"])
-    return detail::parse_intrinsics(root["intrinsics"], path.string() + ": intrinsics");
+    return detail::parse_intrinsics(root["intrinsics"], source_name + ": intrinsics");
   if (root.IsMap() && root["calibration"] && root["calibration"].IsMap())
     return detail::parse_intrinsics(root["calibration"]["intrinsics"],
-                                    path.string() + ": calibration.intrinsics");
-  throw ConfigError(path.string() + ": no 'intrinsics' map (nor calibration.intrinsics)");
+                                    source_name + ": calibration.intrinsics");
+  throw ConfigError(source_name + ": no 'intrinsics' map (nor calibration.intrinsics)");
 }
 
 }  // namespace armlab::host::vision

@@ -21,6 +21,7 @@
 #include <memory>
 #include <opencv2/core.hpp>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "armlab/common/workspace.hpp"
@@ -155,6 +156,9 @@ struct TagSearch {
 // save throws IoError naming the file; load throws ConfigError naming the file and field.
 void save_calibration(const std::filesystem::path& path, const Calibration& calibration);
 [[nodiscard]] Calibration load_calibration(const std::filesystem::path& path);
+// The same from the file's text; `source_name` names it in errors.
+[[nodiscard]] Calibration parse_calibration(const std::string& yaml_text,
+                                            const std::string& source_name);
 
 // A bird's-eye view of the board: image x along world +x, image y along world -y (far side of
 // the board at the top), `px_per_mm` pixels per millimetre, covering the board's extent.

@@ -25,6 +25,7 @@
 #include <opencv2/core.hpp>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "armlab/common/camera_model.hpp"
@@ -81,6 +82,17 @@ class TwinFrameSource final : public FrameSource {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+// A CameraFrame message's bytes (proto/camera.proto) as TwinFrameSource takes them: false,
+// `out` unspecified, when they do not parse or the image sizes disagree with the intrinsics.
+[[nodiscard]] bool decode_camera_frame(std::string_view message, FrameData& out);
+
+// A recorded frame's JSON (DIR/frame_NNNNNN.json): the intrinsics, index, stamp and arm fields
+// of FrameData, without the images. `index` is the frame's number from its file name (the
+// JSON's own, when it has one, wins); `where` names the file in errors. Throws ConfigError
+// naming the file and the field.
+[[nodiscard]] FrameData parse_recorded_frame(const std::string& json_text, const std::string& where,
+                                             std::uint64_t index);
 
 // Reads DIR/frame_NNNNNN_{colour,depth}.png and DIR/frame_NNNNNN.json in index order, with
 // the JSON's joints, gripper and finger_offset when present (FrameData's arm fields).

@@ -105,5 +105,8 @@ void save_intrinsics(const std::filesystem::path& path, const IntrinsicsCalibrat
 // Reads the intrinsics map of a file from save_intrinsics, or calibration.intrinsics of one
 // from save_calibration. Throws ConfigError naming the file and the field.
 [[nodiscard]] Intrinsics load_intrinsics(const std::filesystem::path& path);
+// The same from the file's text; `source_name` names it in errors.
+[[nodiscard]] Intrinsics parse_intrinsics_file(const std::string& yaml_text,
+                                               const std::string& source_name);
 
 }  // namespace armlab::host::vision

@@ -1,0 +1,31 @@
+# libFuzzer targets (ARMLAB_FUZZ=ON, clang): one per decoder, each linking only the libraries it
+# exercises. scripts/fuzz builds them under ASan and UBSan and runs each on its seed corpus
+# (tests/fuzz/corpus/NAME).
+if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(FATAL_ERROR "ARMLAB_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++")
+endif()
+
+add_custom_target(armlab_fuzz)
+function(armlab_fuzz_target name)
+  add_executable(armlab_fuzz_${name} ${name}_fuzz.cpp fuzz_support.cpp)
+  target_include_directories(armlab_fuzz_${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/tests)
+  target_link_libraries(armlab_fuzz_${name} PRIVATE ${ARGN} armlab::common armlab::proto armlab::options)
+  target_link_options(armlab_fuzz_${name} PRIVATE -fsanitize=fuzzer)
+  add_dependencies(armlab_fuzz armlab_fuzz_${name})
+endfunction()
+
+armlab_fuzz_target(dxl_parser)
+armlab_fuzz_target(dxl_status armlab::controller)
+armlab_fuzz_target(emulator armlab::hil)
+armlab_fuzz_target(framing)
+armlab_fuzz_target(controller_commands armlab::controller armlab::hil armlab::proto)
+armlab_fuzz_target(hil_control armlab::hil armlab::proto)
+armlab_fuzz_target(trajectory armlab::controller)
+armlab_fuzz_target(camera_client armlab::host_vision)
+armlab_fuzz_target(recorded_json armlab::host_vision)
+armlab_fuzz_target(yaml_arm)
+armlab_fuzz_target(yaml_board armlab::workspace)
+armlab_fuzz_target(yaml_scene armlab::hil)
+armlab_fuzz_target(yaml_calibration armlab::host_vision)
+armlab_fuzz_target(yaml_intrinsics armlab::host_vision)
+armlab_fuzz_target(yaml_colours armlab::host_vision)
