@@ -11,6 +11,10 @@ namespace armlab::test {
 class ControllerTest : public ::testing::Test {
  protected:
   void SetUp() override { start(); }
+  // The controller stops cleanly on SIGTERM, before the emulator it talks to.
+  void TearDown() override {
+    if (controller_) HilProcess::expect_clean_exit(*controller_, "armlab-controller");
+  }
 
   void start(std::vector<std::string> hil_args = {},
              std::vector<std::string> controller_args = {}) {

@@ -36,6 +36,18 @@ struct HilProcess {
     pty = *p;
     control_port = static_cast<std::uint16_t>(std::stoi(c->substr(c->rfind(':') + 1)));
   }
+  // The emulator stops cleanly on SIGTERM. Under the sanitizers a leak at exit
+  // (LeakSanitizer's exit status 23) or a late error fails the test here.
+  ~HilProcess() { expect_clean_exit(*process, "armlab-hil"); }
+  HilProcess(const HilProcess&) = delete;
+  HilProcess& operator=(const HilProcess&) = delete;
+
+  static void expect_clean_exit(ChildProcess& p, const char* name) {
+    const int status = p.stop();
+    EXPECT_EQ(status, 0) << name << " exited with " << status
+                         << " (23: LeakSanitizer found leaks; see its report on stderr); output:\n"
+                         << p.output();
+  }
 };
 
 class HilTest : public ::testing::Test {

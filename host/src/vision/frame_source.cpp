@@ -46,15 +46,21 @@ bool to_frame(const pb::CameraFrame& f, FrameData& out) {
   const int w = static_cast<int>(in.width()), h = static_cast<int>(in.height());
   const std::size_t pixels = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
   if (f.colour_bgr().size() != pixels * 3 || f.depth_mm().size() != pixels * 2) return false;
-  out.intrinsics.width = w;
-  out.intrinsics.height = h;
-  out.intrinsics.fx = in.fx();
-  out.intrinsics.fy = in.fy();
-  out.intrinsics.cx = in.cx();
-  out.intrinsics.cy = in.cy();
-  out.intrinsics.distortion = {};
+  Intrinsics k;
+  k.width = w;
+  k.height = h;
+  k.fx = in.fx();
+  k.fy = in.fy();
+  k.cx = in.cx();
+  k.cy = in.cy();
   for (int i = 0; i < in.distortion_size(); ++i)
-    out.intrinsics.distortion[static_cast<std::size_t>(i)] = in.distortion(i);
+    k.distortion[static_cast<std::size_t>(i)] = in.distortion(i);
+  try {
+    camera::validate(k, "camera frame intrinsics");  // NaN or a centre off the image: skipped
+  } catch (const ConfigError&) {
+    return false;
+  }
+  out.intrinsics = k;
   out.colour.create(h, w, CV_8UC3);
   std::memcpy(out.colour.data, f.colour_bgr().data(), pixels * 3);
   out.depth.create(h, w, CV_16UC1);
@@ -143,14 +149,33 @@ std::string basename(std::uint64_t index) {
 
 }  // namespace
 
+namespace {
+
+// A field that must be a whole number within lo..hi: a JSON number with a fraction or out of
+// range (1e300 as a width) is refused, never cast.
+std::int64_t whole_number(const nlohmann::json& parent, const char* name, std::int64_t lo,
+                          std::int64_t hi, const std::string& where) {
+  const nlohmann::json& v = parent.at(name);
+  const bool fits = v.is_number_unsigned()
+                        ? v.get<std::uint64_t>() <= static_cast<std::uint64_t>(hi)
+                        : v.is_number_integer();
+  if (!fits || v.get<std::int64_t>() < lo || v.get<std::int64_t>() > hi)
+    throw ConfigError(where + "." + name + ": " + v.dump() + " is not a whole number in " +
+                      std::to_string(lo) + ".." + std::to_string(hi));
+  return v.get<std::int64_t>();
+}
+
+}  // namespace
+
 FrameData parse_recorded_frame(const std::string& json_text, const std::string& where,
                                std::uint64_t index) {
   FrameData out;
   try {
     const nlohmann::json j = nlohmann::json::parse(json_text);
     const nlohmann::json& k = j.at("intrinsics");
-    out.intrinsics.width = k.at("width").get<int>();
-    out.intrinsics.height = k.at("height").get<int>();
+    const std::string at = where + ": intrinsics";
+    out.intrinsics.width = static_cast<int>(whole_number(k, "width", 1, 16384, at));
+    out.intrinsics.height = static_cast<int>(whole_number(k, "height", 1, 16384, at));
     out.intrinsics.fx = k.at("fx").get<double>();
     out.intrinsics.fy = k.at("fy").get<double>();
     out.intrinsics.cx = k.at("cx").get<double>();
@@ -161,6 +186,9 @@ FrameData parse_recorded_frame(const std::string& json_text, const std::string& 
         throw ConfigError(where + ": intrinsics.distortion: expected 5 numbers");
       for (std::size_t i = 0; i < 5; ++i) out.intrinsics.distortion[i] = d[i].get<double>();
     }
+    camera::validate(out.intrinsics, at);
+    if (j.contains("index") && !j.at("index").is_number_unsigned())
+      throw ConfigError(where + ": index: " + j.at("index").dump() + " is not a frame number");
     out.index = j.contains("index") ? j.at("index").get<std::uint64_t>() : index;
     out.stamp = j.contains("stamp_s") ? j.at("stamp_s").get<double>() : 0.0;
     if (j.contains("joints")) {

@@ -1,6 +1,7 @@
 // Unit tests of armlab::io: a FramedServer and FramedClient in one process over loopback
 // (port 0): round trip, the size cap, a bad length, the idle deadline, the write queue's
-// order and cap, and peers that close.
+// order and cap, and peers that close. The server's I/O thread and the client meet here, so
+// these are thread tests too (ThreadSanitizer in CI, scripts/test-threads).
 #include <gtest/gtest.h>
 
 #include <asio.hpp>

@@ -1,6 +1,7 @@
 // Unit tests of armlab::io's defences against hostile peers, over loopback (port 0): a frame
 // over the cap read past and reported while the session goes on, the session cap, the
-// handshake deadline, and write buffers reused across sends.
+// handshake deadline, and write buffers reused across sends. Thread tests too (the server's
+// I/O thread and its clients; ThreadSanitizer in CI, scripts/test-threads).
 #include <gtest/gtest.h>
 
 #include <asio.hpp>
