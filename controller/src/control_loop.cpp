@@ -9,6 +9,8 @@
 #include <cerrno>
 #include <cstring>
 
+#include "armlab/common/sanitizers.hpp"
+
 namespace armlab::controller {
 
 namespace {
@@ -42,7 +44,7 @@ void ControlLoop::start() {
   if (thread_.joinable()) return;
   stop_.store(false);
   if (options_.realtime) {
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#if ARMLAB_SANITIZED
     warnings_.emplace_back("memory locking skipped: a sanitizer maps too much to lock");
 #else
     if (::mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {

@@ -24,6 +24,7 @@
 #include "armlab/common/contests.hpp"
 #include "armlab/common/endpoint.hpp"
 #include "armlab/common/error.hpp"
+#include "armlab/common/sanitizers.hpp"
 #include "armlab/hil/bus.hpp"
 #include "armlab/hil/camera.hpp"
 #include "armlab/hil/camera_server.hpp"
@@ -270,7 +271,7 @@ std::unique_ptr<hil::CameraServer> make_camera_server(const Options& o, hil::Ser
 
 // SCHED_FIFO and locked memory for the bus thread (this one); a warning when refused.
 void enter_realtime() {
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#if ARMLAB_SANITIZED
   spdlog::info("memory locking skipped: a sanitizer maps too much to lock");
 #else
   if (::mlockall(MCL_CURRENT | MCL_FUTURE) != 0) spdlog::warn("mlockall refused");
