@@ -2,6 +2,7 @@
 # the Dynamixel Protocol 2.0 codec and control tables, stream framing, errors.
 add_library(armlab_common
   src/arm_config.cpp
+  src/config_dir.cpp
   src/contests.cpp
   src/control_table.cpp
   src/endpoint.cpp
@@ -17,6 +18,17 @@ target_compile_definitions(armlab_common PRIVATE ARMLAB_CONFIG_DIR="${PROJECT_SO
 target_link_libraries(armlab_common PUBLIC yaml-cpp PRIVATE armlab::options)
 target_compile_features(armlab_common PUBLIC cxx_std_20)
 
+# armlab::auth: the controller's challenge-response authentication (HMAC-SHA256 over a
+# nonce, OpenSSL's libcrypto) and its token files, for the controller and its clients.
+add_library(armlab_auth src/auth.cpp)
+add_library(armlab::auth ALIAS armlab_auth)
+target_link_libraries(armlab_auth PUBLIC armlab::common PRIVATE OpenSSL::Crypto armlab::options)
+
+# The controller-only build (ARMLAB_COMPONENTS=controller) stops here: no Eigen.
+if(NOT ARMLAB_COMPONENTS STREQUAL "all")
+  return()
+endif()
+
 # armlab::kinematics: forward kinematics (Eigen). Separate so the controller stays free of Eigen.
 find_package(Eigen3 REQUIRED NO_MODULE)
 add_library(armlab_kinematics src/kinematics.cpp)
@@ -29,5 +41,4 @@ target_link_libraries(armlab_kinematics PUBLIC armlab::common Eigen3::Eigen PRIV
 add_library(armlab_workspace src/workspace.cpp src/camera_model.cpp src/arm_solids.cpp
             src/contest_geometry.cpp)
 add_library(armlab::workspace ALIAS armlab_workspace)
-target_compile_definitions(armlab_workspace PRIVATE ARMLAB_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 target_link_libraries(armlab_workspace PUBLIC armlab::kinematics PRIVATE armlab::options)

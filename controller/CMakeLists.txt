@@ -14,7 +14,7 @@ add_library(armlab_controller
 )
 add_library(armlab::controller ALIAS armlab_controller)
 target_include_directories(armlab_controller PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(armlab_controller PUBLIC armlab::common Threads::Threads PRIVATE armlab::options armlab::proto armlab::io spdlog::spdlog)
+target_link_libraries(armlab_controller PUBLIC armlab::common Threads::Threads PRIVATE armlab::options armlab::proto armlab::io armlab::auth spdlog::spdlog)
 
 add_executable(armlab-controller src/main.cpp)
 target_link_libraries(armlab-controller PRIVATE armlab::controller armlab::options CLI11::CLI11 spdlog::spdlog)

@@ -28,7 +28,6 @@ add_library(armlab_hil
 )
 add_library(armlab::hil ALIAS armlab_hil)
 target_include_directories(armlab_hil PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_compile_definitions(armlab_hil PRIVATE ARMLAB_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 target_link_libraries(armlab_hil PUBLIC armlab::common armlab::workspace PRIVATE armlab::options armlab::proto Threads::Threads)
 target_link_libraries(armlab_hil PRIVATE armlab::io spdlog::spdlog)
 # The camera renderer draws the AprilTags from libapriltag's family (apriltag_to_image;

@@ -35,7 +35,6 @@ add_library(armlab_host_vision src/vision/frame_source.cpp src/vision/calibratio
 add_library(armlab::host_vision ALIAS armlab_host_vision)
 target_include_directories(armlab_host_vision PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_include_directories(armlab_host_vision SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
-target_compile_definitions(armlab_host_vision PRIVATE ARMLAB_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 target_link_libraries(armlab_host_vision PUBLIC armlab::common armlab::workspace ${OpenCV_LIBS}
                       PRIVATE armlab::proto armlab::options PkgConfig::ARMLAB_APRILTAG nlohmann_json::nlohmann_json yaml-cpp Threads::Threads)
 
@@ -45,7 +44,7 @@ add_executable(armlab-host src/main.cpp src/commands/logging.cpp src/commands/ar
 target_link_libraries(armlab-host PRIVATE armlab::host armlab::host_task_score armlab::host_plot armlab::host_vision armlab::kinematics armlab::proto armlab::options CLI11::CLI11
                       nlohmann_json::nlohmann_json yaml-cpp spdlog::spdlog)
 # The clients of armlab-controller, armlab-hil's control interface and its camera stream.
-target_link_libraries(armlab_host PRIVATE armlab::io)
+target_link_libraries(armlab_host PRIVATE armlab::io armlab::auth)
 target_link_libraries(armlab_host_vision PRIVATE armlab::io)
 
 # The task layer (host/src/task): the world model tracked from detections, a plan per
@@ -58,7 +57,7 @@ add_library(armlab::host_task ALIAS armlab_host_task)
 target_include_directories(armlab_host_task PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(armlab_host_task PUBLIC armlab::host armlab::host_vision armlab::common
                       PRIVATE armlab::proto armlab::options armlab::io spdlog::spdlog)
-target_link_libraries(armlab-host PRIVATE armlab::host_task)
+target_link_libraries(armlab-host PRIVATE armlab::host_task armlab::auth)
 target_link_libraries(armlab_host_task PRIVATE armlab::host_task_score)
 
 # Contest scoring from the twin's ground truth (task/score.hpp; docs/contests.md): the final

@@ -16,7 +16,7 @@ gtest_discover_tests(armlab_unit_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS un
 # camera_test detects the rendered AprilTags with libapriltag (target from hil/CMakeLists.txt).
 target_link_libraries(armlab_unit_tests PRIVATE PkgConfig::ARMLAB_APRILTAG)
 target_link_libraries(armlab_unit_tests PRIVATE armlab::host_vision armlab::host_task)
-target_link_libraries(armlab_unit_tests PRIVATE armlab::io)
+target_link_libraries(armlab_unit_tests PRIVATE armlab::io armlab::auth)
 # Contest scoring (host/task/score.hpp), and its JSON read back.
 find_package(nlohmann_json REQUIRED)
 target_link_libraries(armlab_unit_tests PRIVATE armlab::host_task_score nlohmann_json::nlohmann_json)
@@ -33,6 +33,7 @@ target_compile_definitions(armlab_functional_tests PRIVATE
   ARMLAB_CONTROLLER_EXE="$<TARGET_FILE:armlab-controller>"
   ARMLAB_HOST_EXE="$<TARGET_FILE:armlab-host>")
 add_dependencies(armlab_functional_tests armlab-hil armlab-controller armlab-host)
+target_link_libraries(armlab_functional_tests PRIVATE armlab::auth)
 gtest_discover_tests(armlab_functional_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS functional)
 
 # The tasks end to end (contests, click to grab / drop): the same kind of test, each a minute
@@ -81,3 +82,8 @@ endif()
 add_test(NAME folder_rules
          COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-layout ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/layout-links.txt)
 set_tests_properties(folder_rules PROPERTIES LABELS unit)
+
+# Deployment: the controller-only build, the Debian packages, the aarch64 controller under qemu.
+if(NOT ARMLAB_SANITIZE)
+  add_subdirectory(deploy)
+endif()

@@ -8,13 +8,10 @@
 #include <set>
 #include <sstream>
 
+#include "armlab/common/config_dir.hpp"
 #include "armlab/common/error.hpp"
 #include "armlab/common/yaml_reader.hpp"
 #include "armlab/dxl/protocol.hpp"
-
-#ifndef ARMLAB_CONFIG_DIR
-#define ARMLAB_CONFIG_DIR "config"
-#endif
 
 namespace armlab {
 
@@ -387,7 +384,13 @@ ArmConfig load_arm_config(const std::filesystem::path& path) {
 }
 
 std::filesystem::path default_config_path() {
-  return std::filesystem::path(ARMLAB_CONFIG_DIR) / "rx200.yaml";
+  const std::filesystem::path shipped = config_dir() / "rx200.yaml";
+  std::error_code ec;
+  // The armlab-controller package's copy, where only that package is installed.
+  if (!std::filesystem::exists(shipped, ec) &&
+      std::filesystem::exists("/etc/armlab/rx200.yaml", ec))
+    return "/etc/armlab/rx200.yaml";
+  return shipped;
 }
 
 }  // namespace armlab

@@ -1,5 +1,7 @@
 #include "armlab/common/endpoint.hpp"
 
+#include <arpa/inet.h>
+
 #include "armlab/common/error.hpp"
 
 namespace armlab {
@@ -19,6 +21,12 @@ Endpoint parse_endpoint(const std::string& text, const std::string& option, bool
     throw Error(option + " " + text + ": port must be " + std::to_string(lowest) + "..65535");
   }
   return {text.substr(0, colon), static_cast<std::uint16_t>(port)};
+}
+
+bool is_loopback(const std::string& host) {
+  if (host == "localhost" || host == "::1") return true;
+  in_addr a{};
+  return ::inet_pton(AF_INET, host.c_str(), &a) == 1 && (ntohl(a.s_addr) >> 24) == 127U;
 }
 
 }  // namespace armlab

@@ -3,12 +3,9 @@
 #include <cmath>
 #include <set>
 
+#include "armlab/common/config_dir.hpp"
 #include "armlab/common/error.hpp"
 #include "armlab/common/yaml_reader.hpp"
-
-#ifndef ARMLAB_CONFIG_DIR
-#define ARMLAB_CONFIG_DIR "config"
-#endif
 
 namespace armlab::workspace {
 
@@ -56,7 +53,7 @@ Board load_board(const std::filesystem::path& path) {
 }
 
 std::filesystem::path default_board_path() {
-  return std::filesystem::path(ARMLAB_CONFIG_DIR) / "board.yaml";
+  return config_dir() / "board.yaml";
 }
 
 std::string_view to_string(Colour c) noexcept {

@@ -8,6 +8,8 @@
 #include <atomic>
 #include <map>
 
+#include "armlab/common/auth.hpp"
+#include "armlab/common/error.hpp"
 #include "armlab/controller/command_codec.hpp"
 #include "armlab/controller/state_stream.hpp"
 #include "armlab/io/framed_server.hpp"
@@ -63,6 +65,9 @@ struct CommandServer::Impl {
     std::shared_ptr<io::FramedSession> session;
     std::uint32_t id = 0;
     bool hello = false;
+    bool authenticated = false;  // answered a Challenge (or no token is required)
+    std::string nonce;           // the Challenge waiting for its answer; empty when none
+    pb::Hello challenged_hello;  // the Hello it answers
     std::string name;
     double rate = 50;  // [Hz]
     Clock::time_point next_stream{};
@@ -83,6 +88,7 @@ struct CommandServer::Impl {
   const ArmConfig& config;
   ControlLoop& loop;
   ServerLimits server_limits;
+  std::string token;        // clients must prove it (auth.hpp); empty: none required
   io::FramedServer server;  // first: destroyed after everything that holds its sessions
   asio::steady_timer tick{server.context()};
   std::map<std::uint32_t, Client> clients;  // by session id
@@ -101,10 +107,11 @@ struct CommandServer::Impl {
   RateLimitedLog log;
 
   Impl(const ArmConfig& c, ControlLoop& l, const std::string& host, std::uint16_t port,
-       const ServerLimits& sl)
+       const ServerLimits& sl, std::string t)
       : config(c),
         loop(l),
         server_limits(sl),
+        token(std::move(t)),
         server(host, port, session_limits(sl), handlers(), "listen on"),
         limits(JointLimits::from(c)),
         dt(1.0 / c.controller.rate),
@@ -196,20 +203,69 @@ struct CommandServer::Impl {
       on_hello(c, m.sequence(), m.hello());
       return;
     }
+    if (m.command_case() == pb::ClientMessage::kAuthenticate) {
+      on_authenticate(c, m.sequence(), m.authenticate());
+      return;
+    }
     if (!c.hello) {
-      ack(c, m.sequence(), false, pb::NO_HELLO, "send Hello first");
+      if (c.nonce.empty())
+        ack(c, m.sequence(), false, pb::NO_HELLO, "send Hello first");
+      else
+        ack(c, m.sequence(), false, pb::UNAUTHENTICATED,
+            "authenticate first: answer the Challenge with Authenticate");
       return;
     }
     if (!on_unlocked(c, m)) on_command(c, m);
   }
 
   void on_hello(Client& c, std::uint64_t seq, const pb::Hello& h) {
-    const auto now = Clock::now();
     const std::string version = version_error(h.protocol_version());
     if (!version.empty()) {
       ack(c, seq, false, pb::VERSION_MISMATCH, version);
       return;
     }
+    if (token.empty() || c.authenticated) {
+      accept_hello(c, seq, h);
+      return;
+    }
+    // A fresh nonce for every Hello: an answer is good for one challenge only.
+    try {
+      c.nonce = auth::make_nonce();
+    } catch (const Error& e) {
+      ack(c, seq, false, pb::UNAUTHENTICATED, e.what());
+      return;
+    }
+    c.challenged_hello = h;
+    pb::ServerMessage m;
+    m.mutable_challenge()->set_sequence(seq);
+    m.mutable_challenge()->set_nonce(c.nonce);
+    c.send(m);
+  }
+
+  // The answer to the session's Challenge; its Ack answers the challenged Hello.
+  void on_authenticate(Client& c, std::uint64_t seq, const pb::Authenticate& a) {
+    if (c.nonce.empty()) {
+      ack(c, seq, false, pb::UNAUTHENTICATED,
+          token.empty() || c.authenticated
+              ? "nothing to authenticate: no Challenge is waiting for an answer"
+              : "no Challenge to answer: send Hello first");
+      return;
+    }
+    const bool ok = auth::verify(token, c.nonce, a.proof());
+    c.nonce.clear();  // one answer per challenge
+    if (!ok) {
+      log.warn("command server: session {} failed to authenticate", c.id);
+      ack(c, seq, false, pb::UNAUTHENTICATED,
+          "authentication failed: the proof does not answer this session's challenge (a wrong "
+          "token, or an answer replayed from another session)");
+      return;
+    }
+    c.authenticated = true;
+    accept_hello(c, seq, c.challenged_hello);
+  }
+
+  void accept_hello(Client& c, std::uint64_t seq, const pb::Hello& h) {
+    const auto now = Clock::now();
     c.hello = true;
     c.session->ready();  // the Hello deadline no longer applies
     c.name = h.client_name().empty() ? "session " + std::to_string(c.id) : h.client_name();
@@ -341,8 +397,8 @@ struct CommandServer::Impl {
 };
 
 CommandServer::CommandServer(const ArmConfig& config, ControlLoop& loop, const std::string& host,
-                             std::uint16_t port, ServerLimits limits)
-    : impl_(std::make_unique<Impl>(config, loop, host, port, limits)) {
+                             std::uint16_t port, ServerLimits limits, std::string token)
+    : impl_(std::make_unique<Impl>(config, loop, host, port, limits, std::move(token))) {
   impl_->server.post([this] { impl_->on_tick(); });
   impl_->server.start();
 }

@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "armlab/common/arm_config.hpp"
+#include "armlab/common/auth.hpp"
 #include "armlab/common/endpoint.hpp"
 #include "armlab/common/error.hpp"
 #include "armlab/controller/bus_master.hpp"
@@ -20,6 +21,20 @@ namespace {
 std::atomic<bool> g_stop{false};
 void on_signal(int) {
   g_stop.store(true);
+}
+
+// The token clients must prove (empty: none), from --token-file; one is required off loopback.
+std::string listen_token(const armlab::Endpoint& ep, const std::string& token_file) {
+  if (token_file.empty()) {
+    if (!armlab::is_loopback(ep.host)) {
+      throw armlab::ConfigError(
+          "--listen " + ep.host + ":" + std::to_string(ep.port) +
+          " is not a loopback address: clients from other machines must authenticate, so give "
+          "--token-file (README, 'On the real arm')");
+    }
+    return {};
+  }
+  return armlab::auth::read_token_file(token_file, "--token-file");
 }
 }  // namespace
 
@@ -34,6 +49,7 @@ int main(int argc, char** argv) {
   std::string listen = "127.0.0.1:0";
   double rate = 0;
   bool no_realtime = false;
+  std::string token_file;
   app.add_option("--config", config_path,
                  "Arm description (YAML): servos, joints, limits, controller settings")
       ->capture_default_str();
@@ -47,6 +63,10 @@ int main(int argc, char** argv) {
   app.add_option("--listen", listen,
                  "Command server address HOST:PORT; port 0 picks a free port (printed)")
       ->capture_default_str();
+  app.add_option("--token-file", token_file,
+                 "File holding the shared token (its first line, at least 16 characters) every "
+                 "client must prove by HMAC-SHA256 over a per-session challenge; required when "
+                 "--listen is not a loopback address");
   app.add_option("--rate", rate,
                  "Control loop rate in Hz (default: the config's controller.rate); at most what "
                  "the bus carries at its baud rate (one state read and one goal write a cycle)")
@@ -66,6 +86,7 @@ int main(int argc, char** argv) {
       config.controller.rate = rate;
     }
     const armlab::Endpoint ep = armlab::parse_endpoint(listen, "--listen", true);
+    std::string token = listen_token(ep, token_file);
 
     armlab::controller::SerialPort serial(port_path, config.bus.baud_rate);
     if (!serial.low_latency()) {
@@ -84,7 +105,8 @@ int main(int argc, char** argv) {
     armlab::controller::ControlLoop loop(core, options);
     loop.start();
     for (const std::string& w : loop.warnings()) spdlog::warn("{}", w);
-    armlab::controller::CommandServer server(config, loop, ep.host, ep.port);
+    armlab::controller::CommandServer server(config, loop, ep.host, ep.port, {}, std::move(token));
+    if (!token_file.empty()) spdlog::info("clients authenticate with the token of {}", token_file);
 
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);

@@ -5,12 +5,9 @@
 #include <sstream>
 
 #include "armlab/common/arm_config.hpp"
+#include "armlab/common/config_dir.hpp"
 #include "armlab/common/error.hpp"
 #include "armlab/common/yaml_reader.hpp"
-
-#ifndef ARMLAB_CONFIG_DIR
-#define ARMLAB_CONFIG_DIR "config"
-#endif
 
 namespace armlab::hil {
 
@@ -123,7 +120,7 @@ CameraConfig load_camera_config(const std::filesystem::path& path) {
 }
 
 std::filesystem::path default_camera_config_path() {
-  return std::filesystem::path(ARMLAB_CONFIG_DIR) / "camera.yaml";
+  return config_dir() / "camera.yaml";
 }
 
 std::optional<Eigen::Vector2d> project_point(const CameraConfig& camera,

@@ -6,6 +6,7 @@
 #include <mutex>
 #include <thread>
 
+#include "armlab/common/auth.hpp"
 #include "armlab/io/framed_client.hpp"
 #include "controller.pb.h"
 
@@ -35,6 +36,7 @@ struct ControllerClient::Impl {
   std::uint64_t sequence = 0;
   std::uint64_t next_trajectory = 1;
   std::map<std::uint64_t, pb::Ack> acks;
+  std::map<std::uint64_t, std::string> challenges;  // nonces, by the Hello's sequence
   std::map<std::uint64_t, pb::TrajectoryStatus> finals;
   pb::JointState state;
   std::uint64_t state_count = 0;
@@ -61,6 +63,9 @@ struct ControllerClient::Impl {
       case pb::ServerMessage::kAck:
         acks[m.ack().sequence()] = m.ack();
         break;
+      case pb::ServerMessage::kChallenge:
+        challenges[m.challenge().sequence()] = m.challenge().nonce();
+        break;
       case pb::ServerMessage::kJointState:
         state = m.joint_state();
         ++state_count;
@@ -86,7 +91,10 @@ struct ControllerClient::Impl {
   // Sends a message and waits for its Ack (the client's timeout unless given); throws
   // CommandRejected on refusal.
   pb::Ack call(pb::ClientMessage& m, std::chrono::milliseconds wait = {}) {
-    if (wait.count() == 0) wait = timeout;
+    return wait_ack(send_numbered(m), wait);
+  }
+
+  std::uint64_t send_numbered(pb::ClientMessage& m) {
     std::uint64_t seq = 0;
     {
       const std::lock_guard lock(mutex);
@@ -94,6 +102,41 @@ struct ControllerClient::Impl {
     }
     m.set_sequence(seq);
     client->send(m);
+    return seq;
+  }
+
+  // Says Hello; answers the controller's Challenge, if it sends one, with `token`.
+  void hello(pb::ClientMessage& m, const std::string& token) {
+    const std::uint64_t seq = send_numbered(m);
+    std::string nonce;
+    {
+      std::unique_lock lock(mutex);
+      if (!changed.wait_for(lock, timeout, [&] {
+            return acks.count(seq) > 0 || challenges.count(seq) > 0 || !alive;
+          })) {
+        throw IoError("armlab-controller: no answer to Hello within " +
+                      std::to_string(timeout.count()) + " ms");
+      }
+      if (challenges.count(seq) == 0) {
+        lock.unlock();
+        wait_ack(seq, timeout);  // here already, or the connection closed
+        return;
+      }
+      nonce = challenges[seq];
+      challenges.erase(seq);
+    }
+    if (token.empty()) {
+      throw CommandRejected(pb::UNAUTHENTICATED,
+                            "armlab-controller requires authentication: give the token it was "
+                            "started with (--token-file)");
+    }
+    pb::ClientMessage a;
+    a.mutable_authenticate()->set_proof(auth::prove(token, nonce));
+    call(a);
+  }
+
+  pb::Ack wait_ack(std::uint64_t seq, std::chrono::milliseconds wait) {
+    if (wait.count() == 0) wait = timeout;
     std::unique_lock lock(mutex);
     if (!changed.wait_for(lock, wait, [&] { return acks.count(seq) > 0 || !alive; })) {
       throw IoError("armlab-controller: no acknowledgement within " + std::to_string(wait.count()) +
@@ -129,7 +172,7 @@ struct ControllerClient::Impl {
 
 ControllerClient::ControllerClient(const std::string& host, std::uint16_t port,
                                    const std::string& name, bool command,
-                                   std::chrono::milliseconds timeout)
+                                   std::chrono::milliseconds timeout, const std::string& token)
     : impl_(std::make_unique<Impl>()) {
   impl_->timeout = timeout;
   impl_->client = std::make_unique<io::FramedClient>("armlab-controller", host, port, timeout);
@@ -140,7 +183,7 @@ ControllerClient::ControllerClient(const std::string& host, std::uint16_t port,
   m.mutable_hello()->set_protocol_version(1);
   m.mutable_hello()->set_command(command);
   try {
-    impl_->call(m);
+    impl_->hello(m, token);
   } catch (...) {
     impl_->shutdown();  // the destructor does not run for a constructor that throws
     throw;

@@ -21,6 +21,10 @@ int main(int argc, char** argv) {
   g.controller_option =
       app.add_option("--controller", g.controller, "armlab-controller address HOST:PORT")
           ->capture_default_str();
+  app.add_option("--token-file", g.token_file,
+                 "File holding armlab-controller's token (its first line), for a controller that "
+                 "requires authentication (one listening off loopback); the token is proved by "
+                 "HMAC-SHA256 over the controller's challenge, never sent");
   app.add_flag("--json", g.json, "Print results as JSON");
   cli::add_log_level_option(app, g);
 

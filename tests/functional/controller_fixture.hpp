@@ -8,6 +8,15 @@
 
 namespace armlab::test {
 
+// The controller under test: this build's (ARMLAB_CONTROLLER_EXE), or the program that
+// $ARMLAB_CONTROLLER_UNDER_TEST names, which runs another build of it with the same
+// arguments (scripts/test-qemu: the aarch64 cross build under qemu-user).
+inline std::string controller_exe() {
+  const char* other = std::getenv("ARMLAB_CONTROLLER_UNDER_TEST");
+  return other != nullptr && *other != '\0' ? std::string(other)
+                                            : std::string(ARMLAB_CONTROLLER_EXE);
+}
+
 class ControllerTest : public ::testing::Test {
  protected:
   void SetUp() override { start(); }
@@ -19,7 +28,7 @@ class ControllerTest : public ::testing::Test {
                                   "--port",   hil_->link,
                                   "--listen", "127.0.0.1:0"};
     args.insert(args.end(), controller_args.begin(), controller_args.end());
-    controller_ = std::make_unique<ChildProcess>(ARMLAB_CONTROLLER_EXE, args);
+    controller_ = std::make_unique<ChildProcess>(controller_exe(), args);
     const auto l =
         controller_->wait_for_line("armlab-controller: listening ", std::chrono::seconds(15));
     if (!l)

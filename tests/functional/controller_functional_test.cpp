@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <thread>
 
@@ -313,6 +314,59 @@ TEST_F(ControllerTest, AnInjectedOverloadAbortsMotionAndNamesTheServo) {
   EXPECT_NEAR(truth()[0], waist, 1e-3);
 }
 
+TEST_F(ControllerTest, ASilentCommanderMeetsTheWatchdog) {
+  // Given a commander moving the waist over 3 s, whose heartbeats stop once it is moving
+  auto client = connect();
+  client->set_torque(true);
+  JointTrajectory t;
+  t.joint_names = {"waist"};
+  t.points.push_back({3.0, {truth()[0] + 2.0}, {}, {}});
+  const std::uint64_t id = client->send_trajectory(t);
+  std::this_thread::sleep_for(500ms);
+  client->stop_heartbeat();
+  const auto silent = std::chrono::steady_clock::now();
+  // Then the trajectory is stopped for the silence, within the watchdog timeout and a margin
+  const auto r = client->wait_result(id, 3s);
+  const double after =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - silent).count();
+  ASSERT_TRUE(r) << "no result within 3 s of silence";
+  EXPECT_EQ(r->state, "ABORTED") << r->reason;
+  EXPECT_EQ(r->reason, "the commanding client went silent: stopped");
+  EXPECT_LT(after, config_.controller.watchdog_timeout + 0.4)
+      << "stopped " << after << " s after the last heartbeat";
+  // And the waist comes to rest short of the goal
+  std::this_thread::sleep_for(800ms);
+  const double q = truth()[0];
+  std::this_thread::sleep_for(200ms);
+  EXPECT_NEAR(truth()[0], q, 2e-3) << "at rest";
+  EXPECT_LT(q, t.points.back().positions[0] - 0.1) << "it did not finish the move";
+}
+
+TEST_F(ControllerTest, HoldsItsLoopRate) {
+  // Given the arm holding with torque on; when the loop runs for 5 s
+  auto client = connect();
+  client->set_torque(true);
+  std::this_thread::sleep_for(300ms);
+  const pb::ControllerStatus before = client->status();
+  const auto t0 = std::chrono::steady_clock::now();
+  std::this_thread::sleep_for(5s);
+  const pb::ControllerStatus after = client->status();
+  const double elapsed =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  // Then it keeps its rate: the figure is printed (scripts under qemu report it)
+  const double cycles = static_cast<double>(after.loop().cycles() - before.loop().cycles());
+  const double overruns = static_cast<double>(after.loop().overruns() - before.loop().overruns());
+  const double rate = after.loop().rate();
+  std::printf(
+      "loop rate: %.1f Hz measured over %.1f s (configured %.0f Hz); overruns %.0f of %.0f "
+      "cycles; jitter p99 %.3f ms, max %.3f ms; longest cycle %.3f ms\n",
+      cycles / elapsed, elapsed, rate, overruns, cycles, after.loop().jitter_p99() * 1e3,
+      after.loop().jitter_max() * 1e3, after.loop().cycle_time_max() * 1e3);
+  EXPECT_NEAR(cycles / elapsed, rate, rate * 0.03) << cycles << " cycles in " << elapsed << " s";
+  EXPECT_LT(overruns, 0.02 * cycles) << overruns << " overruns";
+  EXPECT_EQ(after.lifecycle(), pb::ControllerStatus::ACTIVE) << after.fault_reason();
+}
+
 TEST_F(ControllerTest, WithOnePercentCorruptedBytesTheLoopKeepsItsRateAndCountsErrors) {
   auto client = connect();
   client->set_torque(true);
@@ -399,7 +453,7 @@ TEST_F(ControllerTest, StateIsStreamedWithAgeAndHealth) {
 }
 
 TEST(ControllerCommandLine, HelpExplainsEveryOption) {
-  ChildProcess p(ARMLAB_CONTROLLER_EXE, {"--help"});
+  ChildProcess p(controller_exe(), {"--help"});
   (void)p.wait_for_line("@@never@@", 3s);
   for (const char* option :
        {"--config", "--port", "--baud", "--listen", "--rate", "--no-realtime"}) {
@@ -410,7 +464,7 @@ TEST(ControllerCommandLine, HelpExplainsEveryOption) {
 
 TEST(ControllerCommandLine, ABadPortIsAClearError) {
   TempDir dir;
-  ChildProcess p(ARMLAB_CONTROLLER_EXE, {"--port", dir.path() + "/nothing"});
+  ChildProcess p(controller_exe(), {"--port", dir.path() + "/nothing"});
   (void)p.wait_for_line("@@never@@", 2s);
   EXPECT_EQ(p.stop(), 1);
 }
@@ -423,7 +477,7 @@ TEST(ControllerCommandLine, ARateAboveTheBusLimitIsRefusedNamingTheLimit) {
   ASSERT_LT(limit, 1000.0);
   // When the controller is asked for 1000 Hz
   TempDir dir;
-  ChildProcess p(ARMLAB_CONTROLLER_EXE,
+  ChildProcess p(controller_exe(),
                  {"--config", std::string(ARMLAB_SOURCE_DIR) + "/config/rx200.yaml", "--port",
                   dir.path() + "/nothing", "--rate", "1000"},
                  true);
@@ -438,7 +492,7 @@ TEST(ControllerCommandLine, ARateAboveTheBusLimitIsRefusedNamingTheLimit) {
 
 TEST(ControllerCommandLine, BaudZeroIsAnErrorNamingTheValue) {
   TempDir dir;
-  ChildProcess p(ARMLAB_CONTROLLER_EXE, {"--port", dir.path() + "/nothing", "--baud", "0"}, true);
+  ChildProcess p(controller_exe(), {"--port", dir.path() + "/nothing", "--baud", "0"}, true);
   (void)p.wait_for_line("@@never@@", 2s);
   EXPECT_NE(p.stop(), 0) << p.output();
   EXPECT_NE(p.output().find("--baud"), std::string::npos) << p.output();

@@ -6,6 +6,7 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include "armlab/common/auth.hpp"
 #include "armlab/common/endpoint.hpp"
 #include "armlab/host/planner.hpp"
 #include "controller.pb.h"
@@ -21,7 +22,9 @@ ControllerClient connect(const GlobalOptions& g, const std::string& name, bool c
   const Endpoint ep = parse_endpoint(g.controller, "--controller", false);
   spdlog::debug("connecting to armlab-controller {}:{} as '{}'{}", ep.host, ep.port, name,
                 command ? " with the command lock" : " (observer)");
-  return ControllerClient(ep.host, ep.port, name, command);
+  const std::string token =
+      g.token_file.empty() ? std::string() : auth::read_token_file(g.token_file, "--token-file");
+  return ControllerClient(ep.host, ep.port, name, command, std::chrono::milliseconds(3000), token);
 }
 
 }  // namespace

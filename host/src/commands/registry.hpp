@@ -20,6 +20,7 @@ namespace armlab::host::cli {
 struct GlobalOptions {
   std::string config_path;                     // arm description (YAML)
   std::string controller = "127.0.0.1:47600";  // armlab-controller HOST:PORT
+  std::string token_file;                      // the controller's token; empty: none
   bool json = false;                           // results as JSON
   std::string log_level = "warn";              // spdlog level of the diagnostics on stderr
   const CLI::Option* controller_option = nullptr;

@@ -7,6 +7,7 @@
 #include <set>
 #include <sstream>
 
+#include "armlab/common/config_dir.hpp"
 #include "armlab/common/error.hpp"
 #include "armlab/common/yaml_reader.hpp"
 
@@ -105,7 +106,7 @@ void save_colour_model(const std::filesystem::path& path, const ColourModel& mod
 }
 
 std::filesystem::path default_colour_model_path() {
-  return std::filesystem::path(ARMLAB_CONFIG_DIR) / "vision.yaml";
+  return config_dir() / "vision.yaml";
 }
 
 }  // namespace armlab::host::vision

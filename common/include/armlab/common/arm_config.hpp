@@ -156,7 +156,8 @@ struct ArmConfig {
 [[nodiscard]] ArmConfig parse_arm_config(const std::string& yaml_text,
                                          const std::string& source_name = "<string>");
 
-// The config file shipped with the project (ARMLAB_CONFIG_DIR/rx200.yaml), for tools and tests.
+// The config file shipped with the project (config_dir()/rx200.yaml; where that is missing
+// and the armlab-controller package is installed, /etc/armlab/rx200.yaml).
 [[nodiscard]] std::filesystem::path default_config_path();
 
 }  // namespace armlab

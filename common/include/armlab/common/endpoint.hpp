@@ -16,4 +16,7 @@ struct Endpoint {
 [[nodiscard]] Endpoint parse_endpoint(const std::string& text, const std::string& option,
                                       bool allow_zero);
 
+// Whether `host` names this machine's loopback interface: 127.0.0.0/8, ::1 or localhost.
+[[nodiscard]] bool is_loopback(const std::string& host);
+
 }  // namespace armlab

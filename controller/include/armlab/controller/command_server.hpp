@@ -10,6 +10,11 @@
 // on. A connection beyond max_clients is closed at once, one that has not completed Hello
 // within the deadline is closed; both are logged (at most once a second) and counted.
 // Streaming state reuses its messages and buffers: no allocation per message.
+//
+// Authentication: given a token, every session (commander or observer) answers a Challenge
+// before its Hello counts (common/auth.hpp, proto/controller.proto); a session that has not
+// authenticated by the Hello deadline is closed. It all happens on this server's thread: the
+// control loop never sees it.
 #pragma once
 
 #include <chrono>
@@ -37,9 +42,10 @@ static_assert(2 * largest_client_message() <= ServerLimits{}.max_message,
 
 class CommandServer {
  public:
-  // Listens on host:port (0 picks a free port). Throws IoError.
+  // Listens on host:port (0 picks a free port). Throws IoError. A non-empty `token` is
+  // the shared secret every client must prove.
   CommandServer(const ArmConfig& config, ControlLoop& loop, const std::string& host,
-                std::uint16_t port, ServerLimits limits = {});
+                std::uint16_t port, ServerLimits limits = {}, std::string token = {});
   ~CommandServer();
   CommandServer(const CommandServer&) = delete;
   CommandServer& operator=(const CommandServer&) = delete;

@@ -65,10 +65,13 @@ class ControllerClient {
   static constexpr std::chrono::milliseconds kRebootTimeout{6000};
 
   // Connects and says Hello; `command` asks for the command lock (throws CommandRejected
-  // when another client holds it).
+  // when another client holds it). A controller started with a token challenges the Hello:
+  // the client answers with `token` (common/auth.hpp; it never leaves this process) and
+  // throws CommandRejected (UNAUTHENTICATED) when it has none or the controller refuses it.
   ControllerClient(const std::string& host, std::uint16_t port, const std::string& name,
                    bool command = true,
-                   std::chrono::milliseconds timeout = std::chrono::milliseconds(3000));
+                   std::chrono::milliseconds timeout = std::chrono::milliseconds(3000),
+                   const std::string& token = {});
   ~ControllerClient();
   ControllerClient(const ControllerClient&) = delete;
   ControllerClient& operator=(const ControllerClient&) = delete;

@@ -1,0 +1,69 @@
+# Install rules and the Debian packages (CPack, DEB generator; scripts/package builds them):
+# - armlab-controller: armlab-controller and armlab-dxl, /etc/armlab/rx200.yaml (a conffile),
+#   the systemd unit, the U2D2 udev rule, and maintainer scripts (config/deploy/debian) that
+#   add the service's system user to dialout, make its token and enable the service
+#   without starting it;
+# - armlab-host (the full build only): armlab-host, armlab-hil and the configuration files
+#   under share/armlab/config (the programs find them there: common/config_dir.hpp).
+# Binaries are stripped; dependencies come from dpkg-shlibdeps (for a cross build, against
+# the target architecture's libraries: scripts/package).
+include(GNUInstallDirs)
+set(_deploy ${PROJECT_SOURCE_DIR}/config/deploy)
+
+install(TARGETS armlab-controller armlab-dxl RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
+        COMPONENT controller)
+install(FILES ${PROJECT_SOURCE_DIR}/config/rx200.yaml DESTINATION /etc/armlab COMPONENT controller)
+install(FILES ${_deploy}/armlab-controller.service DESTINATION /lib/systemd/system
+        COMPONENT controller)
+install(FILES ${_deploy}/99-armlab-u2d2.rules DESTINATION /lib/udev/rules.d COMPONENT controller)
+# The packages: armlab-controller from a controller-only build (what runs on the companion
+# computer, scripts/package), armlab-host from the full one.
+set(ARMLAB_PACKAGE_COMPONENTS controller)
+set(_installed controller)
+if(ARMLAB_COMPONENTS STREQUAL "all")
+  install(TARGETS armlab-host armlab-hil RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT host)
+  install(DIRECTORY ${PROJECT_SOURCE_DIR}/config/ DESTINATION ${CMAKE_INSTALL_DATADIR}/armlab/config
+          COMPONENT host PATTERN deploy EXCLUDE)
+  set(ARMLAB_PACKAGE_COMPONENTS host)
+  list(APPEND _installed host)
+endif()
+foreach(component IN LISTS _installed)
+  install(FILES ${_deploy}/debian/copyright ${PROJECT_SOURCE_DIR}/README.md
+          DESTINATION ${CMAKE_INSTALL_DATAROOTDIR}/doc/armlab-${component} COMPONENT ${component})
+endforeach()
+
+set(CPACK_GENERATOR DEB)
+set(CPACK_PACKAGE_NAME armlab)
+set(CPACK_PACKAGE_VENDOR armlab)
+set(CPACK_PACKAGE_CONTACT "armlab maintainers <armlab@example.org>")
+set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+set(CPACK_STRIP_FILES ON)
+set(CPACK_COMPONENTS_ALL ${ARMLAB_PACKAGE_COMPONENTS})
+set(CPACK_DEB_COMPONENT_INSTALL ON)
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+set(CPACK_DEBIAN_PACKAGE_RELEASE 1)
+set(CPACK_DEBIAN_PACKAGE_SECTION misc)
+set(CPACK_DEBIAN_PACKAGE_PRIORITY optional)
+set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+set(CPACK_DEBIAN_PACKAGE_CONTROL_STRICT_PERMISSION ON)
+if(CMAKE_CROSSCOMPILING AND CMAKE_SYSTEM_PROCESSOR STREQUAL "aarch64")
+  set(CPACK_DEBIAN_PACKAGE_ARCHITECTURE arm64)
+endif()
+
+set(CPACK_DEBIAN_CONTROLLER_PACKAGE_NAME armlab-controller)
+set(CPACK_DEBIAN_CONTROLLER_PACKAGE_DEPENDS "adduser, init-system-helpers (>= 1.54~)")
+set(CPACK_DEBIAN_CONTROLLER_PACKAGE_CONTROL_EXTRA
+    "${_deploy}/debian/conffiles;${_deploy}/debian/postinst;${_deploy}/debian/prerm;${_deploy}/debian/postrm")
+set(CPACK_COMPONENT_CONTROLLER_DESCRIPTION
+    "RX200 arm controller for the arm's companion computer
+ armlab-controller runs the Interbotix RX200's Dynamixel servos at a fixed rate,
+ executes joint trajectories within the arm's limits and takes commands over TCP from
+ authenticated clients; armlab-dxl diagnoses the servo bus. Installs a systemd service
+ (enabled, not started) and a udev rule for the ROBOTIS U2D2.")
+set(CPACK_DEBIAN_HOST_PACKAGE_NAME armlab-host)
+set(CPACK_COMPONENT_HOST_DESCRIPTION
+    "RX200 arm lab-PC programs and the emulated arm
+ armlab-host drives armlab-controller from the lab PC: kinematics, planning, vision
+ (AprilTag calibration, block detection), pick and place and the contests.
+ armlab-hil emulates the arm's servo bus and its workspace with an RGB-D camera.")
+include(CPack)
