@@ -27,9 +27,15 @@ if(ARMLAB_COMPONENTS STREQUAL "all")
   set(ARMLAB_PACKAGE_COMPONENTS host)
   list(APPEND _installed host)
 endif()
+# Each package's documentation: the copyright file, the README and a Debian changelog
+# (config/deploy/debian/changelog.in, gzipped at configure time as Debian wants it).
 foreach(component IN LISTS _installed)
-  install(FILES ${_deploy}/debian/copyright ${PROJECT_SOURCE_DIR}/README.md
-          DESTINATION ${CMAKE_INSTALL_DATAROOTDIR}/doc/armlab-${component} COMPONENT ${component})
+  set(ARMLAB_DEB_PACKAGE armlab-${component})
+  set(_changelog ${CMAKE_BINARY_DIR}/deb/${ARMLAB_DEB_PACKAGE}/changelog.Debian)
+  configure_file(${_deploy}/debian/changelog.in ${_changelog} @ONLY)
+  execute_process(COMMAND gzip -9nc ${_changelog} OUTPUT_FILE ${_changelog}.gz COMMAND_ERROR_IS_FATAL ANY)
+  install(FILES ${_deploy}/debian/copyright ${PROJECT_SOURCE_DIR}/README.md ${_changelog}.gz
+          DESTINATION ${CMAKE_INSTALL_DATAROOTDIR}/doc/${ARMLAB_DEB_PACKAGE} COMPONENT ${component})
 endforeach()
 
 set(CPACK_GENERATOR DEB)
@@ -56,14 +62,16 @@ set(CPACK_DEBIAN_CONTROLLER_PACKAGE_CONTROL_EXTRA
     "${_deploy}/debian/conffiles;${_deploy}/debian/postinst;${_deploy}/debian/prerm;${_deploy}/debian/postrm")
 set(CPACK_COMPONENT_CONTROLLER_DESCRIPTION
     "RX200 arm controller for the arm's companion computer
- armlab-controller runs the Interbotix RX200's Dynamixel servos at a fixed rate,
- executes joint trajectories within the arm's limits and takes commands over TCP from
- authenticated clients; armlab-dxl diagnoses the servo bus. Installs a systemd service
- (enabled, not started) and a udev rule for the ROBOTIS U2D2.")
+armlab-controller runs the Interbotix RX200's Dynamixel servos at a fixed
+rate, executes joint trajectories within the arm's limits and takes
+commands over TCP from authenticated clients; armlab-dxl diagnoses the
+servo bus. Installs a systemd service (enabled, not started) and a udev
+rule for the ROBOTIS U2D2.")
 set(CPACK_DEBIAN_HOST_PACKAGE_NAME armlab-host)
 set(CPACK_COMPONENT_HOST_DESCRIPTION
     "RX200 arm lab-PC programs and the emulated arm
- armlab-host drives armlab-controller from the lab PC: kinematics, planning, vision
- (AprilTag calibration, block detection), pick and place and the contests.
- armlab-hil emulates the arm's servo bus and its workspace with an RGB-D camera.")
+armlab-host drives armlab-controller from the lab PC: kinematics,
+planning, vision (AprilTag calibration, block detection), pick and place
+and the contests. armlab-hil emulates the arm's servo bus and its
+workspace with an RGB-D camera.")
 include(CPack)

@@ -44,7 +44,7 @@ for exe in armlab-controller armlab-dxl; do
   needed="$(readelf -d "$dir/controller/$exe" | sed -n 's/.*(NEEDED).*\[\(.*\)\]/\1/p' | tr '\n' ' ')"
   echo "controller-only: $exe NEEDED: $needed"
   case "$needed" in *opencv*|*apriltag*) bad "$exe links $needed" ;; esac
-  case "$needed" in *libprotobuf*) ;; *) bad "$exe: NEEDED lacks libprotobuf ($needed): readelf read nothing?" ;; esac
+  case "$needed" in *libc.so.6*) ;; *) bad "$exe: NEEDED lacks libc.so.6 ($needed): readelf read nothing?" ;; esac
 done
 if [ "$fail" -ne 0 ]; then exit 1; fi
 echo "controller-only: configured and built without OpenCV, libapriltag, nlohmann-json or Eigen"

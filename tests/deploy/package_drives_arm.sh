@@ -41,7 +41,7 @@ echo "$scan" | grep -q '^7 servo(s) answered' || fail "armlab-dxl scan: $scan"
 
 od -An -tx1 -N32 /dev/urandom | tr -d ' \n' >"$scratch/token"
 "$root/usr/bin/armlab-controller" --config "$root/etc/armlab/rx200.yaml" --port "$scratch/ttyDXL" \
-  --listen 127.0.0.1:0 --token-file "$scratch/token" --no-realtime >"$scratch/controller.out" 2>&1 &
+  --listen 127.0.0.1:0 --token-file "$scratch/token" >"$scratch/controller.out" 2>&1 &
 pids+=($!)
 listen="$(wait_line "$scratch/controller.out" "armlab-controller: listening ")"
 host=("$build/host/armlab-host" --controller "$listen" --token-file "$scratch/token")
@@ -52,4 +52,4 @@ waist="$(echo "$state" | python3 -c 'import json,sys; s=json.load(sys.stdin); pr
   fail "no waist angle in: $state"
 python3 -c "import sys; sys.exit(0 if abs($waist - 0.4) < 0.01 else 1)" ||
   fail "the waist is at $waist rad after a move to 0.4 rad"
-echo "package-drives-arm: the packaged controller ($control for the twin, $listen) moved the waist to $waist rad"
+echo "package-drives-arm: the packaged controller (listening $listen; the twin's control $control) moved the waist to $waist rad"

@@ -37,12 +37,14 @@ files "$host"
 
 expect_files "$controller" /etc/armlab/rx200.yaml /lib/systemd/system/armlab-controller.service \
   /lib/udev/rules.d/99-armlab-u2d2.rules /usr/bin/armlab-controller /usr/bin/armlab-dxl \
-  /usr/share/doc/armlab-controller/README.md /usr/share/doc/armlab-controller/copyright
+  /usr/share/doc/armlab-controller/README.md /usr/share/doc/armlab-controller/copyright \
+  /usr/share/doc/armlab-controller/changelog.Debian.gz
 expect_files "$host" /usr/bin/armlab-host /usr/bin/armlab-hil \
   /usr/share/armlab/config/board.yaml /usr/share/armlab/config/camera.yaml \
   /usr/share/armlab/config/rx200.yaml /usr/share/armlab/config/vision.yaml \
   /usr/share/armlab/config/scenes/demo.yaml \
-  /usr/share/doc/armlab-host/README.md /usr/share/doc/armlab-host/copyright
+  /usr/share/doc/armlab-host/README.md /usr/share/doc/armlab-host/copyright \
+  /usr/share/doc/armlab-host/changelog.Debian.gz
 files "$controller" | grep ' /usr/bin/' | grep -qv '^-rwxr-xr-x root/root' && bad "a binary is not 0755 root/root"
 for deb in "$controller" "$host"; do
   # Stripped: no debug sections left in the binaries.
@@ -80,13 +82,10 @@ done
 rm -rf "$control"
 
 # lintian: each tag that stays, and why (anything else fails the test).
-#   no-manual-page            the programs document themselves with --help; no man pages yet
-#   no-changelog              CPack writes no Debian changelog; the project's history is git
-#   extended-description-contains-empty-paragraph  (none expected; kept off the list)
-#   maintainer-script-calls-systemctl  daemon-reload after the unit is installed or removed,
-#                             guarded by /run/systemd/system, as debhelper's snippets do
-#   initial-upload-closes-no-bugs / changelog-*  not uploaded to Debian
-allowed='^(no-manual-page|no-changelog|maintainer-script-calls-systemctl|initial-upload-closes-no-bugs)$'
+#   no-manual-page                 the programs document themselves (--help); no man pages yet
+#   initial-upload-closes-no-bugs  the changelog's one entry closes no Debian bug: the packages
+#                                  are built locally, not uploaded to Debian (no ITP)
+allowed='^(no-manual-page|initial-upload-closes-no-bugs)$'
 for deb in "$controller" "$host"; do
   report="$(lintian --no-cfg --tag-display-limit 0 "$deb" 2>&1 || true)"
   echo "packages: lintian $(basename "$deb"):"
