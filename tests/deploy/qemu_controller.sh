@@ -23,6 +23,20 @@ if [ -n "$newest" ]; then
   exit 1
 fi
 echo "qemu: $("$wrapper" --help | head -1)"
+# The arm64 package of that build (scripts/package --arch aarch64): arm64 dependencies, and
+# its unpacked binary runs.
+out="$build/packages-arm64"
+rm -rf "$out"
+"$(dirname "$0")/../../scripts/package" --arch aarch64 --controller-build "$cross" --out "$out" >"$out.log" 2>&1 ||
+  { cat "$out.log" >&2; echo "qemu: scripts/package --arch aarch64 failed" >&2; exit 1; }
+deb="$(ls "$out"/armlab-controller_*_arm64.deb)"
+echo "qemu: $(basename "$deb"): Depends: $(dpkg-deb -f "$deb" Depends)"
+[ "$(dpkg-deb -f "$deb" Architecture)" = arm64 ] || { echo "qemu: $deb is not arm64" >&2; exit 1; }
+unpacked="$(mktemp -d)"
+trap 'rm -rf "$unpacked"' EXIT
+dpkg-deb -x "$deb" "$unpacked"
+qemu-aarch64 "$unpacked/usr/bin/armlab-controller" --help | grep -q -- '--token-file' ||
+  { echo "qemu: the packaged arm64 armlab-controller does not run" >&2; exit 1; }
 # Configure (every test's fixture), a trajectory that succeeds, the watchdog (a silent
 # commander, a killed one), a servo fault, bad input, the command line; and the loop rate.
 filter='ControllerTest.GroundTruthFollowsATrajectoryAndEndsAtTheGoal'
