@@ -184,13 +184,6 @@ TEST_F(TaskTest, StackEmHighLevelOneBuildsTheRainbowRedAtTheBottom) {
 }
 
 // One level of each remaining contest on its seeded board, scored from the twin's truth.
-TEST_F(TaskTest, PickNStackLevelOneReachesFullScore) {
-  start_contest("pick-n-stack", 1, 3);
-  const auto r = run_contest(contest::Contest::kPickNStack, 1);
-  EXPECT_EQ(r.points, r.full - r.bonus_available)
-      << host::task::to_text(r) << describe(hil_control_->world()) << output_;
-}
-
 TEST_F(TaskTest, LineEmUpLevelOneReachesFullScore) {
   start_contest("line-em-up", 1, 5);
   const auto r = run_contest(contest::Contest::kLineEmUp, 1);
@@ -260,8 +253,9 @@ TEST_F(TaskTest, AnOffCalibrationIsFoundByTheTagsAndRedoneSoNoGripMisses) {
 
 // Stacking collisions: a stack knocked down while the contest runs (its top block thrown
 // onto the board between two moves). The recovery: the next look finds the stack short, and
-// the plan builds it again; the contest still reaches full score.
-TEST_F(TaskTest, AStackKnockedDownMidRunIsBuiltAgain) {
+// the plan builds it again; pick 'n stack level 1 still reaches full score (this is also that
+// level's end-to-end test).
+TEST_F(TaskTest, PickNStackLevelOneReachesFullScoreWithAStackKnockedDownMidRun) {
   start_contest("pick-n-stack", 1, 3);
   std::vector<std::string> args{"--config",
                                 std::string(ARMLAB_SOURCE_DIR) + "/config/rx200.yaml",
