@@ -91,7 +91,7 @@ void print_score(contest::Contest c, const ContestArgs& a, const task::RunReport
 // To the sky's places onto the tower: a short descent and a grasp tilted at most to
 // near level, so that the tower's last places, far above the shoulder, stay in reach.
 constexpr double kTowerApproach = 0.02;  // [m]
-constexpr double kMinTowerPitch = 0.1;    // [rad] below horizontal
+constexpr double kMinTowerPitch = 0.1;   // [rad] below horizontal
 
 // To the sky: the tower where the arm places highest straight down (its lower part goes on
 // straight down), as high as the cell's places reach there (reach.hpp), tilted and then from
