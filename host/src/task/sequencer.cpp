@@ -34,12 +34,16 @@ void Sequencer::say(const std::string& kind, const std::string& text) {
 }
 
 void Sequencer::look() {
+  // An interrupted move to the look pose is tried again for as long as the run's
+  // interruptions last (recover() counts them).
   std::vector<vision::DetectedBlock> seen;
-  try {
-    seen = cell_.look();
-  } catch (const std::exception& e) {
-    if (!recover(e)) throw;
-    seen = cell_.look();
+  for (;;) {
+    try {
+      seen = cell_.look();
+      break;
+    } catch (const std::exception& e) {
+      if (!recover(e)) throw;
+    }
   }
   // More than a few pixels: the camera (or the board) moved since the calibration. The
   // blocks are then seen from the tags again, before the model takes them.
