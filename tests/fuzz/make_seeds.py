@@ -306,16 +306,9 @@ def yaml_loaders():
   pattern: [9, 6]
   square_m: 0.025
 """)
-    calibration = b"""calibration:
-  intrinsics:
-    width: 640
-    height: 480
-    fx: 604.1
-    fy: 604.2
-    cx: 319.5
-    cy: 239.5
-    distortion: [0.1, -0.2, 0.001, 0.0, 0.05]
-  world_from_camera: [1, 0, 0, 0.1, 0, -1, 0, 0.2, 0, 0, -1, 1.0, 0, 0, 0, 1]
+    # The same intrinsics, nested one level under the calibration.
+    nested = b"".join(b"  " + line for line in intrinsics.splitlines(keepends=True))
+    calibration = b"calibration:\n" + nested + b"""  world_from_camera: [1, 0, 0, 0.1, 0, -1, 0, 0.2, 0, 0, -1, 1.0, 0, 0, 0, 1]
   reprojection_rms_px: 0.4
   tags_used: [0, 1, 2, 3]
 """
