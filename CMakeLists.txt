@@ -1,8 +1,9 @@
 cmake_minimum_required(VERSION 3.22)
 # RelWithDebInfo (the default) keeps line tables only (-g1): enough for backtraces and the
 # sanitizers' reports, and a third less compile time than full -g on the Eigen-heavy sources.
-# Configure with -DCMAKE_BUILD_TYPE=Debug for a debugger session.
-set(CMAKE_CXX_FLAGS_RELWITHDEBINFO_INIT "-O2 -g1 -DNDEBUG")
+# Configure with -DCMAKE_BUILD_TYPE=Debug for a debugger session. (A cache entry made before
+# project(): CMake's own default, -O2 -g, would come after an _INIT value and win.)
+set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O2 -g1 -DNDEBUG" CACHE STRING "Flags for RelWithDebInfo builds")
 project(armlab VERSION 0.1.0 LANGUAGES CXX)
 
 option(ARMLAB_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
@@ -42,8 +43,13 @@ endif()
 if(ARMLAB_SANITIZE)
   string(REPLACE ";" "," _armlab_san "${ARMLAB_SANITIZE}")
   # -O1, as the sanitizers' own documentation advises: half the compile time of -O2 under
-  # AddressSanitizer (world.cpp: 40 s against 83 s), with the stack traces still exact.
-  target_compile_options(armlab_options INTERFACE -O1 -fsanitize=${_armlab_san} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  # AddressSanitizer (world.cpp: 40 s against 83 s), with the stack traces still exact. The
+  # tests' own code (targets with ARMLAB_TEST_CODE set) at -O0: it drives the libraries and
+  # the daemons, which do the work, and compiles in 60 % of the time (camera_test: 59 s
+  # against 97 s).
+  target_compile_options(armlab_options INTERFACE
+                         $<IF:$<BOOL:$<TARGET_PROPERTY:ARMLAB_TEST_CODE>>,-O0,-O1>
+                         -fsanitize=${_armlab_san} -fno-omit-frame-pointer -fno-sanitize-recover=all)
   target_link_options(armlab_options INTERFACE -fsanitize=${_armlab_san})
   # GCC warns that ThreadSanitizer does not model atomic_thread_fence, which ASIO's handler
   # invocation uses; its queues also take a mutex, which TSan does see.

@@ -52,11 +52,11 @@ target_link_libraries(armlab_host_vision PRIVATE armlab::io)
 # verification and recovery.
 add_library(armlab_host_task src/task/world_model.cpp src/task/finger_room.cpp src/task/contest_plan.cpp
             src/task/plan_sort.cpp src/task/plan_stacks.cpp src/task/plan_line.cpp src/task/cell.cpp
-            src/task/sequencer.cpp src/task/click.cpp src/task/reach.cpp)
+            src/task/sequencer.cpp src/task/click.cpp src/task/reach.cpp src/task/tower.cpp)
 add_library(armlab::host_task ALIAS armlab_host_task)
 target_include_directories(armlab_host_task PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(armlab_host_task PUBLIC armlab::host armlab::host_vision armlab::common
-                      PRIVATE armlab::proto armlab::options armlab::io spdlog::spdlog)
+                      PRIVATE armlab::proto armlab::options armlab::io spdlog::spdlog nlohmann_json::nlohmann_json)
 target_link_libraries(armlab-host PRIVATE armlab::host_task armlab::auth)
 target_link_libraries(armlab_host_task PRIVATE armlab::host_task_score)
 
@@ -68,3 +68,39 @@ add_library(armlab::host_task_score ALIAS armlab_host_task_score)
 target_include_directories(armlab_host_task_score PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(armlab_host_task_score PUBLIC armlab::common armlab::workspace armlab::proto
                       PRIVATE armlab::options nlohmann_json::nlohmann_json)
+
+# The control station (host/src/station, host/web): armlab-host station serves the page and
+# its API over HTTP (cpp-httplib, Debian's compiled library). The page's files and the npm
+# packages it uses (uPlot; scripts/setup installs them into host/web/node_modules) are built
+# into the binary.
+pkg_check_modules(ARMLAB_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+set(_web ${CMAKE_CURRENT_SOURCE_DIR}/web)
+set(ARMLAB_STATION_ASSETS
+    "/index.html=${_web}/index.html"
+    "/station.js=${_web}/station.js"
+    "/station.css=${_web}/station.css"
+    "/uPlot.iife.min.js=${_web}/node_modules/uplot/dist/uPlot.iife.min.js"
+    "/uPlot.min.css=${_web}/node_modules/uplot/dist/uPlot.min.css")
+set(_asset_files "")
+foreach(_a IN LISTS ARMLAB_STATION_ASSETS)
+  string(REGEX REPLACE "^[^=]*=" "" _f "${_a}")
+  list(APPEND _asset_files "${_f}")
+endforeach()
+set(_assets_cpp ${CMAKE_CURRENT_BINARY_DIR}/station_assets.cpp)
+string(REPLACE ";" "|" _assets_arg "${ARMLAB_STATION_ASSETS}")
+add_custom_command(OUTPUT ${_assets_cpp}
+                   COMMAND ${CMAKE_COMMAND} -DOUTPUT=${_assets_cpp} "-DASSETS=${_assets_arg}"
+                           -P ${PROJECT_SOURCE_DIR}/cmake/embed_assets.cmake
+                   DEPENDS ${_asset_files} ${PROJECT_SOURCE_DIR}/cmake/embed_assets.cmake
+                   COMMENT "Building the station's page into the binary" VERBATIM)
+add_library(armlab_host_station src/station/station.cpp src/station/views.cpp src/station/jobs.cpp
+            src/station/http.cpp ${_assets_cpp})
+add_library(armlab::host_station ALIAS armlab_host_station)
+target_include_directories(armlab_host_station PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                           PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/station)
+target_link_libraries(armlab_host_station PUBLIC armlab::host armlab::common
+                      PRIVATE armlab::host_task armlab::host_task_score armlab::host_vision armlab::kinematics
+                              armlab::proto armlab::options PkgConfig::ARMLAB_HTTPLIB
+                              nlohmann_json::nlohmann_json spdlog::spdlog Threads::Threads)
+target_sources(armlab-host PRIVATE src/commands/station.cpp)
+target_link_libraries(armlab-host PRIVATE armlab::host_station)

@@ -89,3 +89,23 @@ set_tests_properties(folder_rules PROPERTIES LABELS unit)
 if(NOT ARMLAB_SANITIZE)
   add_subdirectory(deploy)
 endif()
+
+# The control station in a real browser (label browser): Debian's Chromium driven by
+# playwright-core (host/web/node_modules, scripts/setup) against a whole emulated cell. Not in
+# sanitizer builds: the page's timing (frames, the emergency stop) is what it checks.
+find_program(ARMLAB_NODE node)
+find_program(ARMLAB_CHROMIUM chromium)
+if(NOT ARMLAB_SANITIZE AND ARMLAB_NODE AND ARMLAB_CHROMIUM AND ARMLAB_COMPONENTS STREQUAL "all")
+  add_test(NAME station_browser
+           COMMAND ${ARMLAB_NODE} --test --test-reporter=spec ${CMAKE_CURRENT_SOURCE_DIR}/browser/station.test.mjs)
+  set_tests_properties(station_browser PROPERTIES
+                       LABELS browser TIMEOUT 900
+                       ENVIRONMENT "ARMLAB_SOURCE=${PROJECT_SOURCE_DIR};ARMLAB_BUILD=${CMAKE_BINARY_DIR};ARMLAB_SCREENSHOTS=${CMAKE_BINARY_DIR}/screenshots;ARMLAB_CHROMIUM=${ARMLAB_CHROMIUM}")
+endif()
+
+# The tests' own code: -O0 under the sanitizers (the top CMakeLists.txt says why).
+foreach(_t armlab_test_support armlab_unit_tests armlab_functional_tests armlab_task_tests armlab_thread_tests)
+  if(TARGET ${_t})
+    set_target_properties(${_t} PROPERTIES ARMLAB_TEST_CODE ON)
+  endif()
+endforeach()

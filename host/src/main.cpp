@@ -40,6 +40,7 @@ int main(int argc, char** argv) {
   cli::register_world_command(commands);
   cli::register_task_commands(commands);
   cli::register_score_command(commands);
+  cli::register_station_command(commands);
   CLI11_PARSE(app, argc, argv);
 
   cli::start_logging(g.log_level);

@@ -18,6 +18,7 @@
 #include "armlab/host/task/reach.hpp"
 #include "armlab/host/task/score.hpp"
 #include "armlab/host/task/sequencer.hpp"
+#include "armlab/host/task/tower.hpp"
 #include "armlab/host/vision/frame_source.hpp"
 #include "hil.pb.h"
 #include "registry.hpp"
@@ -88,31 +89,10 @@ void print_score(contest::Contest c, const ContestArgs& a, const task::RunReport
     std::cout << task::to_text(score) << std::flush;
 }
 
-// To the sky's places onto the tower: a short descent and a grasp tilted at most to
-// near level, so that the tower's last places, far above the shoulder, stay in reach.
-constexpr double kTowerApproach = 0.02;  // [m]
-constexpr double kMinTowerPitch = 0.1;   // [rad] below horizontal
-
-// To the sky: the tower where the arm places highest straight down (its lower part goes on
-// straight down), as high as the cell's places reach there (reach.hpp), tilted and then from
-// the side: the planner's approach, clearance and grasp depth, tilted to near level.
+// To the sky: the tower's site and bound (task/tower.hpp), said before the run.
 void plan_tower(const ArmConfig& config, const ContestArgs& a, bool as_json, task::CellOptions& o,
                 task::PlanOptions& po) {
-  o.motion.approach_height = kTowerApproach;
-  o.motion.max_pitch_change = kPi / 2 - kMinTowerPitch;
-  task::ReachOptions places;
-  places.approach = o.motion.approach_height;
-  places.clearance = o.motion.release_clearance;
-  places.grasp_depth = o.motion.grasp_depth;
-  places.min_pitch = kMinTowerPitch;
-  task::ReachOptions straight_down = places;
-  straight_down.min_pitch = kPi / 2;
-  const double site = task::highest_stack(config, workspace::kSmallBlock, straight_down).distance;
-  task::ReachOptions there = places;
-  there.min_distance = there.max_distance = site;
-  const task::StackBound bound = task::highest_stack(config, workspace::kSmallBlock, there);
-  po.tower = Eigen::Vector2d(-site, 0.0);
-  po.blocks = a.blocks > 0 ? std::min(a.blocks, bound.blocks) : bound.blocks;
+  const task::StackBound bound = task::plan_tower(config, a.blocks, o, po);
   if (!as_json)
     std::cout << "to-the-sky: the arm can build " << bound.blocks << " cubes of 25 mm (top "
               << bound.top * 1e3 << " mm, " << bound.distance * 1e3
@@ -145,19 +125,7 @@ int run_contest(const GlobalOptions& g, const ContestArgs& a) {
                       [&](const task::Event& e) { print_event(e, as_json); });
   const task::RunReport r = seq.run();
   if (as_json) {
-    std::cout << json{{"contest", contest::to_string(c)},
-                      {"level", a.level},
-                      {"goal_met", r.goal_met},
-                      {"out_of_time", r.out_of_time},
-                      {"elapsed_s", r.elapsed},
-                      {"moves", r.moves},
-                      {"misses", r.misses},
-                      {"off_target", r.off_target},
-                      {"given_up", r.given_up},
-                      {"faults", r.faults},
-                      {"why", r.why}}
-                     .dump()
-              << std::endl;
+    std::cout << task::to_json(c, a.level, r) << std::endl;
   } else {
     std::cout << contest::to_string(c) << " level " << a.level << ": "
               << (r.goal_met ? "goal met" : "goal not met") << " in " << std::setprecision(1)

@@ -106,5 +106,6 @@ void register_intrinsics_command(Registry& r);   // intrinsics_command.cpp: cali
 void register_world_command(Registry& r);        // commands/world.cpp: world
 void register_task_commands(Registry& r);        // commands/contest.cpp: contest click
 void register_score_command(Registry& r);        // commands/score.cpp: score
+void register_station_command(Registry& r);      // commands/station.cpp: station
 
 }  // namespace armlab::host::cli

@@ -1,6 +1,7 @@
 #include "armlab/host/task/sequencer.hpp"
 
 #include <cmath>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "armlab/common/error.hpp"
@@ -106,6 +107,8 @@ void Sequencer::check_landing() {
 }
 
 bool Sequencer::recover(const std::exception& e) {
+  if (options_.stop_requested && options_.stop_requested())
+    throw Error(std::string("stopped by the operator (") + e.what() + ")");
   const std::optional<std::string> fault = cell_.clear_fault();
   const bool aborted = dynamic_cast<const MoveAborted*>(&e) != nullptr;
   if (!fault && !aborted) return false;
@@ -205,6 +208,10 @@ RunReport Sequencer::run() {
   };
   look();
   for (int k = 0; k < options_.max_moves; ++k) {
+    if (options_.stop_requested && options_.stop_requested()) {
+      report_.why = "stopped by the operator";
+      break;
+    }
     if (plan_.done(model_)) {
       report_.goal_met = true;
       report_.why = "the goal holds: " + plan_.progress(model_);
@@ -247,6 +254,21 @@ RunReport Sequencer::run() {
   report_.elapsed = elapsed();
   say(report_.goal_met ? "done" : "stopped", report_.why);
   return report_;
+}
+
+std::string to_json(contest::Contest contest, int level, const RunReport& r) {
+  return nlohmann::json{{"contest", std::string(contest::to_string(contest))},
+                        {"level", level},
+                        {"goal_met", r.goal_met},
+                        {"out_of_time", r.out_of_time},
+                        {"elapsed_s", r.elapsed},
+                        {"moves", r.moves},
+                        {"misses", r.misses},
+                        {"off_target", r.off_target},
+                        {"given_up", r.given_up},
+                        {"faults", r.faults},
+                        {"why", r.why}}
+      .dump();
 }
 
 }  // namespace armlab::host::task

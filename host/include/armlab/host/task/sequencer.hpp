@@ -43,6 +43,10 @@ struct RunOptions {
   double landing_tolerance = 0.010;  // [m] re-detected this near the place: landed
   int max_moves = 200;               // a bound on the run, whatever the plan says
   int max_faults = 8;                // interruptions (faults, aborted moves) recovered
+  // Asked between the run's steps and before it recovers from an interruption: true ends
+  // the run there ("stopped by the operator"), an interrupted move not resumed (an
+  // emergency stop pressed at the station). Empty: never.
+  std::function<bool()> stop_requested;
 };
 
 struct RunReport {
@@ -56,6 +60,10 @@ struct RunReport {
   int faults = 0;   // interruptions recovered (faults cleared, aborted moves resumed)
   std::string why;  // why the run ended
 };
+
+// The report as a JSON object's text: {contest, level, goal_met, out_of_time, elapsed_s,
+// moves, misses, off_target, given_up, faults, why}.
+[[nodiscard]] std::string to_json(contest::Contest contest, int level, const RunReport& report);
 
 class Sequencer {
  public:

@@ -1,0 +1,309 @@
+// The station's HTTP layer (cpp-httplib): the page's files, the API, the events stream and
+// the access rule (loopback, or the token).
+#include <httplib.h>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+
+#include "armlab/common/endpoint.hpp"
+#include "assets.hpp"
+#include "core.hpp"
+
+namespace armlab::host::station {
+
+namespace {
+
+constexpr auto kFrameWait = std::chrono::milliseconds(1000);
+constexpr auto kStateWait = std::chrono::milliseconds(250);
+constexpr int kHttpThreads = 24;  // each events stream holds one
+constexpr const char* kCookie = "armlab_station";
+
+bool same(std::string_view a, std::string_view b) {
+  // Constant time for equal lengths.
+  if (a.size() != b.size()) return false;
+  unsigned char d = 0;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    d = static_cast<unsigned char>(
+        d | (static_cast<unsigned char>(a[i]) ^ static_cast<unsigned char>(b[i])));
+  return d == 0;
+}
+
+std::string cookie_value(const httplib::Request& req, const std::string& name) {
+  const std::string all = req.get_header_value("Cookie");
+  std::size_t at = 0;
+  while (at < all.size()) {
+    const std::size_t end = std::min(all.find(';', at), all.size());
+    std::string part = all.substr(at, end - at);
+    part.erase(0, part.find_first_not_of(' '));
+    if (part.rfind(name + "=", 0) == 0) return part.substr(name.size() + 1);
+    at = end + 1;
+  }
+  return {};
+}
+
+void reply(httplib::Response& res, int status, const json& body) {
+  res.status = status;
+  res.set_header("Cache-Control", "no-store");
+  res.set_content(body.dump(), "application/json");
+}
+
+void refuse(httplib::Response& res, int status, const std::string& why) {
+  reply(res, status, json{{"error", why}});
+}
+
+}  // namespace
+
+struct Station::Impl {
+  explicit Impl(StationOptions o)
+      : options(std::move(o)),
+        endpoint(checked_listen(options)),
+        observer(connect(false)),
+        commander(connect(true)) {
+    observer->set_stream_rate(options.stream_rate);
+    feed = std::make_unique<Feed>(options, *observer);
+    views = std::make_unique<Views>(options, *observer, log, calibration);
+    jobs = std::make_unique<Jobs>(options, *commander, log, calibration, *views);
+    if (!options.calibration.empty()) {
+      views->load_calibration(options.calibration);
+      log.add("calibration", "calibration from " + options.calibration.string());
+    }
+    routes();
+    server.new_task_queue = [] { return new httplib::ThreadPool(kHttpThreads); };
+    if (endpoint.port == 0)
+      port = server.bind_to_any_port(endpoint.host);
+    else
+      port = server.bind_to_port(endpoint.host, endpoint.port) ? endpoint.port : -1;
+    if (port <= 0) throw IoError("station: cannot listen on " + options.listen);
+  }
+
+  // The listen address, checked before anything connects: off loopback only with a token.
+  static Endpoint checked_listen(const StationOptions& o) {
+    const Endpoint ep = parse_endpoint(o.listen, "--listen", true);
+    if (!is_loopback(ep.host) && o.access_token.empty())
+      throw Error("station: --listen " + o.listen +
+                  " is not a loopback address: give an access token (--access-token-file)");
+    if (o.camera.empty()) throw Error("station: give --camera HOST:PORT (armlab-hil --camera)");
+    return ep;
+  }
+
+  std::unique_ptr<ControllerClient> connect(bool command) {
+    const Endpoint ep = parse_endpoint(options.controller, "--controller", false);
+    return std::make_unique<ControllerClient>(
+        ep.host, ep.port, command ? "armlab-host station" : "armlab-host station (observer)",
+        command, std::chrono::milliseconds(3000), options.controller_token);
+  }
+
+  // The first frame's tags, when no calibration was given: the arm is not moved for it.
+  void calibrate_at_start() {
+    if (!options.calibration.empty()) return;
+    for (int i = 0; i < 50 && !stopping; ++i) {
+      views->watch();
+      if (views->summary()["frames"].get<std::uint64_t>() > 0) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    const auto why = views->calibrate_from_latest();
+    if (why)
+      log.add("calibration", "not calibrated from the first frame (" + *why + "): press Calibrate");
+    else
+      log.add("calibration", "calibrated from the tags of the first frame",
+              views->summary()["calibration"]);
+  }
+
+  bool allowed(const httplib::Request& req, httplib::Response& res) {
+    if (options.access_token.empty()) return true;
+    const std::string auth = req.get_header_value("Authorization");
+    if (auth.rfind("Bearer ", 0) == 0 && same(auth.substr(7), options.access_token)) return true;
+    if (same(cookie_value(req, kCookie), options.access_token)) return true;
+    if (req.has_param("token") && same(req.get_param_value("token"), options.access_token)) {
+      res.set_header("Set-Cookie", std::string(kCookie) + "=" + options.access_token +
+                                       "; Path=/; HttpOnly; SameSite=Strict");
+      return true;
+    }
+    return false;
+  }
+
+  json info() {
+    json joints = json::array();
+    for (const JointConfig& j : options.config.joints)
+      joints.push_back(json{{"name", j.name}, {"lower", j.lower}, {"upper", j.upper}});
+    json servos = json::array();
+    for (const ServoConfig& s : options.config.servos)
+      servos.push_back(json{{"id", s.id}, {"name", s.name}, {"joint", s.joint}});
+    return json{{"arm", options.config.name},
+                {"joints", std::move(joints)},
+                {"arm_joints", options.config.arm_joint_count()},
+                {"home", options.config.home},
+                {"sleep", options.config.sleep},
+                {"servos", std::move(servos)},
+                {"controller", options.controller},
+                {"camera", options.camera},
+                {"twin", !options.hil.empty()},
+                {"views", views->summary()},
+                {"commands", Station::command_names()},
+                {"contests", json::array({"pick-n-sort", "pick-n-stack", "line-em-up",
+                                          "stack-em-high", "to-the-sky"})}};
+  }
+
+  void routes() {
+    server.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
+      if (allowed(req, res)) return httplib::Server::HandlerResponse::Unhandled;
+      refuse(res, 401, "this station needs its access token (Authorization: Bearer, or ?token=)");
+      return httplib::Server::HandlerResponse::Handled;
+    });
+    for (const Asset& a : assets()) {
+      const std::string path = a.path == "/index.html" ? "/" : std::string(a.path);
+      server.Get(path, [a](const httplib::Request&, httplib::Response& res) {
+        res.set_header("Cache-Control", "no-cache");
+        res.set_content(a.body.data(), a.body.size(), std::string(a.type).c_str());
+      });
+    }
+    server.Get("/favicon.ico",
+               [](const httplib::Request&, httplib::Response& res) { res.status = 204; });
+    server.Get("/api/info", [this](const httplib::Request&, httplib::Response& res) {
+      reply(res, 200, info());
+    });
+    server.Get("/api/overlay", [this](const httplib::Request&, httplib::Response& res) {
+      reply(res, 200, views->overlay());
+    });
+    server.Get("/api/job", [this](const httplib::Request&, httplib::Response& res) {
+      reply(res, 200, jobs->status());
+    });
+    server.Get("/api/recording.csv", [this](const httplib::Request&, httplib::Response& res) {
+      res.set_header("Content-Disposition", "attachment; filename=\"armlab-joints.csv\"");
+      res.set_content(feed->csv(), "text/csv");
+    });
+    server.Get("/api/pixel", [this](const httplib::Request& req, httplib::Response& res) {
+      try {
+        const auto view = parse_view(
+            req.get_param_value("view").empty() ? "colour" : req.get_param_value("view"));
+        if (!view)
+          throw Error("view '" + req.get_param_value("view") +
+                      "' is not colour, depth or birdseye");
+        const double u = std::stod(req.get_param_value("u"));
+        const double v = std::stod(req.get_param_value("v"));
+        reply(res, 200, views->pixel(*view, u, v));
+      } catch (const std::invalid_argument&) {
+        refuse(res, 400, "pixel: give u and v as numbers");
+      } catch (const std::exception& e) {
+        refuse(res, 400, e.what());
+      }
+    });
+    server.Get(
+        R"(/api/frame/(\w+)\.jpg)", [this](const httplib::Request& req, httplib::Response& res) {
+          const auto view = parse_view(req.matches[1].str());
+          if (!view) return refuse(res, 404, "no view '" + req.matches[1].str() + "'");
+          std::uint64_t after = 0;
+          try {
+            if (req.has_param("after")) after = std::stoull(req.get_param_value("after"));
+          } catch (const std::exception&) {
+            return refuse(res, 400,
+                          "after: '" + req.get_param_value("after") + "' is not a frame index");
+          }
+          const auto jpeg = views->jpeg(*view, after, kFrameWait);
+          if (!jpeg) {
+            if (*view == View::kBirdseye && !views->summary()["calibrated"].get<bool>())
+              return refuse(res, 409, "the bird's-eye view needs a calibration (press Calibrate)");
+            res.status = 204;
+            return;
+          }
+          res.set_header("Cache-Control", "no-store");
+          res.set_header("X-Frame-Index", std::to_string(jpeg->index));
+          res.set_header("X-Frame-Stamp", std::to_string(jpeg->stamp));
+          res.set_header("X-Frame-Scale", std::to_string(jpeg->scale));
+          res.set_content(jpeg->bytes, "image/jpeg");
+        });
+    server.Get("/api/events", [this](const httplib::Request&, httplib::Response& res) {
+      res.set_header("Cache-Control", "no-store");
+      const std::uint64_t last = log.last();
+      auto seq = std::make_shared<std::uint64_t>(last > 50 ? last - 50 : 0);
+      auto stamp = std::make_shared<std::int64_t>(0);
+      res.set_chunked_content_provider(
+          "text/event-stream", [this, seq, stamp](std::size_t, httplib::DataSink& sink) {
+            if (stopping) return false;
+            std::string out;
+            if (auto s = feed->next(*stamp, kStateWait)) {
+              (*s)["job"] = jobs->status();
+              (*s)["camera"] = views->summary();
+              (*s)["sent_ms"] = std::chrono::duration<double, std::milli>(
+                                    std::chrono::system_clock::now().time_since_epoch())
+                                    .count();
+              out += "event: state\ndata: " + s->dump() + "\n\n";
+            }
+            for (const json& e : log.since(*seq)) out += "event: log\ndata: " + e.dump() + "\n\n";
+            if (out.empty()) out = ": waiting for the controller\n\n";
+            return sink.write(out.data(), out.size());
+          });
+    });
+    server.Post(R"(/api/command/([a-z-]+))",
+                [this](const httplib::Request& req, httplib::Response& res) {
+                  const std::string name = req.matches[1].str();
+                  json body = json::object();
+                  if (!req.body.empty()) {
+                    body = json::parse(req.body, nullptr, false);
+                    if (body.is_discarded() || !body.is_object())
+                      return refuse(res, 400, name + ": the body is not a JSON object");
+                  }
+                  try {
+                    if (name == "emergency-stop") {
+                      jobs->interrupt();
+                      observer->emergency_stop();
+                      log.add("emergency-stop", "emergency stop");
+                      return reply(res, 200, json{{"stopped", true}});
+                    }
+                    if (!jobs->handles(name))
+                      return refuse(res, 404, "command '" + name + "' is not known");
+                    reply(res, 200, jobs->command(name, body));
+                  } catch (const Busy& e) {
+                    refuse(res, 409, e.what());
+                  } catch (const std::exception& e) {
+                    log.add("refused", name + ": " + e.what());
+                    refuse(res, 400, e.what());
+                  }
+                });
+  }
+
+  StationOptions options;
+  Endpoint endpoint;
+  std::unique_ptr<ControllerClient> observer, commander;
+  EventLog log;
+  CalibrationStore calibration;
+  std::unique_ptr<Feed> feed;
+  std::unique_ptr<Views> views;
+  std::unique_ptr<Jobs> jobs;
+  httplib::Server server;
+  int port = -1;
+  std::atomic<bool> stopping{false};
+};
+
+Station::Station(StationOptions options) : impl_(std::make_unique<Impl>(std::move(options))) {}
+
+Station::~Station() {
+  stop();
+  impl_->jobs->stop();
+  impl_->views->stop();
+  impl_->feed->stop();
+}
+
+std::uint16_t Station::port() const noexcept {
+  return static_cast<std::uint16_t>(impl_->port);
+}
+
+void Station::run() {
+  std::thread calibrate([this] { impl_->calibrate_at_start(); });
+  impl_->server.listen_after_bind();
+  calibrate.join();
+}
+
+void Station::stop() {
+  impl_->stopping = true;
+  impl_->server.stop();
+}
+
+std::vector<std::string> Station::command_names() {
+  std::vector<std::string> all{"emergency-stop"};
+  const auto jobs = Jobs::names();
+  all.insert(all.end(), jobs.begin(), jobs.end());
+  return all;
+}
+
+}  // namespace armlab::host::station

@@ -1,0 +1,197 @@
+// The station's log, its shared calibration and its feed of the controller's state.
+#include <cmath>
+#include <iomanip>
+#include <sstream>
+
+#include "armlab/common/kinematics.hpp"
+#include "controller.pb.h"
+#include "core.hpp"
+
+namespace armlab::host::station {
+
+namespace pb = armlab::controller::v1;
+
+void EventLog::add(const std::string& kind, const std::string& text, json extra) {
+  const std::lock_guard lock(mutex_);
+  json e{{"seq", next_++},
+         {"t", std::chrono::duration<double>(Clock::now() - start_).count()},
+         {"kind", kind},
+         {"text", text}};
+  if (extra.is_object() && !extra.empty()) e["data"] = std::move(extra);
+  entries_.push_back(std::move(e));
+  while (entries_.size() > kKeep) entries_.pop_front();
+}
+
+std::vector<json> EventLog::since(std::uint64_t& seq, std::size_t limit) {
+  const std::lock_guard lock(mutex_);
+  std::vector<json> out;
+  for (const json& e : entries_) {
+    if (e["seq"].get<std::uint64_t>() <= seq) continue;
+    out.push_back(e);
+    if (out.size() >= limit) break;
+  }
+  if (!out.empty()) seq = out.back()["seq"].get<std::uint64_t>();
+  return out;
+}
+
+std::uint64_t EventLog::last() const {
+  const std::lock_guard lock(mutex_);
+  return next_ - 1;
+}
+
+void CalibrationStore::set(std::shared_ptr<const vision::Calibration> c) {
+  const std::lock_guard lock(mutex_);
+  calibration_ = std::move(c);
+}
+
+std::shared_ptr<const vision::Calibration> CalibrationStore::get() const {
+  const std::lock_guard lock(mutex_);
+  return calibration_;
+}
+
+struct Feed::Impl {
+  Impl(const StationOptions& o, ControllerClient& c)
+      : options(o), observer(c), kinematics(o.config) {}
+
+  const StationOptions& options;
+  ControllerClient& observer;
+  kin::ArmKinematics kinematics;
+
+  struct Sample {
+    std::int64_t stamp = 0;
+    std::vector<double> q;
+  };
+  mutable std::mutex mutex;  // guards below
+  std::deque<Sample> samples;
+  std::vector<std::string> names;
+  std::atomic<bool> stopping{false};
+  std::thread thread;
+
+  void record() {
+    while (!stopping) {
+      try {
+        const pb::JointState s = observer.next_state(std::chrono::milliseconds(200));
+        Sample x{s.stamp_ns(), {}};
+        for (const auto& j : s.joints()) x.q.push_back(j.position());
+        const std::lock_guard lock(mutex);
+        if (names.empty())
+          for (const auto& j : s.joints()) names.push_back(j.name());
+        if (!samples.empty() && samples.back().stamp == x.stamp) continue;
+        samples.push_back(std::move(x));
+        while (samples.size() > 1 &&
+               static_cast<double>(samples.back().stamp - samples.front().stamp) * 1e-9 >
+                   kKeepSeconds)
+          samples.pop_front();
+      } catch (const std::exception&) {
+        // no state within the wait (the controller restarting): try again
+      }
+    }
+  }
+
+  json state_json(const pb::JointState& s) {
+    json joints = json::array();
+    kin::JointAngles q{};
+    for (int i = 0; i < s.joints_size(); ++i) {
+      const auto& j = s.joints(i);
+      joints.push_back(json{{"name", j.name()},
+                            {"position", j.position()},
+                            {"velocity", j.velocity()},
+                            {"effort", j.effort()},
+                            {"commanded", j.commanded_position()}});
+      if (static_cast<std::size_t>(i) < q.size()) q[static_cast<std::size_t>(i)] = j.position();
+    }
+    const Eigen::Isometry3d tool = kinematics.fk_world(q);
+    const kin::RollPitchYaw rpy = kin::to_rpy(tool.rotation());
+    const auto deg = [](double r) { return std::round(r * 1800 / kPi) / 10; };
+    json servos = json::array();
+    for (const auto& h : s.servos()) {
+      const ServoConfig* c = options.config.servo(static_cast<std::uint8_t>(h.id()));
+      servos.push_back(json{{"id", h.id()},
+                            {"name", c != nullptr ? c->name : std::string()},
+                            {"temperature", h.temperature()},
+                            {"voltage", h.voltage()},
+                            {"error", h.hardware_error()},
+                            {"error_text", h.hardware_error_text()},
+                            {"responding", h.responding()}});
+    }
+    const pb::ControllerStatus st = observer.status();
+    const auto& loop = st.loop();
+    json status{{"lifecycle", pb::ControllerStatus::Lifecycle_Name(st.lifecycle())},
+                {"fault", st.fault_reason()},
+                {"moving", st.moving()},
+                {"command_client", st.command_client()},
+                {"rate", loop.rate()},
+                {"measured_rate", loop.period_mean() > 0 ? 1.0 / loop.period_mean() : 0.0},
+                {"cycles", loop.cycles()},
+                {"overruns", loop.overruns()},
+                {"jitter_p99_us", loop.jitter_p99() * 1e6},
+                {"read_timeouts", loop.read_timeouts()},
+                {"crc_errors", loop.crc_errors()}};
+    const auto r1 = [](double v) { return std::round(v * 10) / 10; };
+    return json{{"t", static_cast<double>(s.stamp_ns()) * 1e-9},
+                {"age", s.age()},
+                {"joints", std::move(joints)},
+                {"tool",
+                 {{"x", r1(tool.translation().x() * 1e3)},
+                  {"y", r1(tool.translation().y() * 1e3)},
+                  {"z", r1(tool.translation().z() * 1e3)},
+                  {"roll", deg(rpy.roll)},
+                  {"pitch", deg(rpy.pitch)},
+                  {"yaw", deg(rpy.yaw)}}},
+                {"servos", std::move(servos)},
+                {"status", std::move(status)}};
+  }
+};
+
+Feed::Feed(const StationOptions& options, ControllerClient& observer)
+    : impl_(std::make_unique<Impl>(options, observer)) {
+  impl_->thread = std::thread([this] { impl_->record(); });
+}
+
+Feed::~Feed() {
+  stop();
+}
+
+void Feed::stop() {
+  if (impl_->stopping.exchange(true)) return;
+  if (impl_->thread.joinable()) impl_->thread.join();
+}
+
+std::optional<json> Feed::next(std::int64_t& after, std::chrono::milliseconds wait) {
+  const auto until = Clock::now() + wait;
+  while (Clock::now() < until && !impl_->stopping) {
+    pb::JointState s;
+    try {
+      s = impl_->observer.state();
+      if (s.stamp_ns() <= after)
+        s = impl_->observer.next_state(std::chrono::duration_cast<std::chrono::milliseconds>(
+            until - Clock::now() + std::chrono::milliseconds(1)));
+    } catch (const std::exception&) {
+      return std::nullopt;
+    }
+    if (s.stamp_ns() > after) {
+      after = s.stamp_ns();
+      return impl_->state_json(s);
+    }
+  }
+  return std::nullopt;
+}
+
+std::string Feed::csv() const {
+  const std::lock_guard lock(impl_->mutex);
+  std::ostringstream out;
+  out << "t";
+  for (const std::string& n : impl_->names) out << "," << n;
+  out << "\n";
+  if (impl_->samples.empty()) return out.str();
+  const std::int64_t t0 = impl_->samples.front().stamp;
+  for (const auto& s : impl_->samples) {
+    out << std::fixed << std::setprecision(4) << static_cast<double>(s.stamp - t0) * 1e-9;
+    out << std::setprecision(6);
+    for (const double v : s.q) out << "," << v;
+    out << "\n";
+  }
+  return out.str();
+}
+
+}  // namespace armlab::host::station

@@ -1,0 +1,28 @@
+#include "armlab/host/task/tower.hpp"
+
+#include <algorithm>
+
+#include "armlab/common/workspace.hpp"
+
+namespace armlab::host::task {
+
+StackBound plan_tower(const ArmConfig& config, int blocks, CellOptions& cell, PlanOptions& plan) {
+  cell.motion.approach_height = kTowerApproach;
+  cell.motion.max_pitch_change = kPi / 2 - kMinTowerPitch;
+  ReachOptions places;
+  places.approach = cell.motion.approach_height;
+  places.clearance = cell.motion.release_clearance;
+  places.grasp_depth = cell.motion.grasp_depth;
+  places.min_pitch = kMinTowerPitch;
+  ReachOptions straight_down = places;
+  straight_down.min_pitch = kPi / 2;
+  const double site = highest_stack(config, workspace::kSmallBlock, straight_down).distance;
+  ReachOptions there = places;
+  there.min_distance = there.max_distance = site;
+  const StackBound bound = highest_stack(config, workspace::kSmallBlock, there);
+  plan.tower = Eigen::Vector2d(-site, 0.0);
+  plan.blocks = blocks > 0 ? std::min(blocks, bound.blocks) : bound.blocks;
+  return bound;
+}
+
+}  // namespace armlab::host::task
