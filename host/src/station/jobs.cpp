@@ -4,9 +4,9 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <fstream>
-#include <regex>
 
 #include "armlab/common/contests.hpp"
 #include "armlab/common/endpoint.hpp"
@@ -370,7 +370,11 @@ struct Jobs::Impl {
     if (name == "teach-steps") return json{{"steps", teach_steps()}};
     if (name == "teach-save") {
       const std::string file = text(body, "name", std::string("taught"));
-      if (!std::regex_match(file, std::regex("[A-Za-z0-9_-]{1,64}")))
+      const bool plain =
+          !file.empty() && file.size() <= 64 && std::all_of(file.begin(), file.end(), [](char ch) {
+            return std::isalnum(static_cast<unsigned char>(ch)) != 0 || ch == '_' || ch == '-';
+          });
+      if (!plain)
         throw Error("teach-save: name '" + file + "' must be 1 to 64 letters, digits, _ or -");
       if (steps.empty()) throw Error("teach-save: nothing recorded yet");
       const std::filesystem::path path = options.teach_dir / (file + ".yaml");
