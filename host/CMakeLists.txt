@@ -44,7 +44,7 @@ add_executable(armlab-host src/main.cpp src/commands/logging.cpp src/commands/ar
 target_link_libraries(armlab-host PRIVATE armlab::host armlab::host_task_score armlab::host_plot armlab::host_vision armlab::kinematics armlab::proto armlab::options CLI11::CLI11
                       nlohmann_json::nlohmann_json yaml-cpp spdlog::spdlog)
 # The clients of armlab-controller, armlab-hil's control interface and its camera stream.
-target_link_libraries(armlab_host PRIVATE armlab::io armlab::auth)
+target_link_libraries(armlab_host PRIVATE armlab::io armlab::auth spdlog::spdlog)
 target_link_libraries(armlab_host_vision PRIVATE armlab::io)
 
 # The task layer (host/src/task): the world model tracked from detections, a plan per

@@ -1,5 +1,7 @@
 #include "armlab/host/controller_client.hpp"
 
+#include <spdlog/spdlog.h>
+
 #include <atomic>
 #include <condition_variable>
 #include <map>
@@ -357,6 +359,22 @@ pb::ControllerStatus ControllerClient::next_status(std::chrono::milliseconds tim
 
 bool ControllerClient::connected() const {
   return impl_->alive;
+}
+
+std::vector<double> present_joints(ControllerClient& c, std::size_t n, bool commanded) {
+  const pb::JointState s = c.next_state(std::chrono::milliseconds(1000));
+  std::vector<double> q;
+  for (int i = 0; i < s.joints_size() && q.size() < n; ++i) {
+    q.push_back(commanded ? s.joints(i).commanded_position() : s.joints(i).position());
+  }
+  return q;
+}
+
+void torque_on_if_off(ControllerClient& c) {
+  if (c.status().lifecycle() == pb::ControllerStatus::TORQUE_OFF) {
+    spdlog::info("torque was off: turning it on");
+    c.set_torque(true);
+  }
 }
 
 }  // namespace armlab::host

@@ -37,15 +37,6 @@ ArmConfig load_config(const GlobalOptions& g) {
 ArmSession::ArmSession(const GlobalOptions& g, const std::string& client_name, bool command)
     : config(load_config(g)), client(connect(g, client_name, command)) {}
 
-std::vector<double> present_joints(ControllerClient& c, std::size_t n, bool commanded) {
-  const pb::JointState s = c.next_state(std::chrono::milliseconds(1000));
-  std::vector<double> q;
-  for (int i = 0; i < s.joints_size() && q.size() < n; ++i) {
-    q.push_back(commanded ? s.joints(i).commanded_position() : s.joints(i).position());
-  }
-  return q;
-}
-
 namespace {
 // Each wait: long enough for several messages at the default stream rate (50 Hz). A loop
 // that stops counting cycles, or a bus that stops reading (the stamp stays), ends the wait
@@ -73,13 +64,6 @@ pb::JointState settled_state(ControllerClient& c) {
     if (s.stamp_ns() > stamp) ++newer;
   }
   return s;
-}
-
-void torque_on_if_off(ControllerClient& c) {
-  if (c.status().lifecycle() == pb::ControllerStatus::TORQUE_OFF) {
-    spdlog::info("torque was off: turning it on");
-    c.set_torque(true);
-  }
 }
 
 int move_to(ArmSession& s, const std::vector<double>& goal, bool as_json, const std::string& what) {

@@ -30,19 +30,11 @@ struct ArmSession {
   ControllerClient client;
 };
 
-// Present arm joint angles from the controller's stream: measured, or the commanded
-// setpoint (what a new trajectory starts from) with `commanded`.
-[[nodiscard]] std::vector<double> present_joints(ControllerClient& c, std::size_t n,
-                                                 bool commanded = false);
-
 // The controller's status and state once a command just acknowledged has taken effect: the
 // first message streamed after an Ack may carry a snapshot from before the cycle that ran
 // the command, so these wait for two more loop cycles (status) or bus reads (state).
 [[nodiscard]] armlab::controller::v1::ControllerStatus settled_status(ControllerClient& c);
 [[nodiscard]] armlab::controller::v1::JointState settled_state(ControllerClient& c);
-
-// Torque on when the controller has it off (a move or the gripper needs it).
-void torque_on_if_off(ControllerClient& c);
 
 // Moves the arm to `goal` [rad] in the shortest time the limits allow and prints the result
 // ("WHAT: SUCCEEDED in ..." or JSON); returns 0 when it succeeded, else 3.

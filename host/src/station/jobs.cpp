@@ -41,13 +41,6 @@ const std::vector<std::string> kImmediate{
     "torque",     "gripper",     "clear-fault", "stop",        "teach-start",     "teach-waypoint",
     "teach-open", "teach-close", "teach-save",  "teach-steps", "twin-back-drive", "twin-contest"};
 
-std::vector<double> joints_of(const pb::JointState& s, std::size_t n, bool commanded) {
-  std::vector<double> q;
-  for (int i = 0; i < s.joints_size() && q.size() < n; ++i)
-    q.push_back(commanded ? s.joints(i).commanded_position() : s.joints(i).position());
-  return q;
-}
-
 json pixel_of(const json& body, const std::string& key) {
   if (!body.contains(key) || !body[key].is_array() || body[key].size() != 2 ||
       !body[key][0].is_number() || !body[key][1].is_number())
@@ -155,9 +148,8 @@ struct Jobs::Impl {
 
   // A joint move in the shortest time the limits allow, or in `seconds` when longer.
   json move_to(const std::vector<double>& goal, double seconds, const std::string& what) {
-    if (client.status().lifecycle() == pb::ControllerStatus::TORQUE_OFF) client.set_torque(true);
-    const auto from = joints_of(client.next_state(std::chrono::milliseconds(1000)),
-                                options.config.arm_joint_count(), true);
+    torque_on_if_off(client);
+    const auto from = present_joints(client, options.config.arm_joint_count(), true);
     TimedMove m = planner.plan({from, goal});
     m.trajectory.goal_tolerance = 0.003;
     if (m.trajectory.points.empty())
@@ -216,7 +208,7 @@ struct Jobs::Impl {
     contest::check_level(c, level);
     const double budget = number(body, "budget", 0, 3600, 0.0);
     const int blocks = static_cast<int>(number(body, "blocks", 0, 64, 0.0));
-    if (client.status().lifecycle() == pb::ControllerStatus::TORQUE_OFF) client.set_torque(true);
+    torque_on_if_off(client);
     const auto cal = calibrated(false);
     task::CellOptions o = cell_options(cal.get());
     task::PlanOptions po;
@@ -261,7 +253,7 @@ struct Jobs::Impl {
       const json d = pixel_of(body, "drop");
       drop = cv::Point2d(d[0].get<double>(), d[1].get<double>());
     }
-    if (client.status().lifecycle() == pb::ControllerStatus::TORQUE_OFF) client.set_torque(true);
+    torque_on_if_off(client);
     const auto cal = calibrated(false);
     task::Cell cell(client, options.config, cell_options(cal.get()), say());
     const task::ClickResult r = task::click_grab_drop(
@@ -280,7 +272,7 @@ struct Jobs::Impl {
 
   json repeat(int cycles, std::vector<TeachStep> recording) {
     if (recording.empty()) throw Error("teach-repeat: nothing taught (record waypoints first)");
-    if (client.status().lifecycle() == pb::ControllerStatus::TORQUE_OFF) client.set_torque(true);
+    torque_on_if_off(client);
     int moves = 0;
     for (int k = 1; k <= cycles; ++k) {
       log.add("repeat", "cycle " + std::to_string(k) + " of " + std::to_string(cycles));
@@ -356,8 +348,7 @@ struct Jobs::Impl {
     }
     if (name == "teach-waypoint") {
       TeachStep step{TeachStep::Kind::kWaypoint,
-                     joints_of(client.next_state(std::chrono::milliseconds(1000)),
-                               options.config.arm_joint_count(), false)};
+                     present_joints(client, options.config.arm_joint_count(), false)};
       steps.push_back(step);
       log.add("teach", "waypoint recorded", json{{"joints", step.waypoint}});
       return json{{"steps", steps.size()}, {"waypoint", step.waypoint}};

@@ -191,7 +191,7 @@ struct Views::Impl {
             const std::lock_guard t_lock(tags_mutex);
             found = tags.detect(f->colour);
           }
-          json t = tags_json(found, nullptr);
+          json t = tags_json(found);
           const std::lock_guard lock(mutex);
           overlay = json{{"index", f->index}, {"blocks", json::array()}, {"tags", std::move(t)}};
           done = f->index;
@@ -213,7 +213,7 @@ struct Views::Impl {
           found = vision::detect_expected_tags(tags, f->colour, *cal, board);
         }
         json b = blocks_json(blocks, *cal);
-        json t = tags_json(found, cal.get());
+        json t = tags_json(found);
         const std::lock_guard lock(mutex);
         overlay = json{{"index", f->index}, {"blocks", std::move(b)}, {"tags", std::move(t)}};
         done = f->index;
@@ -260,7 +260,7 @@ struct Views::Impl {
     return out;
   }
 
-  json tags_json(const std::vector<vision::TagDetection>& found, const vision::Calibration*) {
+  json tags_json(const std::vector<vision::TagDetection>& found) {
     json out = json::array();
     for (const vision::TagDetection& t : found) {
       json corners = json::array();

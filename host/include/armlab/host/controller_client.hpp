@@ -116,4 +116,12 @@ class ControllerClient {
   std::unique_ptr<Impl> impl_;
 };
 
+// Present arm joint angles from the controller's stream: measured, or the commanded
+// setpoint (what a new trajectory starts from) with `commanded`.
+[[nodiscard]] std::vector<double> present_joints(ControllerClient& c, std::size_t n,
+                                                 bool commanded = false);
+
+// Torque on when the controller has it off (a move or the gripper needs it).
+void torque_on_if_off(ControllerClient& c);
+
 }  // namespace armlab::host
