@@ -17,7 +17,7 @@ target_include_directories(armlab_controller PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/
 target_link_libraries(armlab_controller PUBLIC armlab::common Threads::Threads PRIVATE armlab::options armlab::proto armlab::io armlab::auth spdlog::spdlog)
 
 add_executable(armlab-controller src/main.cpp)
-target_link_libraries(armlab-controller PRIVATE armlab::controller armlab::options CLI11::CLI11 spdlog::spdlog)
+target_link_libraries(armlab-controller PRIVATE armlab::controller armlab::io armlab::options CLI11::CLI11 spdlog::spdlog)
 
 # armlab-dxl: a bus diagnostic (scan, ping, read, write) for the real arm or the emulator.
 add_executable(armlab-dxl src/dxl_tool.cpp)

@@ -42,4 +42,4 @@ target_include_directories(armlab_hil SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(armlab_hil PRIVATE ${OpenCV_LIBS} nlohmann_json::nlohmann_json)
 
 add_executable(armlab-hil src/main.cpp)
-target_link_libraries(armlab-hil PRIVATE armlab::hil armlab::options CLI11::CLI11 spdlog::spdlog)
+target_link_libraries(armlab-hil PRIVATE armlab::hil armlab::io armlab::options CLI11::CLI11 spdlog::spdlog)

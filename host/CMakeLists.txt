@@ -1,7 +1,7 @@
 # armlab::host: the lab-PC side: the clients of armlab-controller and of armlab-hil's
 # control interface, inverse kinematics, motion planning (joint moves, lines, pick and
 # place); vision and the control station follow in later issues.
-add_library(armlab_host src/controller_client.cpp src/hil_client.cpp src/pick_place.cpp src/planner.cpp src/profile.cpp)
+add_library(armlab_host src/controller_client.cpp src/host_clock.cpp src/hil_client.cpp src/pick_place.cpp src/planner.cpp src/profile.cpp)
 # A servo's streamed health in words, which servo a name or ID means, and the check that a
 # command line's numbers are finite.
 target_sources(armlab_host PRIVATE src/servo_health.cpp src/servo_select.cpp src/finite_args.cpp)

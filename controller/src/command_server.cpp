@@ -13,6 +13,7 @@
 #include "armlab/controller/command_codec.hpp"
 #include "armlab/controller/state_stream.hpp"
 #include "armlab/io/framed_server.hpp"
+#include "armlab/io/sim_clock.hpp"
 #include "controller.pb.h"
 
 namespace armlab::controller {
@@ -23,6 +24,15 @@ using Clock = std::chrono::steady_clock;
 namespace {
 
 constexpr auto kTick = std::chrono::milliseconds(1);
+// In lockstep the clock waits for what the server forwards: a shorter tick.
+constexpr auto kSimulatedTick = std::chrono::microseconds(200);
+
+// Lockstep: a loop time point as the shared clock's time [ns].
+std::int64_t simulated_ns(Clock::time_point t) {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(t.time_since_epoch() -
+                                                              SimulatedClock::kEpoch)
+      .count();
+}
 
 io::SessionLimits session_limits(const ServerLimits& limits) {
   io::SessionLimits l;
@@ -71,8 +81,12 @@ struct CommandServer::Impl {
     std::string name;
     double rate = 50;  // [Hz]
     Clock::time_point next_stream{};
+    io::SimClock* lockstep = nullptr;  // said Hello in lockstep: its messages are counted
 
-    void send(const pb::ServerMessage& m) const { session->send(m); }
+    void send(const pb::ServerMessage& m) const {
+      if (lockstep != nullptr) lockstep->sent();
+      session->send(m);
+    }
     // An Ack in `m` (the server's reused message).
     void ack(pb::ServerMessage& m, std::uint64_t seq, bool accepted, pb::ErrorCode code,
              const std::string& message) const {
@@ -105,6 +119,10 @@ struct CommandServer::Impl {
       std::make_unique<std::array<char, kParseBlock>>();
   google::protobuf::Arena parse_arena{arena_options()};
   RateLimitedLog log;
+  // Lockstep: the shared clock, and the slot the stream's deadlines are posted on.
+  io::SimClock* sim = nullptr;
+  int stream_slot = -1;
+  std::int64_t posted_wake = 0;
 
   Impl(const ArmConfig& c, ControlLoop& l, const std::string& host, std::uint16_t port,
        const ServerLimits& sl, std::string t)
@@ -115,7 +133,20 @@ struct CommandServer::Impl {
         server(host, port, session_limits(sl), handlers(), "listen on"),
         limits(JointLimits::from(c)),
         dt(1.0 / c.controller.rate),
-        encoder(c) {}
+        encoder(c) {
+    if (auto* simulated = dynamic_cast<SimulatedClock*>(&loop.clock())) {
+      sim = &simulated->shared();
+      stream_slot = sim->join("controller stream");
+      if (stream_slot < 0)
+        throw Error("lockstep clock " + sim->path().string() + ": no free participant slot");
+    }
+  }
+
+  ~Impl() {
+    if (sim != nullptr) sim->leave(stream_slot);
+  }
+
+  Clock::time_point now() { return loop.clock().now(); }
 
   google::protobuf::ArenaOptions arena_options() {
     google::protobuf::ArenaOptions o;
@@ -161,6 +192,7 @@ struct CommandServer::Impl {
   void on_frame(io::FramedSession& s, std::string_view payload) {
     const auto it = clients.find(static_cast<std::uint32_t>(s.id()));
     if (it == clients.end()) return;
+    io::SimClock* counted = it->second.lockstep;  // a lockstep Hello itself is not counted
     auto* m = google::protobuf::Arena::CreateMessage<pb::ClientMessage>(&parse_arena);
     if (!m->ParseFromArray(payload.data(), static_cast<int>(payload.size()))) {
       ++malformed;
@@ -171,6 +203,7 @@ struct CommandServer::Impl {
       on_message(it->second, *m);
     }
     parse_arena.Reset();
+    if (counted != nullptr) counted->handled();
   }
 
   // Its bytes have been read past; the session goes on.
@@ -178,15 +211,16 @@ struct CommandServer::Impl {
     const auto it = clients.find(static_cast<std::uint32_t>(s.id()));
     if (it == clients.end()) return;
     ++malformed;
-    if (it->second.id == commander) loop.client_seen(Clock::now(), true);
+    if (it->second.id == commander) loop.client_seen(now(), true);
     ack(it->second, leading_sequence(head), false, pb::INVALID_ARGUMENT,
         oversized_error(length, server_limits.max_message));
+    if (it->second.lockstep != nullptr) it->second.lockstep->handled();
   }
 
   void on_close(std::uint32_t id) {
     if (commander == id) {
       commander = 0;
-      loop.client_seen(Clock::now(), false);  // the loop stops any motion at once
+      loop.client_seen(now(), false);  // the loop stops any motion at once
     }
     clients.erase(id);
   }
@@ -198,7 +232,7 @@ struct CommandServer::Impl {
   }
 
   void on_message(Client& c, const pb::ClientMessage& m) {
-    if (c.id == commander) loop.client_seen(Clock::now(), true);
+    if (c.id == commander) loop.client_seen(now(), true);
     if (m.command_case() == pb::ClientMessage::kHello) {
       on_hello(c, m.sequence(), m.hello());
       return;
@@ -265,7 +299,13 @@ struct CommandServer::Impl {
   }
 
   void accept_hello(Client& c, std::uint64_t seq, const pb::Hello& h) {
-    const auto now = Clock::now();
+    if (h.lockstep() && sim == nullptr) {
+      ack(c, seq, false, pb::INVALID_ARGUMENT,
+          "Hello asks for lockstep, but this controller runs on the monotonic clock (start it "
+          "with --lockstep PATH, the clock armlab-hil --lockstep made)");
+      return;
+    }
+    const auto now = this->now();
     c.hello = true;
     c.session->ready();  // the Hello deadline no longer applies
     c.name = h.client_name().empty() ? "session " + std::to_string(c.id) : h.client_name();
@@ -282,6 +322,7 @@ struct CommandServer::Impl {
       commander = c.id;
       loop.client_seen(now, true);
     }
+    if (h.lockstep()) c.lockstep = sim;  // counted from this Ack on
     ack(c, seq, true, pb::OK, h.command() ? "commanding" : "observing");
   }
 
@@ -348,13 +389,14 @@ struct CommandServer::Impl {
   void forward(const Client& c, std::uint64_t seq, Command command, bool with_trajectory) {
     command.sequence = seq;
     command.session = c.id;
-    if (!loop.send(command, with_trajectory, c.session->last_read()))
+    if (!loop.send(command, with_trajectory, sim != nullptr ? now() : c.session->last_read()))
       ack(c, seq, false, pb::NOT_ALLOWED, "busy: the command queue is full");
   }
 
   // JointState and ControllerStatus to every client whose stream is due, encoded once.
   void stream(const LoopState& st) {
-    const auto now = Clock::now();
+    if (st.published == 0) return;  // nothing true to say before the loop's first cycle
+    const auto now = this->now();
     const pb::ServerMessage* joint_state = nullptr;
     const pb::ServerMessage* status = nullptr;
     for (auto& [id, c] : clients) {
@@ -371,11 +413,27 @@ struct CommandServer::Impl {
     }
   }
 
+  // Lockstep: the clock stops at the next lockstep client's stream time until it is sent.
+  // (Before the loop's first state there is nothing to stream: no deadline. Streams due
+  // have just been sent, so every deadline posted is ahead of the clock.)
+  void post_stream_deadline(bool streaming) {
+    std::int64_t wake = io::SimClock::kNoDeadline;
+    for (const auto& [id, c] : clients) {
+      if (streaming && c.hello && c.lockstep != nullptr)
+        wake = std::min(wake, simulated_ns(c.next_stream));
+    }
+    if (sim->busy(stream_slot) || wake != posted_wake) {
+      (void)sim->post(stream_slot, wake);
+      posted_wake = wake;
+    }
+  }
+
   void on_tick() {
     const LoopState& st = loop.latest();
     for (std::size_t j = 0; j < kMaxJoints; ++j) commanded[j] = st.state.commanded[j];
     CommandResult r;
     while (loop.pop_result(r)) {
+      if (sim != nullptr) sim->handled();  // the loop counted it (LoopClock::handed_over)
       const auto it = clients.find(r.session);
       if (it == clients.end()) continue;
       ack(it->second, r.sequence, r.code == CommandResult::Code::kOk,
@@ -383,13 +441,19 @@ struct CommandServer::Impl {
     }
     TrajectoryEvent e;
     while (loop.pop_event(e)) {
+      if (sim != nullptr) sim->handled();
       fill_trajectory_status(config, e, *event_message.mutable_trajectory_status());
       for (auto& [id, c] : clients) {
         if (c.hello) c.send(event_message);
       }
     }
     stream(st);
-    tick.expires_after(kTick);
+    if (sim != nullptr) post_stream_deadline(st.published > 0);
+    if (sim != nullptr) {
+      tick.expires_after(kSimulatedTick);
+    } else {
+      tick.expires_after(kTick);
+    }
     tick.async_wait([this](std::error_code ec) {
       if (!ec) on_tick();
     });

@@ -9,12 +9,13 @@
 #include <cerrno>
 #include <cstring>
 
+#include "armlab/common/error.hpp"
 #include "armlab/common/sanitizers.hpp"
+#include "armlab/io/sim_clock.hpp"
 
 namespace armlab::controller {
 
-namespace {
-void sleep_until(ControlLoop::Clock::time_point t) noexcept {
+bool MonotonicClock::sleep_until(Clock::time_point t, const std::atomic<bool>&) noexcept {
   const auto ns =
       std::chrono::duration_cast<std::chrono::nanoseconds>(t.time_since_epoch()).count();
   timespec ts{};
@@ -22,12 +23,41 @@ void sleep_until(ControlLoop::Clock::time_point t) noexcept {
   ts.tv_nsec = static_cast<long>(ns % 1000000000);
   while (::clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
   }
+  return true;
 }
-}  // namespace
 
-ControlLoop::ControlLoop(ControlCore& core, LoopOptions options)
+SimulatedClock::SimulatedClock(io::SimClock& clock)
+    : clock_(clock), slot_(clock.join("controller loop")) {
+  if (slot_ < 0)
+    throw Error("lockstep clock " + clock.path().string() + ": no free participant slot");
+}
+
+SimulatedClock::~SimulatedClock() {
+  clock_.leave(slot_);
+}
+
+SimulatedClock::Clock::time_point SimulatedClock::now() noexcept {
+  return Clock::time_point(kEpoch + std::chrono::nanoseconds(clock_.now_ns()));
+}
+
+bool SimulatedClock::sleep_until(Clock::time_point t, const std::atomic<bool>& stop) noexcept {
+  const auto ns =
+      std::chrono::duration_cast<std::chrono::nanoseconds>(t.time_since_epoch() - kEpoch);
+  return clock_.sleep_until(slot_, ns.count(), &stop);
+}
+
+SimulatedClock::Clock::time_point SimulatedClock::bus_deadline(Clock::time_point) noexcept {
+  return Clock::now() + std::chrono::milliseconds(50);
+}
+
+void SimulatedClock::handed_over(std::size_t n) noexcept {
+  clock_.sent(static_cast<std::int64_t>(n));
+}
+
+ControlLoop::ControlLoop(ControlCore& core, LoopOptions options, LoopClock* clock)
     : core_(core),
       options_(options),
+      clock_(clock != nullptr ? clock : &monotonic_),
       slots_(std::make_unique<std::array<TrajectoryExecutor, kSlots>>()) {
   for (std::size_t i = 0; i < kSlots; ++i) (void)free_slots_.push(static_cast<std::uint8_t>(i));
 }
@@ -134,7 +164,7 @@ void ControlLoop::take_command(Queued& q, Clock::time_point now,
       release(ex);
     }
   }
-  if (done) (void)results_.push(r);
+  if (done && results_.push(r)) clock_->handed_over(1);
 }
 
 void ControlLoop::run() noexcept {
@@ -143,15 +173,16 @@ void ControlLoop::run() noexcept {
   const auto period =
       std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(core_.period()));
   LoopTimer timer(core_.period());
-  Clock::time_point next = Clock::now() + period;
+  LoopClock& clock = *clock_;
+  Clock::time_point next = clock.now() + period;
   Clock::time_point prev_wake{};
   std::int64_t pending_arrival = -1;
   std::int64_t last_latency = -1;
   double p50 = 0;
   double p99 = 0;
   while (!stop_.load(std::memory_order_relaxed)) {
-    sleep_until(next);
-    const Clock::time_point wake = Clock::now();
+    if (!clock.sleep_until(next, stop_)) break;
+    const Clock::time_point wake = clock.now();
     // One command per cycle, and only when its result has room: an emergency stop first,
     // else the next one unless a command is still in progress over cycles.
     if (results_.prepare() != nullptr) {
@@ -166,21 +197,25 @@ void ControlLoop::run() noexcept {
     core_.client_seen(
         Clock::time_point(Clock::duration(last_client_ns_.load(std::memory_order_relaxed))),
         commander_present_.load(std::memory_order_relaxed));
-    core_.cycle(wake, next + period);
-    const Clock::time_point done = Clock::now();
+    core_.cycle(wake, clock.bus_deadline(next + period));
+    const Clock::time_point done = clock.now();
     if (pending_arrival >= 0) {
       last_latency = done.time_since_epoch().count() - pending_arrival;
       pending_arrival = -1;
     }
+    std::size_t handed = 0;
     for (CommandResult* slot = results_.prepare(); slot != nullptr && core_.pop_result(*slot);
          slot = results_.prepare()) {
       results_.commit();
+      ++handed;
     }
     // Events stay in the core's ring until the server's queue has room for them.
     for (TrajectoryEvent* slot = events_.prepare(); slot != nullptr && core_.pop_event(*slot);
          slot = events_.prepare()) {
       events_.commit();
+      ++handed;
     }
+    if (handed > 0) clock.handed_over(handed);
 
     next += period;
     const bool overrun = done > next;
@@ -197,6 +232,7 @@ void ControlLoop::run() noexcept {
 void ControlLoop::publish(const LoopTimer& timer, double& p50, double& p99,
                           std::int64_t last_latency) noexcept {
   LoopState& s = state_.back();
+  s.published = ++published_;
   s.state = core_.state();
   s.cycles = timer.cycles();
   s.overruns = timer.overruns();

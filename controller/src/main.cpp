@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 #include <csignal>
 #include <iostream>
+#include <memory>
 #include <thread>
 
 #include "armlab/common/arm_config.hpp"
@@ -16,6 +17,7 @@
 #include "armlab/controller/control_core.hpp"
 #include "armlab/controller/control_loop.hpp"
 #include "armlab/controller/serial_port.hpp"
+#include "armlab/io/sim_clock.hpp"
 
 namespace {
 std::atomic<bool> g_stop{false};
@@ -50,6 +52,7 @@ int main(int argc, char** argv) {
   double rate = 0;
   bool no_realtime = false;
   std::string token_file;
+  std::string lockstep;
   app.add_option("--config", config_path,
                  "Arm description (YAML): servos, joints, limits, controller settings")
       ->capture_default_str();
@@ -75,6 +78,10 @@ int main(int argc, char** argv) {
                "Do not ask for SCHED_FIFO priority, memory locking and CPU pinning (by default "
                "they are tried, "
                "with a warning when refused)");
+  app.add_option("--lockstep", lockstep,
+                 "Run on the simulated clock armlab-hil --lockstep made at this path instead of "
+                 "the monotonic clock: the loop waits for the emulator's time, which moves only "
+                 "when every program waits (evaluation runs; never on the arm)");
   CLI11_PARSE(app, argc, argv);
 
   try {
@@ -88,7 +95,17 @@ int main(int argc, char** argv) {
     const armlab::Endpoint ep = armlab::parse_endpoint(listen, "--listen", true);
     std::string token = listen_token(ep, token_file);
 
+    std::unique_ptr<armlab::io::SimClock> sim;
+    if (!lockstep.empty()) sim = armlab::io::SimClock::attach(lockstep);
     armlab::controller::SerialPort serial(port_path, config.bus.baud_rate);
+    if (sim) {
+      // The emulator waits for every byte written before it moves the clock.
+      serial.set_write_tally(
+          [](void* c, std::size_t n) noexcept {
+            static_cast<armlab::io::SimClock*>(c)->bus_written(n);
+          },
+          sim.get());
+    }
     if (!serial.low_latency()) {
       spdlog::warn(
           "{}: no low-latency mode (a pty, or a driver without it); for a U2D2 set its "
@@ -101,8 +118,13 @@ int main(int argc, char** argv) {
     spdlog::info("configured {} servos at {} bit/s; loop at {} Hz", config.servos.size(),
                  config.bus.baud_rate, config.controller.rate);
     armlab::controller::LoopOptions options;
-    options.realtime = !no_realtime;
-    armlab::controller::ControlLoop loop(core, options);
+    options.realtime = !no_realtime && !sim;  // simulated time has no deadlines to keep
+    std::unique_ptr<armlab::controller::SimulatedClock> simulated;
+    if (sim) {
+      simulated = std::make_unique<armlab::controller::SimulatedClock>(*sim);
+      spdlog::info("lockstep: on the simulated clock of {}", lockstep);
+    }
+    armlab::controller::ControlLoop loop(core, options, simulated.get());
     loop.start();
     for (const std::string& w : loop.warnings()) spdlog::warn("{}", w);
     armlab::controller::CommandServer server(config, loop, ep.host, ep.port, {}, std::move(token));

@@ -86,6 +86,13 @@ SerialPort::~SerialPort() {
 
 bool SerialPort::write(std::span<const std::uint8_t> bytes, Clock::time_point deadline) noexcept {
   std::size_t done = 0;
+  const bool ok = write_some(bytes, deadline, done);
+  if (tally_ != nullptr && done > 0) tally_(tally_context_, done);
+  return ok;
+}
+
+bool SerialPort::write_some(std::span<const std::uint8_t> bytes, Clock::time_point deadline,
+                            std::size_t& done) noexcept {
   while (done < bytes.size()) {
     const ssize_t n = ::write(fd_, bytes.data() + done, bytes.size() - done);
     if (n < 0) {

@@ -7,6 +7,7 @@
 #include <atomic>
 #include <cerrno>
 #include <chrono>
+#include <condition_variable>
 #include <cstring>
 #include <map>
 #include <optional>
@@ -55,7 +56,10 @@ struct CameraServer::Impl {
     std::shared_ptr<io::FramedSession> session;  // used on the I/O thread only
     std::atomic<bool> subscribed{false}, busy{false};
     std::atomic<bool> colour{true}, depth{true};
+    std::atomic<std::uint64_t> requests{0};  // on request: frames asked for and not sent
   };
+  std::mutex request_mutex;  // on request: the render thread waits for a request
+  std::condition_variable requested;
   std::mutex sessions_mutex;
   std::map<std::uint64_t, std::shared_ptr<Subscriber>> subscribers;  // by session id
 
@@ -93,6 +97,11 @@ struct CameraServer::Impl {
       sub->colour = m.colour();
       sub->depth = m.depth();
       sub->subscribed = true;
+      if (options.on_request) {
+        const std::lock_guard lock(request_mutex);
+        ++sub->requests;
+        requested.notify_one();
+      }
       spdlog::debug("camera: session {} subscribed (colour {}, depth {})", s.id(), m.colour(),
                     m.depth());
     };
@@ -152,7 +161,10 @@ struct CameraServer::Impl {
   void send(const std::vector<std::shared_ptr<Subscriber>>& to, const Frame& frame, double stamp) {
     std::shared_ptr<const std::string> kinds[4];  // by colour * 2 + depth
     for (const auto& s : to) {
-      if (s->busy.exchange(true)) {  // still sending the previous frame: skip this one
+      if (options.on_request) {
+        if (s->requests.load() == 0) continue;
+        --s->requests;                      // asked for: sent, however busy the session is
+      } else if (s->busy.exchange(true)) {  // still sending the previous frame: skip this one
         ++skipped;
         continue;
       }
@@ -161,6 +173,17 @@ struct CameraServer::Impl {
       if (!data) data = encode(frame, stamp, colour, depth);
       server->post([s, data] { s->session->send_framed(data); });
     }
+  }
+
+  // On request: waits (a while at most, to see `stop`) until a subscriber asks for a frame.
+  bool wait_for_request() {
+    std::unique_lock lock(request_mutex);
+    return requested.wait_for(lock, std::chrono::milliseconds(100), [this] {
+      for (const auto& s : live()) {
+        if (s->requests.load() > 0) return true;
+      }
+      return false;
+    });
   }
 
   void run() {
@@ -178,10 +201,14 @@ struct CameraServer::Impl {
     const double pad = world.config().gripper.pad_thickness;
     bool record_failing = false;  // warned once per run of failures
     while (!stop) {
-      next += period;
-      const auto now = Clock::now();
-      if (next < now) next = now + period;  // fell behind: drop frames, keep the rate
-      std::this_thread::sleep_until(next);
+      if (options.on_request) {
+        if (!wait_for_request()) continue;
+      } else {
+        next += period;
+        const auto now = Clock::now();
+        if (next < now) next = now + period;  // fell behind: drop frames, keep the rate
+        std::this_thread::sleep_until(next);
+      }
       const auto to = live();
       const bool recording = !options.record_dir.empty();
       if (to.empty() && !recording) continue;

@@ -36,6 +36,7 @@
 #include "armlab/hil/scene_tracker.hpp"
 #include "armlab/hil/serial_link.hpp"
 #include "armlab/hil/world.hpp"
+#include "armlab/io/sim_clock.hpp"
 
 namespace {
 
@@ -67,6 +68,7 @@ struct Options {
   bool factory = false;
   double step_ms = 0.5;  // [ms]
   bool realtime = false;
+  std::string lockstep;  // the simulated clock's file; empty: real time
   std::string log_level = "info";
   // The workspace twin
   std::string board_path = hil::default_board_path().string();
@@ -118,6 +120,12 @@ void add_bus_options(CLI::App& app, Options& o) {
       "--realtime", o.realtime,
       "Run the bus thread at SCHED_FIFO priority 70 with memory locked, as the servos' own "
       "firmware would answer regardless of load (benchmarks; a warning when refused)");
+  app.add_option("--lockstep", o.lockstep,
+                 "Own a simulated clock in a file made at this path: the bus answers at once, "
+                 "the clock moves one step (to the earliest time a program waits for) whenever "
+                 "armlab-controller --lockstep, armlab-host --lockstep and the messages between "
+                 "them are all waiting, and the camera renders only when asked. Runs as fast as "
+                 "the CPU allows, the same for the same seed (evaluation; see docs/evaluation.md)");
   app.add_option("--log-level", o.log_level, "Diagnostics on stderr from this level up")
       ->check(CLI::IsMember(
           std::vector<std::string>{"trace", "debug", "info", "warn", "error", "critical", "off"}))
@@ -264,6 +272,7 @@ std::unique_ptr<hil::CameraServer> make_camera_server(const Options& o, hil::Ser
   }
   co.record_dir = o.record_dir;
   co.record_every = o.record_every;
+  co.on_request = !o.lockstep.empty();
   if (!o.record_dir.empty()) spdlog::info("recording to {}", o.record_dir);
   return std::make_unique<hil::CameraServer>(bus, world, mutex,
                                              hil::CameraRenderer(cc, world.board()), co);
@@ -287,6 +296,14 @@ int run(const Options& o) {
   const hil::BusOptions options = bus_options(o, config);
   const armlab::Endpoint ep = armlab::parse_endpoint(o.control, "--control", true);
 
+  // The clock first: the camera and the link run on it.
+  std::unique_ptr<armlab::io::SimClock> clock;
+  if (!o.lockstep.empty()) {
+    if (o.realtime)
+      throw armlab::Error("--lockstep and --realtime: simulated time has no deadlines");
+    clock = armlab::io::SimClock::create(o.lockstep);
+    spdlog::info("lockstep: simulated clock at {}", o.lockstep);
+  }
   hil::ServoBus bus(config, options);
   std::mutex mutex;
   // The workspace twin: the joints' physics reaches it through the bus.
@@ -323,7 +340,12 @@ int run(const Options& o) {
                o.pace ? ", paced" : "");
 
   hil::SerialLink serial(bus, mutex, pty.master_fd(), std::chrono::steady_clock::now());
-  serial.run(g_stop);
+  if (clock) {
+    serial.run_lockstep(g_stop, *clock);
+    spdlog::info("lockstep: stopped at {:.3f} s simulated", clock->now());
+  } else {
+    serial.run(g_stop);
+  }
   if (camera_server) {
     spdlog::info("camera rendered {} frames, recorded {}, skipped {}",
                  camera_server->frames_rendered(), camera_server->frames_recorded(),

@@ -12,6 +12,8 @@
 #include <cstring>
 #include <string>
 
+#include "armlab/io/sim_clock.hpp"
+
 namespace armlab::hil {
 
 namespace {
@@ -42,6 +44,7 @@ SerialLink::SerialLink(ServoBus& bus, std::mutex& mutex, int fd,
       byte_time_(bus.options().pace ? 10.0 / bus.options().baud_rate : 0.0) {}
 
 double SerialLink::now() const noexcept {
+  if (lockstep_ != nullptr) return lockstep_->now();
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - epoch_).count();
 }
 
@@ -82,11 +85,56 @@ void SerialLink::run(const std::atomic<bool>& stop) {
                 bytes_dropped_);
 }
 
+void SerialLink::run_lockstep(const std::atomic<bool>& stop, io::SimClock& clock) {
+  lockstep_ = &clock;
+  spdlog::debug("serial link: serving the pty in lockstep on {}", clock.path().string());
+  auto next_check = std::chrono::steady_clock::now() + std::chrono::seconds(1);
+  auto last_move = std::chrono::steady_clock::now();
+  const auto step = [this](std::int64_t to_ns) {
+    const std::lock_guard lock(mutex_);
+    bus_.advance(static_cast<double>(to_ns) * 1e-9);
+    bus_.check_timeout(static_cast<double>(to_ns) * 1e-9);
+  };
+  while (!stop.load(std::memory_order_relaxed)) {
+    const std::uint32_t seen = clock.activity();
+    read_available();
+    write_due();
+    if (bytes_read_ < clock.bus_bytes()) {
+      // Written by the controller, still on their way through the pty.
+      pollfd p{fd_, POLLIN, 0};
+      const timespec ts{0, 1000000};
+      (void)::ppoll(&p, 1, &ts, nullptr);
+      continue;
+    }
+    if (clock.advance(bytes_read_, step).moved) {
+      last_move = std::chrono::steady_clock::now();
+      continue;
+    }
+    // Someone is busy, or a message is on its way: wait until that changes.
+    clock.wait_activity(seen, std::chrono::milliseconds(20));
+    const auto wall = std::chrono::steady_clock::now();
+    if (wall >= next_check) {
+      next_check = wall + std::chrono::seconds(1);
+      const std::string fixed = clock.recover(std::chrono::seconds(3));
+      if (!fixed.empty()) spdlog::warn("lockstep: {} ({})", fixed, clock.describe());
+      if (wall - last_move > std::chrono::seconds(5)) {
+        spdlog::info("lockstep: the clock has not moved for {:.0f} s: {}",
+                     std::chrono::duration<double>(wall - last_move).count(), clock.describe());
+        last_move = wall;
+      }
+    }
+  }
+  lockstep_ = nullptr;
+  spdlog::debug("serial link: stopped at {:.3f} s simulated; {} reply bytes dropped", clock.now(),
+                bytes_dropped_);
+}
+
 void SerialLink::read_available() {
   std::array<std::uint8_t, 4096> buf{};
   for (;;) {
     const ssize_t n = ::read(fd_, buf.data(), buf.size());
     if (n <= 0) return;  // EAGAIN, or EIO while no client holds the port
+    bytes_read_ += static_cast<std::uint64_t>(n);
     std::vector<Transmission> out;
     {
       const std::lock_guard lock(mutex_);
@@ -121,6 +169,12 @@ void SerialLink::write_due() {
   const double t_now = now();
   while (!queue_.empty()) {
     Transmission& t = queue_.front();
+    if (lockstep_ != nullptr) {  // simulated time: the wire took its time already
+      write_bytes(t.bytes.data() + sent_of_front_, t.bytes.size() - sent_of_front_);
+      queue_.pop_front();
+      sent_of_front_ = 0;
+      continue;
+    }
     if (byte_time_ <= 0) {
       if (t.start > t_now) return;
       write_bytes(t.bytes.data(), t.bytes.size());

@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <atomic>
 #include <condition_variable>
 #include <map>
@@ -9,7 +10,9 @@
 #include <thread>
 
 #include "armlab/common/auth.hpp"
+#include "armlab/host/host_clock.hpp"
 #include "armlab/io/framed_client.hpp"
+#include "armlab/io/sim_clock.hpp"
 #include "controller.pb.h"
 
 namespace armlab::host {
@@ -33,8 +36,17 @@ struct ControllerClient::Impl {
   std::atomic<bool> beating{false};
   std::atomic<bool> alive{true};
 
+  // Lockstep: the shared clock, and whether the messages are counted yet (from the Hello's
+  // Ack on; proto/controller.proto, Hello.lockstep).
+  io::SimClock* sim = clock::simulated();
+  std::atomic<bool> counting{false};
+  std::atomic<int> heartbeat_slot{-1};  // the heartbeat thread's, kicked to end its sleep
+  std::uint64_t hello_sequence = 0;
+
   std::mutex mutex;  // guards everything below
   std::condition_variable changed;
+  std::vector<int> waiters;               // lockstep: the slots of the threads waiting on `changed`
+  std::vector<std::uint64_t> heartbeats;  // lockstep: heartbeats whose Acks nobody waits for
   std::uint64_t sequence = 0;
   std::uint64_t next_trajectory = 1;
   std::map<std::uint64_t, pb::Ack> acks;
@@ -50,21 +62,38 @@ struct ControllerClient::Impl {
       while (!stopping) {
         pb::ServerMessage m;
         // A timeout looks at `stopping` again; a message that does not parse is skipped.
-        if (client->read(m, kReadSlice) == io::FramedClient::Read::kMessage) take(m);
+        const io::FramedClient::Read r = client->read(m, kReadSlice);
+        if (r == io::FramedClient::Read::kMessage) take(m);
+        if (r == io::FramedClient::Read::kUnparsed) {
+          const std::lock_guard lock(mutex);
+          clock::kick(waiters);
+        }
+        // Lockstep: handled once whoever waits for it is awake (take() kicked it).
+        if (r != io::FramedClient::Read::kTimeout && counting) sim->handled();
       }
     } catch (const Error&) {
       // the connection ended or its stream broke: the client is no longer connected
     }
+    const std::lock_guard lock(mutex);
     alive = false;
     changed.notify_all();
+    clock::kick(waiters);
   }
 
   void take(const pb::ServerMessage& m) {
     const std::lock_guard lock(mutex);
     switch (m.message_case()) {
-      case pb::ServerMessage::kAck:
-        acks[m.ack().sequence()] = m.ack();
+      case pb::ServerMessage::kAck: {
+        const std::uint64_t seq = m.ack().sequence();
+        if (sim != nullptr && seq == hello_sequence && m.ack().accepted()) counting = true;
+        const auto beat = std::find(heartbeats.begin(), heartbeats.end(), seq);
+        if (beat != heartbeats.end()) {
+          heartbeats.erase(beat);
+          break;
+        }
+        acks[seq] = m.ack();
         break;
+      }
       case pb::ServerMessage::kChallenge:
         challenges[m.challenge().sequence()] = m.challenge().nonce();
         break;
@@ -88,6 +117,13 @@ struct ControllerClient::Impl {
         break;
     }
     changed.notify_all();
+    clock::kick(waiters);
+  }
+
+  // Waits on `changed` under `lock` on the host's clock (host_clock.hpp).
+  template <typename Ready>
+  bool wait(std::unique_lock<std::mutex>& lock, std::chrono::milliseconds within, Ready ready) {
+    return clock::wait_for(lock, changed, waiters, within, ready);
   }
 
   // Sends a message and waits for its Ack (the client's timeout unless given); throws
@@ -96,13 +132,17 @@ struct ControllerClient::Impl {
     return wait_ack(send_numbered(m), wait);
   }
 
-  std::uint64_t send_numbered(pb::ClientMessage& m) {
+  // `heartbeat`: its Ack is dropped on arrival (lockstep does not wait for it).
+  std::uint64_t send_numbered(pb::ClientMessage& m, bool is_heartbeat = false) {
     std::uint64_t seq = 0;
     {
       const std::lock_guard lock(mutex);
       seq = ++sequence;
+      if (is_heartbeat) heartbeats.push_back(seq);
+      if (m.command_case() == pb::ClientMessage::kHello) hello_sequence = seq;
     }
     m.set_sequence(seq);
+    if (counting) sim->sent();  // before it can arrive
     client->send(m);
     return seq;
   }
@@ -113,9 +153,8 @@ struct ControllerClient::Impl {
     std::string nonce;
     {
       std::unique_lock lock(mutex);
-      if (!changed.wait_for(lock, timeout, [&] {
-            return acks.count(seq) > 0 || challenges.count(seq) > 0 || !alive;
-          })) {
+      if (!wait(lock, timeout,
+                [&] { return acks.count(seq) > 0 || challenges.count(seq) > 0 || !alive; })) {
         throw IoError("armlab-controller: no answer to Hello within " +
                       std::to_string(timeout.count()) + " ms");
       }
@@ -140,7 +179,7 @@ struct ControllerClient::Impl {
   pb::Ack wait_ack(std::uint64_t seq, std::chrono::milliseconds wait) {
     if (wait.count() == 0) wait = timeout;
     std::unique_lock lock(mutex);
-    if (!changed.wait_for(lock, wait, [&] { return acks.count(seq) > 0 || !alive; })) {
+    if (!this->wait(lock, wait, [&] { return acks.count(seq) > 0 || !alive; })) {
       throw IoError("armlab-controller: no acknowledgement within " + std::to_string(wait.count()) +
                     " ms");
     }
@@ -154,18 +193,30 @@ struct ControllerClient::Impl {
   void shutdown() {
     stopping = true;
     client->shutdown();  // wakes the reader
+    if (const int slot = heartbeat_slot.load(); sim != nullptr && slot >= 0) sim->kick(slot);
     if (reader.joinable()) reader.join();
     if (heartbeat.joinable()) heartbeat.join();
   }
 
   void send_heartbeats() {
     while (!stopping) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
-      if (!beating || stopping || !alive) continue;
-      pb::ClientMessage m;
-      m.mutable_heartbeat();
       try {
-        call(m);
+        // Lockstep: 100 ms of simulated time, the thread's own slot waiting meanwhile.
+        if (sim != nullptr) {
+          heartbeat_slot = clock::my_slot();
+          if (!clock::sleep_for(std::chrono::milliseconds(100), &stopping)) continue;
+        } else {
+          std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        }
+        if (!beating || stopping || !alive) continue;
+        pb::ClientMessage m;
+        m.mutable_heartbeat();
+        if (sim != nullptr) {
+          // Not waited for: this thread keeps the clock only as long as it sends.
+          (void)send_numbered(m, true);
+        } else {
+          call(m);
+        }
       } catch (const Error&) {
       }
     }
@@ -184,6 +235,7 @@ ControllerClient::ControllerClient(const std::string& host, std::uint16_t port,
   m.mutable_hello()->set_client_name(name);
   m.mutable_hello()->set_protocol_version(1);
   m.mutable_hello()->set_command(command);
+  m.mutable_hello()->set_lockstep(impl_->sim != nullptr);
   try {
     impl_->hello(m, token);
   } catch (...) {
@@ -232,8 +284,7 @@ std::uint64_t ControllerClient::send_trajectory(const JointTrajectory& t) {
 std::optional<TrajectoryResult> ControllerClient::wait_result(std::uint64_t id,
                                                               std::chrono::milliseconds timeout) {
   std::unique_lock lock(impl_->mutex);
-  if (!impl_->changed.wait_for(lock, timeout,
-                               [&] { return impl_->finals.count(id) > 0 || !impl_->alive; }) ||
+  if (!impl_->wait(lock, timeout, [&] { return impl_->finals.count(id) > 0 || !impl_->alive; }) ||
       impl_->finals.count(id) == 0) {
     return std::nullopt;
   }
@@ -315,8 +366,7 @@ void ControllerClient::stop_heartbeat() {
 
 pb::JointState ControllerClient::state() {
   std::unique_lock lock(impl_->mutex);
-  if (!impl_->changed.wait_for(lock, impl_->timeout,
-                               [&] { return impl_->state_count > 0 || !impl_->alive; }) ||
+  if (!impl_->wait(lock, impl_->timeout, [&] { return impl_->state_count > 0 || !impl_->alive; }) ||
       impl_->state_count == 0) {
     throw IoError("armlab-controller: no state received");
   }
@@ -326,8 +376,7 @@ pb::JointState ControllerClient::state() {
 pb::JointState ControllerClient::next_state(std::chrono::milliseconds timeout) {
   std::unique_lock lock(impl_->mutex);
   const std::uint64_t seen = impl_->state_count;
-  if (!impl_->changed.wait_for(lock, timeout,
-                               [&] { return impl_->state_count > seen || !impl_->alive; }) ||
+  if (!impl_->wait(lock, timeout, [&] { return impl_->state_count > seen || !impl_->alive; }) ||
       impl_->state_count == seen) {
     throw IoError("armlab-controller: no new state within " + std::to_string(timeout.count()) +
                   " ms");
@@ -337,8 +386,8 @@ pb::JointState ControllerClient::next_state(std::chrono::milliseconds timeout) {
 
 pb::ControllerStatus ControllerClient::status() {
   std::unique_lock lock(impl_->mutex);
-  if (!impl_->changed.wait_for(lock, impl_->timeout,
-                               [&] { return impl_->status_count > 0 || !impl_->alive; }) ||
+  if (!impl_->wait(lock, impl_->timeout,
+                   [&] { return impl_->status_count > 0 || !impl_->alive; }) ||
       impl_->status_count == 0) {
     throw IoError("armlab-controller: no status received");
   }
@@ -348,8 +397,7 @@ pb::ControllerStatus ControllerClient::status() {
 pb::ControllerStatus ControllerClient::next_status(std::chrono::milliseconds timeout) {
   std::unique_lock lock(impl_->mutex);
   const std::uint64_t seen = impl_->status_count;
-  if (!impl_->changed.wait_for(lock, timeout,
-                               [&] { return impl_->status_count > seen || !impl_->alive; }) ||
+  if (!impl_->wait(lock, timeout, [&] { return impl_->status_count > seen || !impl_->alive; }) ||
       impl_->status_count == seen) {
     throw IoError("armlab-controller: no new status within " + std::to_string(timeout.count()) +
                   " ms");

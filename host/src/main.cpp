@@ -7,6 +7,7 @@
 #include "armlab/common/arm_config.hpp"
 #include "armlab/common/error.hpp"
 #include "armlab/host/controller_client.hpp"
+#include "armlab/host/host_clock.hpp"
 #include "commands/registry.hpp"
 
 int main(int argc, char** argv) {
@@ -27,6 +28,11 @@ int main(int argc, char** argv) {
                  "HMAC-SHA256 over the controller's challenge, never sent");
   app.add_flag("--json", g.json, "Print results as JSON");
   cli::add_log_level_option(app, g);
+  std::string lockstep;
+  app.add_option("--lockstep", lockstep,
+                 "Run on the simulated clock armlab-hil --lockstep made at this path: every wait "
+                 "and timeout in simulated time, the clock held while the host works "
+                 "(evaluation runs; docs/evaluation.md)");
 
   // The subcommands in the order --help lists them; a new group registers here.
   cli::Registry commands(app, g);
@@ -45,6 +51,7 @@ int main(int argc, char** argv) {
 
   cli::start_logging(g.log_level);
   try {
+    if (!lockstep.empty()) armlab::host::clock::use_lockstep(lockstep);
     return commands.run();
   } catch (const armlab::host::CommandRejected& e) {
     std::cerr << "armlab-host: the controller refused: " << e.what() << "\n";

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "armlab/common/error.hpp"
+#include "armlab/host/host_clock.hpp"
 #include "controller.pb.h"
 
 namespace armlab::host {
@@ -296,7 +297,6 @@ PickPlacePlan PickPlacePlanner::go_to(const kin::JointAngles& current, const kin
 void execute_plan(ControllerClient& client, const ArmConfig& config, const PickPlacePlan& plan,
                   const std::function<void(const StepReport&)>& progress,
                   std::chrono::milliseconds gripper_timeout) {
-  using Clock = std::chrono::steady_clock;
   const int gripper = config.joint_index(config.gripper.joint);
   const auto gripper_angle = [&](const pb::JointState& s) {
     return gripper >= 0 && gripper < s.joints_size() ? s.joints(gripper).position() : 0.0;
@@ -333,20 +333,21 @@ void execute_plan(ControllerClient& client, const ArmConfig& config, const PickP
         client.gripper_open();
       // The fingers have stopped (on a block, or at their end) once the gripper joint has
       // been still for 150 ms, after at least 200 ms of travel time.
-      const auto start = Clock::now();
-      auto still_since = start;
+      // [s] on the host's clock (simulated in lockstep).
+      const double start = clock::now();
+      const double timeout = std::chrono::duration<double>(gripper_timeout).count();
+      double still_since = start;
       double last = 0;
       bool first = true;
       report.state = "timeout";
-      while (Clock::now() - start < gripper_timeout) {
+      while (clock::now() - start < timeout) {
         const pb::JointState s = client.next_state(std::chrono::milliseconds(500));
         const double a = gripper_angle(s);
-        const auto now = Clock::now();
+        const double now = clock::now();
         if (first || std::abs(a - last) > 0.002) still_since = now;
         first = false;
         last = a;
-        if (now - start > std::chrono::milliseconds(200) &&
-            now - still_since > std::chrono::milliseconds(150)) {
+        if (now - start > 0.200 && now - still_since > 0.150) {
           report.state = "done";
           break;
         }

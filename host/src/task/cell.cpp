@@ -9,6 +9,7 @@
 
 #include "armlab/common/endpoint.hpp"
 #include "armlab/common/error.hpp"
+#include "armlab/host/host_clock.hpp"
 #include "armlab/host/vision/frame_source.hpp"
 #include "controller.pb.h"
 
@@ -158,8 +159,8 @@ void Cell::place(const PlaceTarget& target, double size) {
 }
 
 void Cell::wait_until_still(std::chrono::milliseconds patience) {
-  const auto until = std::chrono::steady_clock::now() + patience;
-  while (std::chrono::steady_clock::now() < until) {
+  const double until = clock::now() + std::chrono::duration<double>(patience).count();
+  while (clock::now() < until) {
     if (!client_.next_status(std::chrono::milliseconds(1000)).moving()) return;
   }
   throw Error("the arm is still moving " + std::to_string(patience.count()) + " ms after a stop");
@@ -168,7 +169,7 @@ void Cell::wait_until_still(std::chrono::milliseconds patience) {
 std::optional<std::string> Cell::clear_fault(std::chrono::milliseconds patience) {
   const pb::ControllerStatus st = client_.next_status(std::chrono::milliseconds(1000));
   if (st.lifecycle() != pb::ControllerStatus::FAULT) return std::nullopt;
-  const auto until = std::chrono::steady_clock::now() + patience;
+  const double until = clock::now() + std::chrono::duration<double>(patience).count();
   for (;;) {
     try {
       client_.clear_fault();
@@ -178,16 +179,16 @@ std::optional<std::string> Cell::clear_fault(std::chrono::milliseconds patience)
         client_.set_torque(true);
       return st.fault_reason();
     } catch (const CommandRejected& e) {
-      if (std::chrono::steady_clock::now() > until)
+      if (clock::now() > until)
         throw Error("the controller stays in FAULT (" + st.fault_reason() + "): " + e.what());
-      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+      clock::sleep_for(std::chrono::milliseconds(200));
     }
   }
 }
 
 void Cell::open_gripper() {
   client_.gripper_open();
-  std::this_thread::sleep_for(std::chrono::milliseconds(400));
+  clock::sleep_for(std::chrono::milliseconds(400));
 }
 
 }  // namespace armlab::host::task

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "armlab/common/error.hpp"
+#include "armlab/host/host_clock.hpp"
 #include "armlab/host/task/finger_room.hpp"
 
 namespace armlab::host::task {
@@ -28,7 +29,7 @@ Sequencer::Sequencer(Cell& cell, WorldModel& model, ContestPlan& plan, RunOption
 void Sequencer::say(const std::string& kind, const std::string& text) {
   if (!listener_) return;
   Event e;
-  e.time = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  e.time = clock::now() - start_;
   e.kind = kind;
   e.text = text;
   listener_(e);
@@ -202,10 +203,8 @@ bool Sequencer::attempt(Move m) {
 }
 
 RunReport Sequencer::run() {
-  start_ = std::chrono::steady_clock::now();
-  const auto elapsed = [&] {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-  };
+  start_ = clock::now();
+  const auto elapsed = [&] { return clock::now() - start_; };
   look();
   for (int k = 0; k < options_.max_moves; ++k) {
     if (options_.stop_requested && options_.stop_requested()) {

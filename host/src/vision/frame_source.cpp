@@ -31,6 +31,7 @@ struct TwinFrameSource::Impl {
   io::FramedClient client;
   std::chrono::milliseconds timeout;
   std::uint64_t malformed = 0;
+  std::uint64_t delivered = 0;
 
   Impl(const std::string& host, std::uint16_t port, std::chrono::milliseconds t)
       : client("armlab-hil camera", host, port, t, 64U << 20), timeout(t) {}
@@ -118,6 +119,14 @@ std::uint64_t TwinFrameSource::malformed() const noexcept {
 }
 
 std::optional<FrameData> TwinFrameSource::next() {
+  if (impl_->delivered > 0) {
+    // A camera on request (lockstep) sends one frame per CameraSubscribe; a streaming one
+    // takes the repeat as the same subscription.
+    pb::CameraSubscribe sub;
+    sub.set_colour(true);
+    sub.set_depth(true);
+    impl_->client.send(sub);
+  }
   for (;;) {
     pb::CameraFrame f;
     const io::FramedClient::Read r = impl_->client.read(f, impl_->timeout);
@@ -130,6 +139,7 @@ std::optional<FrameData> TwinFrameSource::next() {
       ++impl_->malformed;  // skip it; the stream's framing is intact
       continue;
     }
+    ++impl_->delivered;
     return out;
   }
 }

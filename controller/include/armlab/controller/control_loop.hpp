@@ -1,5 +1,6 @@
-// The fixed-rate loop thread: absolute deadlines on the monotonic clock, commands in and
-// results, events and state out through lock-free handoffs, and the loop's statistics.
+// The fixed-rate loop thread: absolute deadlines on its clock (the monotonic clock on the
+// arm, the emulator's simulated clock in lockstep), commands in and results, events and
+// state out through lock-free handoffs, and the loop's statistics.
 #pragma once
 
 #include <atomic>
@@ -12,7 +13,64 @@
 #include "armlab/controller/control_core.hpp"
 #include "armlab/controller/realtime.hpp"
 
+namespace armlab::io {
+class SimClock;
+}  // namespace armlab::io
+
 namespace armlab::controller {
+
+// Where the loop's time comes from. The same loop code runs on either.
+class LoopClock {
+ public:
+  using Clock = std::chrono::steady_clock;
+  virtual ~LoopClock() = default;
+  [[nodiscard]] virtual Clock::time_point now() noexcept = 0;
+  // Sleeps until `t`; false when it gave up because `stop` became true (or, simulated, the
+  // clock's owner has gone).
+  virtual bool sleep_until(Clock::time_point t, const std::atomic<bool>& stop) noexcept = 0;
+  // The monotonic-clock deadline for the bus exchanges of a cycle due to end at `end`.
+  [[nodiscard]] virtual Clock::time_point bus_deadline(Clock::time_point end) noexcept = 0;
+  // The cycle handed `n` results and events to the server's queues (simulated time counts
+  // them in flight until the server has taken them).
+  virtual void handed_over(std::size_t n) noexcept = 0;
+  // True for simulated time.
+  [[nodiscard]] virtual bool simulated() const noexcept = 0;
+};
+
+// The arm's: CLOCK_MONOTONIC and clock_nanosleep to absolute deadlines.
+class MonotonicClock final : public LoopClock {
+ public:
+  [[nodiscard]] Clock::time_point now() noexcept override { return Clock::now(); }
+  bool sleep_until(Clock::time_point t, const std::atomic<bool>& stop) noexcept override;
+  [[nodiscard]] Clock::time_point bus_deadline(Clock::time_point end) noexcept override {
+    return end;
+  }
+  void handed_over(std::size_t) noexcept override {}
+  [[nodiscard]] bool simulated() const noexcept override { return false; }
+};
+
+// Lockstep: the emulator's simulated clock (io/sim_clock.hpp) through the loop's own slot.
+// Its time points are the simulated time plus kEpoch (never the zero time point). Bus
+// exchanges keep a deadline on the monotonic clock: the emulator answers at once.
+class SimulatedClock final : public LoopClock {
+ public:
+  static constexpr std::chrono::hours kEpoch{1};
+  // Joins `clock` as "controller loop"; throws Error when it has no free slot.
+  explicit SimulatedClock(io::SimClock& clock);
+  ~SimulatedClock() override;
+  SimulatedClock(const SimulatedClock&) = delete;
+  SimulatedClock& operator=(const SimulatedClock&) = delete;
+  [[nodiscard]] Clock::time_point now() noexcept override;
+  bool sleep_until(Clock::time_point t, const std::atomic<bool>& stop) noexcept override;
+  [[nodiscard]] Clock::time_point bus_deadline(Clock::time_point end) noexcept override;
+  void handed_over(std::size_t n) noexcept override;
+  [[nodiscard]] bool simulated() const noexcept override { return true; }
+  [[nodiscard]] io::SimClock& shared() noexcept { return clock_; }
+
+ private:
+  io::SimClock& clock_;
+  int slot_;
+};
 
 struct LoopOptions {
   bool realtime = true;  // try SCHED_FIFO, mlockall and CPU pinning (warnings when refused)
@@ -22,6 +80,7 @@ struct LoopOptions {
 
 // What the loop publishes each cycle.
 struct LoopState {
+  std::uint64_t published = 0;  // states published so far (0: the loop has not run yet)
   StateSnapshot state;
   std::uint64_t cycles = 0;
   std::uint64_t overruns = 0;
@@ -36,8 +95,8 @@ struct LoopState {
   bool fast_read = true;
   std::uint64_t consecutive_read_failures = 0;
   std::int64_t first_goal_latency_ns = -1;  // last trajectory: arrival to first goal written
-  std::uint64_t extra_done = 0;      // extra exchanges (health, error bits, command steps) made
-  std::uint64_t extra_deferred = 0;  // cycles an extra exchange waited for room
+  std::uint64_t extra_done = 0;       // extra exchanges (health, error bits, command steps) made
+  std::uint64_t extra_deferred = 0;   // cycles an extra exchange waited for room
   std::uint64_t reads_given_way = 0;  // state reads an overdue extra exchange replaced
 };
 
@@ -45,7 +104,8 @@ class ControlLoop {
  public:
   using Clock = std::chrono::steady_clock;
 
-  ControlLoop(ControlCore& core, LoopOptions options);
+  // `clock`: not owned; nullptr for the monotonic clock.
+  ControlLoop(ControlCore& core, LoopOptions options, LoopClock* clock = nullptr);
   ~ControlLoop();
   ControlLoop(const ControlLoop&) = delete;
   ControlLoop& operator=(const ControlLoop&) = delete;
@@ -62,8 +122,12 @@ class ControlLoop {
   Trajectory* prepare_trajectory() noexcept;
   // `arrival`: when the command's bytes were read (for the command-latency figure). An
   // emergency stop overtakes the commands queued before it.
-  bool send(const Command& c, bool with_trajectory,
-            Clock::time_point arrival = Clock::now()) noexcept;
+  bool send(const Command& c, bool with_trajectory, Clock::time_point arrival) noexcept;
+  bool send(const Command& c, bool with_trajectory) noexcept {
+    return send(c, with_trajectory, clock_->now());
+  }
+  // The loop's clock (its time points are what client_seen() and send() take).
+  [[nodiscard]] LoopClock& clock() noexcept { return *clock_; }
   void client_seen(Clock::time_point when, bool commander_present) noexcept {
     last_client_ns_.store(when.time_since_epoch().count(), std::memory_order_relaxed);
     commander_present_.store(commander_present, std::memory_order_relaxed);
@@ -89,6 +153,8 @@ class ControlLoop {
 
   ControlCore& core_;
   LoopOptions options_;
+  MonotonicClock monotonic_;
+  LoopClock* clock_;
   std::thread thread_;
   std::atomic<bool> stop_{false};
   std::vector<std::string> warnings_;
@@ -110,6 +176,7 @@ class ControlLoop {
   SpscQueue<CommandResult, 64> results_;
   SpscQueue<TrajectoryEvent, 256> events_;
   LatestValue<LoopState> state_;
+  std::uint64_t published_ = 0;  // the loop thread's
   std::atomic<std::int64_t> last_client_ns_{0};
   std::atomic<bool> commander_present_{false};
 };

@@ -54,9 +54,20 @@ class SerialPort final : public BusPort {
   [[nodiscard]] std::uint32_t baud_rate() const noexcept { return baud_rate_; }
   [[nodiscard]] bool low_latency() const noexcept { return low_latency_; }
   [[nodiscard]] int fd() const noexcept { return fd_; }
+  // Told the size of every write once its bytes are in the port (in lockstep the emulator
+  // waits for them before it moves the clock); nullptr for none. Not owned.
+  using WriteTally = void (*)(void* context, std::size_t bytes) noexcept;
+  void set_write_tally(WriteTally tally, void* context) noexcept {
+    tally_ = tally;
+    tally_context_ = context;
+  }
 
  private:
+  bool write_some(std::span<const std::uint8_t> bytes, Clock::time_point deadline,
+                  std::size_t& done) noexcept;
   int fd_ = -1;
+  WriteTally tally_ = nullptr;
+  void* tally_context_ = nullptr;
   std::string path_;
   std::uint32_t baud_rate_;
   bool low_latency_ = false;

@@ -5,6 +5,9 @@
 //
 // Frames are rendered only while someone subscribes or a recording runs. A subscriber still
 // sending the previous frame skips the next one: slow clients get fewer frames, never a queue.
+// On request (lockstep, simulated time) the camera renders only when asked: each
+// CameraSubscribe a client sends asks for one frame, rendered from the world as it is then
+// and stamped with the simulated time.
 #pragma once
 
 #include <cstdint>
@@ -25,6 +28,7 @@ struct CameraServerOptions {
   bool serve = true;                 // listen for subscribers
   std::filesystem::path record_dir;  // empty: no recording
   std::uint64_t record_every = 1;    // record every n-th rendered frame
+  bool on_request = false;           // one frame per CameraSubscribe, none on a timer
 };
 
 class CameraServer {

@@ -1,5 +1,7 @@
 // Runs a ServoBus on a file descriptor (the pty master): reads instructions as they come,
 // writes each status packet at its time, paced byte by byte at the bus rate when asked.
+// In lockstep (run_lockstep) the bus lives in simulated time: replies go out at once, and
+// the link moves the shared clock whenever the system is quiet (io/sim_clock.hpp).
 #pragma once
 
 #include <atomic>
@@ -8,6 +10,10 @@
 #include <mutex>
 
 #include "armlab/hil/bus.hpp"
+
+namespace armlab::io {
+class SimClock;
+}  // namespace armlab::io
 
 namespace armlab::hil {
 
@@ -18,8 +24,11 @@ class SerialLink {
 
   // Serves until `stop` becomes true. Returns after at most about a millisecond.
   void run(const std::atomic<bool>& stop);
+  // Serves in simulated time until `stop`: answers at once, and whenever the system is
+  // quiet moves `clock` to the earliest time a participant waits for, the physics first.
+  void run_lockstep(const std::atomic<bool>& stop, io::SimClock& clock);
 
-  [[nodiscard]] double now() const noexcept;  // [s] emulator time
+  [[nodiscard]] double now() const noexcept;  // [s] emulator time (simulated in lockstep)
   [[nodiscard]] std::uint64_t bytes_dropped() const noexcept { return bytes_dropped_; }
 
  private:
@@ -36,6 +45,8 @@ class SerialLink {
   std::deque<Transmission> queue_;
   std::size_t sent_of_front_ = 0;  // bytes of queue_.front() already written
   std::uint64_t bytes_dropped_ = 0;
+  std::uint64_t bytes_read_ = 0;      // from the master, since the start
+  io::SimClock* lockstep_ = nullptr;  // set while run_lockstep() serves
   bool dropping_ = false;  // the last write found nobody reading (logged once per run of drops)
 };
 

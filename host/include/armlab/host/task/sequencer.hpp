@@ -87,7 +87,7 @@ class Sequencer {
   ContestPlan& plan_;
   RunOptions options_;
   Listener listener_;
-  std::chrono::steady_clock::time_point start_;
+  double start_ = 0;  // [s] on the host's clock (host_clock.hpp: simulated in lockstep)
   std::set<int> skip_;
   std::map<int, int> attempts_;
   RunReport report_;

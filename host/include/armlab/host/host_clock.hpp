@@ -1,0 +1,78 @@
+// The host's time: the monotonic clock, or in lockstep (armlab-host --lockstep PATH) the
+// emulator's simulated clock (io/sim_clock.hpp). Every wait and timeout of the host goes
+// through here, so that one program runs in either time.
+//
+// In lockstep each thread that waits has a participant slot on the shared clock (the main
+// thread's, the driver's, from use_lockstep(); others' on their first wait, freed when the
+// thread ends). A thread holds the clock while it works and lets go only inside these
+// waits: what the host computes takes no simulated time, and the clock never runs ahead of
+// a decision. A thread that delivers what another waits for (a reader thread) kicks the
+// waiter's slot, under the lock the waiter waits with, before it counts the message handled.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <mutex>
+#include <vector>
+
+namespace armlab::io {
+class SimClock;
+}  // namespace armlab::io
+
+namespace armlab::host {
+
+namespace clock {
+
+// From now on this process runs on the simulated clock at `path`; the calling thread joins
+// as its driver. Throws IoError (no clock there) or Error (no free slot).
+void use_lockstep(const std::filesystem::path& path);
+// The shared clock in lockstep, nullptr on the monotonic clock.
+[[nodiscard]] io::SimClock* simulated() noexcept;
+
+// [s] since an arbitrary start: monotonic, or simulated.
+[[nodiscard]] double now();
+// Sleeps `d` on this clock. In lockstep a kick to the thread's slot with `stop` set ends it
+// early (false); true when the time has passed.
+bool sleep_for(std::chrono::duration<double> d, const std::atomic<bool>* stop = nullptr);
+
+// The calling thread's slot in lockstep (joining on first use); throws Error when none is
+// free.
+[[nodiscard]] int my_slot();
+
+// Waits under `lock` until `ready()` or `timeout` has passed on this clock; returns
+// ready(). On the monotonic clock: `cv.wait_for`. In lockstep the thread's slot waits
+// (listed in `waiters` meanwhile, for the kicker) until kicked or its deadline comes.
+// Throws IoError when the emulator owning the clock has gone.
+template <typename Ready>
+bool wait_for(std::unique_lock<std::mutex>& lock, std::condition_variable& cv,
+              std::vector<int>& waiters, std::chrono::nanoseconds timeout, Ready ready);
+
+// Kicks every slot in `waiters` (call under the waiters' lock); no-op on the monotonic clock.
+void kick(const std::vector<int>& waiters) noexcept;
+
+namespace detail {
+// One lockstep wait step: posts `deadline_ns`, unlocks, sleeps until kicked or due, locks.
+void wait_step(std::unique_lock<std::mutex>& lock, std::vector<int>& waiters,
+               std::int64_t deadline_ns);
+[[nodiscard]] std::int64_t now_ns() noexcept;
+}  // namespace detail
+
+template <typename Ready>
+bool wait_for(std::unique_lock<std::mutex>& lock, std::condition_variable& cv,
+              std::vector<int>& waiters, std::chrono::nanoseconds timeout, Ready ready) {
+  if (simulated() == nullptr) return cv.wait_for(lock, timeout, ready);
+  const std::int64_t deadline = detail::now_ns() + timeout.count();
+  while (!ready()) {
+    if (detail::now_ns() >= deadline) return ready();
+    detail::wait_step(lock, waiters, deadline);
+  }
+  return true;
+}
+
+}  // namespace clock
+
+}  // namespace armlab::host
