@@ -368,7 +368,7 @@ struct CommandServer::Impl {
         return;
       }
       const std::string error =
-          decode_trajectory(config, limits, dt, m.trajectory(), commanded, *slot);
+          decode_trajectory(config, limits, dt, m.trajectory(), latest_commanded(), *slot);
       if (!error.empty()) {
         ack(c, seq, false, pb::INVALID_ARGUMENT, error);
         return;
@@ -422,10 +422,20 @@ struct CommandServer::Impl {
       if (streaming && c.hello && c.lockstep != nullptr)
         wake = std::min(wake, simulated_ns(c.next_stream));
     }
+    // A nanosecond after the loop's cycle due at the same time: the stream then always
+    // carries that cycle's state, never the one before it.
+    if (wake != io::SimClock::kNoDeadline) ++wake;
     if (sim->busy(stream_slot) || wake != posted_wake) {
       (void)sim->post(stream_slot, wake);
       posted_wake = wake;
     }
+  }
+
+  // The loop's newest setpoint (where a new trajectory starts): fresher than the last tick's.
+  const JointVector& latest_commanded() {
+    const LoopState& st = loop.latest();
+    for (std::size_t j = 0; j < kMaxJoints; ++j) commanded[j] = st.state.commanded[j];
+    return commanded;
   }
 
   void on_tick() {

@@ -71,7 +71,10 @@ bool sleep_for(std::chrono::duration<double> d, const std::atomic<bool>* stop) {
     return true;
   }
   const auto ns = static_cast<std::int64_t>(d.count() * 1e9);
-  if (c->sleep_until(my_slot(), c->now_ns() + ns, stop)) return true;
+  if (c->sleep_until(my_slot(), c->now_ns() + ns, stop)) {
+    detail::settle();
+    return true;
+  }
   if (stop != nullptr && stop->load()) return false;
   (void)gone_check(*c);
   return false;
@@ -90,6 +93,15 @@ std::int64_t now_ns() noexcept {
   return c != nullptr ? c->now_ns() : 0;
 }
 
+void settle() {
+  io::SimClock& c = *g_sim.load();
+  // Bounded: a participant stuck busy (a dead process) must not hang the host; the
+  // emulator frees its slot within seconds.
+  if (!c.settle(my_slot(), std::chrono::seconds(10)))
+    throw IoError("lockstep clock " + c.path().string() +
+                  ": the others stay busy for 10 s: " + c.describe());
+}
+
 void wait_step(std::unique_lock<std::mutex>& lock, std::vector<int>& waiters,
                std::int64_t deadline_ns) {
   io::SimClock& c = *g_sim.load();
@@ -104,6 +116,7 @@ void wait_step(std::unique_lock<std::mutex>& lock, std::vector<int>& waiters,
       break;
     }
   }
+  if (!gone) settle();  // before the lock: the reader delivers what is still in flight
   lock.lock();
   waiters.erase(std::find(waiters.begin(), waiters.end(), slot));
   if (gone) (void)gone_check(c);

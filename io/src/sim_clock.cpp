@@ -217,6 +217,24 @@ bool SimClock::sleep_until(int slot, std::int64_t t_ns, const std::atomic<bool>*
   return true;
 }
 
+bool SimClock::settle(int slot, std::chrono::nanoseconds wall) const noexcept {
+  const auto until = std::chrono::steady_clock::now() + wall;
+  // The caller's own process's other threads do not count: they may wait for this one.
+  const auto self = static_cast<std::int32_t>(::getpid());
+  for (;;) {
+    const std::uint32_t seen = page_->activity.load();
+    bool quiet = page_->in_flight.load() == 0;
+    for (int i = 0; i < kMaxSlots && quiet; ++i) {
+      const SimSlot& s = page_->slots[i];
+      const std::int32_t pid = s.pid.load();
+      if (i != slot && pid != 0 && pid != self && s.wake.load() == kBusy) quiet = false;
+    }
+    if (quiet) return true;
+    if (std::chrono::steady_clock::now() >= until) return false;
+    wait_activity(seen, std::chrono::milliseconds(5));
+  }
+}
+
 void SimClock::sent(std::int64_t n) noexcept {
   page_->in_flight.fetch_add(n);
   bump(*page_);

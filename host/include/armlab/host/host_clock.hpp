@@ -59,6 +59,9 @@ namespace detail {
 void wait_step(std::unique_lock<std::mutex>& lock, std::vector<int>& waiters,
                std::int64_t deadline_ns);
 [[nodiscard]] std::int64_t now_ns() noexcept;
+// Once awake: waits until the rest of the system is quiet (SimClock::settle), so that what
+// this thread sees next is the same in every run. Throws IoError after 10 s.
+void settle();
 }  // namespace detail
 
 template <typename Ready>

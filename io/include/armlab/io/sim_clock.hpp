@@ -73,6 +73,12 @@ class SimClock {
   // owner has gone. Returns true when the time has come.
   bool sleep_until(int slot, std::int64_t t_ns, const std::atomic<bool>* stop = nullptr) noexcept;
 
+  // Waits (on the wall clock, `wall` at most) until every participant of the other
+  // processes is waiting and no message is in flight: everything due at this time has happened and
+  // been delivered, so what the caller sees next is the same in every run. Returns false on the
+  // timeout.
+  bool settle(int slot, std::chrono::nanoseconds wall) const noexcept;
+
   // --- messages and bus bytes --------------------------------------------------------------
   void sent(std::int64_t n = 1) noexcept;
   void handled(std::int64_t n = 1) noexcept;
