@@ -90,6 +90,11 @@ if(NOT ARMLAB_SANITIZE)
   add_subdirectory(deploy)
 endif()
 
+# Evaluation: whole systems in lockstep simulated time (scripts/eval-run, scripts/evaluate).
+if(NOT ARMLAB_SANITIZE AND ARMLAB_COMPONENTS STREQUAL "all")
+  add_subdirectory(eval)
+endif()
+
 # The control station in a real browser (label browser): Debian's Chromium driven by
 # playwright-core (host/web/node_modules, scripts/setup) against a whole emulated cell. Not in
 # sanitizer builds: the page's timing (frames, the emergency stop) is what it checks.

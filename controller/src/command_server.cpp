@@ -192,7 +192,7 @@ struct CommandServer::Impl {
   void on_frame(io::FramedSession& s, std::string_view payload) {
     const auto it = clients.find(static_cast<std::uint32_t>(s.id()));
     if (it == clients.end()) return;
-    io::SimClock* counted = it->second.lockstep;  // a lockstep Hello itself is not counted
+    io::SimClock* counted = it->second.lockstep;
     auto* m = google::protobuf::Arena::CreateMessage<pb::ClientMessage>(&parse_arena);
     if (!m->ParseFromArray(payload.data(), static_cast<int>(payload.size()))) {
       ++malformed;
@@ -200,6 +200,8 @@ struct CommandServer::Impl {
           "malformed message: " + std::to_string(payload.size()) +
               " bytes that do not parse as ClientMessage");
     } else {
+      // A lockstep Hello is counted by its sender too.
+      if (counted == nullptr && m->has_hello() && m->hello().lockstep()) counted = sim;
       on_message(it->second, *m);
     }
     parse_arena.Reset();
@@ -322,7 +324,10 @@ struct CommandServer::Impl {
       commander = c.id;
       loop.client_seen(now, true);
     }
-    if (h.lockstep()) c.lockstep = sim;  // counted from this Ack on
+    if (h.lockstep()) {
+      c.lockstep = sim;     // counted from this Ack on
+      c.next_stream = now;  // its stream from the Hello's time on, every period
+    }
     ack(c, seq, true, pb::OK, h.command() ? "commanding" : "observing");
   }
 
@@ -395,32 +400,37 @@ struct CommandServer::Impl {
 
   // JointState and ControllerStatus to every client whose stream is due, encoded once.
   void stream(const LoopState& st) {
-    if (st.published == 0) return;  // nothing true to say before the loop's first cycle
     const auto now = this->now();
     const pb::ServerMessage* joint_state = nullptr;
     const pb::ServerMessage* status = nullptr;
     for (auto& [id, c] : clients) {
       if (!c.hello || now < c.next_stream) continue;
+      if (st.published == 0) {
+        // Nothing true to say before the loop's first cycle. In lockstep the stream keeps its
+        // times (every period from the Hello), so that each run samples the same cycles.
+        if (c.lockstep != nullptr) c.next_stream += stream_step(c);
+        continue;
+      }
       if (joint_state == nullptr) {
         joint_state = &encoder.joint_state(st);
         status = &encoder.controller_status(st, commander_name());
       }
       c.send(*joint_state);
       c.send(*status);
-      const auto step =
-          std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / c.rate));
-      c.next_stream = std::max(c.next_stream + step, now);
+      c.next_stream = std::max(c.next_stream + stream_step(c), now);
     }
   }
 
+  static Clock::duration stream_step(const Client& c) {
+    return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / c.rate));
+  }
+
   // Lockstep: the clock stops at the next lockstep client's stream time until it is sent.
-  // (Before the loop's first state there is nothing to stream: no deadline. Streams due
-  // have just been sent, so every deadline posted is ahead of the clock.)
-  void post_stream_deadline(bool streaming) {
+  // (Streams due have just been sent, so every deadline posted is ahead of the clock.)
+  void post_stream_deadline() {
     std::int64_t wake = io::SimClock::kNoDeadline;
     for (const auto& [id, c] : clients) {
-      if (streaming && c.hello && c.lockstep != nullptr)
-        wake = std::min(wake, simulated_ns(c.next_stream));
+      if (c.hello && c.lockstep != nullptr) wake = std::min(wake, simulated_ns(c.next_stream));
     }
     // A nanosecond after the loop's cycle due at the same time: the stream then always
     // carries that cycle's state, never the one before it.
@@ -458,7 +468,7 @@ struct CommandServer::Impl {
       }
     }
     stream(st);
-    if (sim != nullptr) post_stream_deadline(st.published > 0);
+    if (sim != nullptr) post_stream_deadline();
     if (sim != nullptr) {
       tick.expires_after(kSimulatedTick);
     } else {

@@ -47,7 +47,7 @@ bool SimulatedClock::sleep_until(Clock::time_point t, const std::atomic<bool>& s
 }
 
 SimulatedClock::Clock::time_point SimulatedClock::bus_deadline(Clock::time_point) noexcept {
-  return Clock::now() + std::chrono::milliseconds(50);
+  return Clock::now() + std::chrono::milliseconds(200);  // room for a few 20 ms read timeouts
 }
 
 void SimulatedClock::handed_over(std::size_t n) noexcept {

@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <csignal>
 #include <iostream>
 #include <memory>
@@ -96,7 +97,13 @@ int main(int argc, char** argv) {
     std::string token = listen_token(ep, token_file);
 
     std::unique_ptr<armlab::io::SimClock> sim;
-    if (!lockstep.empty()) sim = armlab::io::SimClock::attach(lockstep);
+    if (!lockstep.empty()) {
+      sim = armlab::io::SimClock::attach(lockstep);
+      // The emulator answers in no simulated time, but on a loaded machine its process may
+      // wait for a core: a reply is given up only after 20 ms of wall time, so that a missed
+      // read means a servo that is silent, never a busy machine.
+      config.controller.read_timeout = std::max(config.controller.read_timeout, 0.020);
+    }
     armlab::controller::SerialPort serial(port_path, config.bus.baud_rate);
     if (sim) {
       // The emulator waits for every byte written before it moves the clock.

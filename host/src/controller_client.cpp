@@ -142,7 +142,8 @@ struct ControllerClient::Impl {
       if (m.command_case() == pb::ClientMessage::kHello) hello_sequence = seq;
     }
     m.set_sequence(seq);
-    if (counting) sim->sent();  // before it can arrive
+    // Before it can arrive; a lockstep Hello is counted too (the controller counts it handled).
+    if (counting || (sim != nullptr && m.command_case() == pb::ClientMessage::kHello)) sim->sent();
     client->send(m);
     return seq;
   }

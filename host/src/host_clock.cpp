@@ -116,7 +116,6 @@ void wait_step(std::unique_lock<std::mutex>& lock, std::vector<int>& waiters,
       break;
     }
   }
-  if (!gone) settle();  // before the lock: the reader delivers what is still in flight
   lock.lock();
   waiters.erase(std::find(waiters.begin(), waiters.end(), slot));
   if (gone) (void)gone_check(c);

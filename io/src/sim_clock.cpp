@@ -27,10 +27,11 @@ static_assert(std::atomic<std::uint32_t>::is_always_lock_free);
 }  // namespace
 
 struct alignas(64) SimSlot {
-  std::atomic<std::int32_t> pid;   // 0: free; -1: being claimed
-  std::atomic<std::uint32_t> seq;  // futex word: bumped each time the slot is made busy
-  std::atomic<std::int64_t> wake;  // kBusy, or the posted time [ns]
-  char name[48];
+  std::atomic<std::int32_t> pid;      // 0: free; -1: being claimed
+  std::atomic<std::uint32_t> seq;     // futex word: bumped each time the slot is made busy
+  std::atomic<std::int64_t> wake;     // kBusy, or the posted time [ns]
+  std::atomic<std::uint32_t> driver;  // joined as a driver
+  char name[44];
 };
 
 struct SimClockPage {
@@ -41,7 +42,7 @@ struct SimClockPage {
   std::atomic<std::uint32_t> activity;  // futex word the emulator waits on
   std::atomic<std::uint32_t> activity_waiters;
   std::atomic<std::uint32_t> kicks;
-  std::atomic<std::uint32_t> driven;  // a driver has joined: the clock may move
+  std::atomic<std::uint32_t> drivers;  // drivers present: the clock moves only while one is
   std::atomic<std::int64_t> in_flight;
   std::atomic<std::uint64_t> bus_bytes;
   SimSlot slots[SimClock::kMaxSlots];
@@ -158,8 +159,9 @@ int SimClock::join(std::string_view name, bool driver) noexcept {
     const std::size_t n = std::min(name.size(), sizeof s.name - 1);
     std::memcpy(s.name, name.data(), n);
     s.name[n] = '\0';
+    s.driver.store(driver ? 1 : 0);
+    if (driver) page_->drivers.fetch_add(1);
     s.pid.store(static_cast<std::int32_t>(::getpid()));
-    if (driver) page_->driven.store(1);
     bump(*page_);
     return i;
   }
@@ -170,6 +172,7 @@ void SimClock::leave(int slot) noexcept {
   if (slot < 0 || slot >= kMaxSlots) return;
   SimSlot& s = page_->slots[slot];
   s.wake.store(kNoDeadline);
+  if (s.driver.exchange(0) != 0) page_->drivers.fetch_sub(1);
   s.pid.store(0);
   bump(*page_);
 }
@@ -276,7 +279,7 @@ SimClock::Advance SimClock::advance(std::uint64_t bus_read,
   Advance a;
   SimClockPage& p = *page_;
   a.to = p.now_ns.load();
-  if (p.driven.load() == 0) return a;
+  if (p.drivers.load() == 0) return a;
   // Read twice around the slots: a message handled (kick, then handled()) or sent and
   // posted between two reads shows in one of them.
   const std::uint32_t kicks = p.kicks.load();
@@ -320,6 +323,7 @@ std::string SimClock::recover(std::chrono::nanoseconds stuck) {
     out += std::string(out.empty() ? "" : "; ") + "freed the slot of '" + s.name + "' (pid " +
            std::to_string(pid) + " has ended)";
     s.wake.store(kNoDeadline);
+    if (s.driver.exchange(0) != 0) p.drivers.fetch_sub(1);
     s.pid.store(0);
   }
   const auto wall = std::chrono::steady_clock::now();

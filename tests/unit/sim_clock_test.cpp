@@ -65,7 +65,7 @@ TEST_F(SimClockTest, MovesToTheEarliestPostedTimeAndWakesOnlyThoseDue) {
   EXPECT_FALSE(other_->busy(loop));
 }
 
-TEST_F(SimClockTest, StaysAtZeroUntilADriverJoins) {
+TEST_F(SimClockTest, MovesOnlyWhileADriverIsThere) {
   const int loop = other_->join("controller loop");
   (void)other_->post(loop, 5'000'000);
   EXPECT_FALSE(advance().moved);
@@ -73,6 +73,9 @@ TEST_F(SimClockTest, StaysAtZeroUntilADriverJoins) {
   const int host = other_->join("host", true);
   (void)other_->post(host, SimClock::kNoDeadline);
   EXPECT_EQ(advance().to, 5'000'000);
+  other_->leave(host);
+  (void)other_->post(loop, 10'000'000);
+  EXPECT_FALSE(advance().moved) << "the driver has left: the clock stops";
 }
 
 TEST_F(SimClockTest, MessagesInFlightAndUnreadBusBytesHoldIt) {
@@ -134,6 +137,8 @@ TEST_F(SimClockTest, FreesTheSlotOfAProcessThatEnded) {
   ASSERT_EQ(::waitpid(child, &status, 0), child);
   const int loop = other_->join("controller loop");
   (void)other_->post(loop, 3'000'000);
+  const int host = other_->join("host", true);
+  (void)other_->post(host, SimClock::kNoDeadline);
   EXPECT_FALSE(advance().moved) << "the dead host's slot says busy";
   const std::string fixed = owner_->recover(std::chrono::seconds(3));
   EXPECT_NE(fixed.find("freed the slot of 'host'"), std::string::npos) << fixed;

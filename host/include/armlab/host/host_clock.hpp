@@ -69,11 +69,13 @@ bool wait_for(std::unique_lock<std::mutex>& lock, std::condition_variable& cv,
               std::vector<int>& waiters, std::chrono::nanoseconds timeout, Ready ready) {
   if (simulated() == nullptr) return cv.wait_for(lock, timeout, ready);
   const std::int64_t deadline = detail::now_ns() + timeout.count();
-  while (!ready()) {
-    if (detail::now_ns() >= deadline) return ready();
-    detail::wait_step(lock, waiters, deadline);
-  }
-  return true;
+  while (!ready() && detail::now_ns() < deadline) detail::wait_step(lock, waiters, deadline);
+  // Whether it waited or found what it waits for already there (on a loaded machine the
+  // answer may beat the wait), the rest of what happened until now is delivered first.
+  lock.unlock();
+  detail::settle();
+  lock.lock();
+  return ready();
 }
 
 }  // namespace clock

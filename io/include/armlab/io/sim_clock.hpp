@@ -54,9 +54,9 @@ class SimClock {
 
   // --- participants ----------------------------------------------------------------------
   // A slot for one thread, busy from the start; -1 when all are taken. Freed by leave()
-  // (and by the emulator when the process holding it has died). The clock stays at 0 until
-  // a `driver` (the host that runs the task) has joined: what runs before it does not
-  // depend on how long the programs took to start.
+  // (and by the emulator when the process holding it has died). The clock moves only while
+  // a `driver` (the host that runs the task) is there: what runs before it and between two
+  // drivers does not depend on how long the programs took to start.
   [[nodiscard]] int join(std::string_view name, bool driver = false) noexcept;
   void leave(int slot) noexcept;
   // Posts that slot `slot` waits until `wake_ns` (kNoDeadline: for a kick) and returns the

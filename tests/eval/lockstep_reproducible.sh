@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# Lockstep runs are reproducible: the same contest, level and seed twice give the same
+# result JSON, timings aside (wall time; the simulated times may differ by rounding), and the
+# same final truth to the last digit. Usage: lockstep_reproducible.sh SOURCE BUILD
+set -euo pipefail
+src=$1 build=$2
+tmp="$(mktemp -d "${TMPDIR:-/tmp}/armlab-repro-XXXXXX")"
+# Kept when the test fails, for its logs.
+trap 'if [ $? -eq 0 ]; then rm -rf "$tmp"; else echo "kept $tmp"; fi' EXIT
+for r in a b; do
+  ARMLAB_BUILD_DIR="$build" "$src/scripts/eval-run" --contest pick-n-sort --level 1 --seed 2 \
+    --out "$tmp/$r" --timeout 300
+done
+python3 - "$tmp/a/result.json" "$tmp/b/result.json" <<'PY'
+import json, sys
+a, b = (json.load(open(p)) for p in sys.argv[1:3])
+def strip(r):
+    r = dict(r)
+    for k in ("wall_s", "time_s"):
+        r.pop(k, None)
+    r["loop"] = {k: v for k, v in r["loop"].items() if k in ("cycles", "overruns", "read_timeouts")}
+    return r
+print(f"run a: {a['total']} of {a['full']} in {a['time_s']:.3f} s simulated, {a['wall_s']} s wall, "
+      f"{a['loop']['cycles']} cycles")
+print(f"run b: {b['total']} of {b['full']} in {b['time_s']:.3f} s simulated, {b['wall_s']} s wall, "
+      f"{b['loop']['cycles']} cycles")
+if a["full"] is None or a.get("failure") and "timeout" in a["failure"]:
+    sys.exit(f"run a did not finish: {a.get('failure')}")
+if abs(a["time_s"] - b["time_s"]) > 1e-6:
+    sys.exit(f"simulated times differ: {a['time_s']} and {b['time_s']}")
+sa, sb = strip(a), strip(b)
+if sa != sb:
+    for k in sorted(set(sa) | set(sb)):
+        if sa.get(k) != sb.get(k):
+            print(f"differs: {k}: {json.dumps(sa.get(k))[:400]} | {json.dumps(sb.get(k))[:400]}")
+    sys.exit("the two runs' results differ")
+print("identical, timings aside; final truth of", len(a["truth"]), "blocks identical")
+PY
