@@ -467,8 +467,14 @@ struct CommandServer::Impl {
         if (c.hello) c.send(event_message);
       }
     }
-    stream(st);
-    if (sim != nullptr) post_stream_deadline();
+    if (sim == nullptr) {
+      stream(st);
+    } else {
+      // Lockstep: only while the clock waits for this slot (its time has come), so that the
+      // state sent is the one of the cycle due with it, never one the clock has moved past.
+      if (sim->busy(stream_slot)) stream(loop.latest());
+      post_stream_deadline();
+    }
     if (sim != nullptr) {
       tick.expires_after(kSimulatedTick);
     } else {

@@ -44,6 +44,14 @@ void use_lockstep(const std::filesystem::path& path) {
   g_sim.store(g_clock.get());
 }
 
+void use_monotonic() {
+  io::SimClock* c = g_sim.exchange(nullptr);
+  if (c == nullptr) return;
+  if (t_slot.slot >= 0) c->leave(t_slot.slot);
+  t_slot.slot = -1;
+  g_clock.reset();
+}
+
 io::SimClock* simulated() noexcept {
   return g_sim.load();
 }

@@ -226,11 +226,15 @@ bool SimClock::settle(int slot, std::chrono::nanoseconds wall) const noexcept {
   const auto self = static_cast<std::int32_t>(::getpid());
   for (;;) {
     const std::uint32_t seen = page_->activity.load();
+    const std::int64_t now = page_->now_ns.load();
     bool quiet = page_->in_flight.load() == 0;
     for (int i = 0; i < kMaxSlots && quiet; ++i) {
       const SimSlot& s = page_->slots[i];
       const std::int32_t pid = s.pid.load();
-      if (i != slot && pid != 0 && pid != self && s.wake.load() == kBusy) quiet = false;
+      if (i == slot || pid == 0 || pid == self) continue;
+      // Busy, or due and about to be woken (advance() wakes the slots due one after the
+      // other: this one may be the first).
+      if (s.wake.load() <= now) quiet = false;
     }
     if (quiet) return true;
     if (std::chrono::steady_clock::now() >= until) return false;

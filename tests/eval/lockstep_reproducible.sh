@@ -18,7 +18,8 @@ def strip(r):
     r = dict(r)
     for k in ("wall_s", "time_s"):
         r.pop(k, None)
-    r["loop"] = {k: v for k, v in r["loop"].items() if k in ("cycles", "overruns", "read_timeouts")}
+    # The cycle count also holds the state query after the run: a timing, like the others.
+    r["loop"] = {k: v for k, v in r["loop"].items() if k in ("overruns", "read_timeouts")}
     return r
 print(f"run a: {a['total']} of {a['full']} in {a['time_s']:.3f} s simulated, {a['wall_s']} s wall, "
       f"{a['loop']['cycles']} cycles")

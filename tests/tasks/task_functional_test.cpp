@@ -31,34 +31,42 @@ std::string describe(const hil::v1::WorldState& w) {
   return s.str();
 }
 
+// Most runs go in lockstep simulated time (armlab-hil --lockstep: minutes of motion in
+// seconds, the same every time); the click tests and pick 'n sort level 1 run paced in real
+// time, the default, so that both clocks stay covered.
 class TaskTest : public ControllerTest {
  protected:
   void SetUp() override {}
-  // The twin paced, with a camera, on `scene` (a scene file's text).
+  // The twin (paced in real time, or in lockstep) with a camera.
+  void start_twin(std::vector<std::string> args) {
+    if (lockstep_) {
+      clock_ = scene_dir_.path() + "/clock";
+      args.insert(args.end(), {"--lockstep", clock_});
+      start(args, {"--lockstep", clock_});
+    } else {
+      args.insert(args.begin(), "--pace");
+      start(args);
+    }
+  }
+  // The twin with a camera on `scene` (a scene file's text).
   void start_with(const std::string& scene) {
     const std::string path = scene_dir_.path() + "/scene.yaml";
     std::ofstream(path) << scene;
-    start({"--pace", "--camera", "127.0.0.1:0", "--fps", "10", "--scene", path});
+    start_twin({"--camera", "127.0.0.1:0", "--fps", "10", "--scene", path});
     const auto c = hil_->process->wait_for_line("armlab-hil: camera ", 10s);
     ASSERT_TRUE(c) << hil_->process->output();
     camera_ = *c;
   }
-  // The twin paced, with a camera, on the seeded board of a contest's level.
+  // The twin with a camera on the seeded board of a contest's level.
   void start_contest(const std::string& name, int level, int seed,
                      std::vector<std::string> more = {}) {
-    std::vector<std::string> args{"--pace",
-                                  "--camera",
-                                  "127.0.0.1:0",
-                                  "--fps",
-                                  "10",
-                                  "--contest",
-                                  name,
-                                  "--level",
-                                  std::to_string(level),
-                                  "--seed",
-                                  std::to_string(seed)};
+    std::vector<std::string> args{"--camera",  "127.0.0.1:0",
+                                  "--fps",     "10",
+                                  "--contest", name,
+                                  "--level",   std::to_string(level),
+                                  "--seed",    std::to_string(seed)};
     args.insert(args.end(), more.begin(), more.end());
-    start(args);
+    start_twin(args);
     const auto c = hil_->process->wait_for_line("armlab-hil: camera ", 10s);
     ASSERT_TRUE(c) << hil_->process->output();
     camera_ = *c;
@@ -75,8 +83,7 @@ class TaskTest : public ControllerTest {
     return host::task::score(c, level, hil_control_->world(), std::nullopt);
   }
   int run_host(std::vector<std::string> rest, std::chrono::milliseconds timeout) {
-    std::vector<std::string> a{"--config", std::string(ARMLAB_SOURCE_DIR) + "/config/rx200.yaml",
-                               "--controller", "127.0.0.1:" + std::to_string(port_)};
+    std::vector<std::string> a = host_args();
     a.insert(a.end(), rest.begin(), rest.end());
     ChildProcess p(ARMLAB_HOST_EXE, a, true);
     const auto rc = p.wait_exit(timeout);
@@ -90,11 +97,21 @@ class TaskTest : public ControllerTest {
     calibration_ = out;
     return host::vision::load_calibration(out);
   }
+  // armlab-host's options before the subcommand.
+  std::vector<std::string> host_args() const {
+    std::vector<std::string> a{"--config", std::string(ARMLAB_SOURCE_DIR) + "/config/rx200.yaml",
+                               "--controller", "127.0.0.1:" + std::to_string(port_)};
+    if (lockstep_) a.insert(a.end(), {"--lockstep", clock_});
+    return a;
+  }
   TempDir scene_dir_;
   std::string camera_, calibration_, output_;
+  bool lockstep_ = true;
+  std::string clock_;
 };
 
 TEST_F(TaskTest, TwoClicksMoveABlockToTheClickedPoint) {
+  lockstep_ = false;
   start_with(
       "blocks:\n"
       "  - {id: 1, colour: red, size: 0.025, x: 0.12, y: 0.22, yaw: 0.3}\n"
@@ -134,6 +151,7 @@ TEST_F(TaskTest, TwoClicksMoveABlockToTheClickedPoint) {
 }
 
 TEST_F(TaskTest, AClickOnTheBareBoardIsRefusedNamingThePoint) {
+  lockstep_ = false;
   start_with("blocks:\n  - {id: 1, colour: red, size: 0.025, x: 0.12, y: 0.22, yaw: 0.3}\n");
   const host::vision::Calibration cal = calibrate();
   const auto bare = cal.world_to_pixel(Eigen::Vector3d(-0.2, 0.3, 0.0));
@@ -148,6 +166,7 @@ TEST_F(TaskTest, AClickOnTheBareBoardIsRefusedNamingThePoint) {
 }
 
 TEST_F(TaskTest, PickNSortLevelOneSortsTheLargeBlocksToTheRightOfTheArm) {
+  lockstep_ = false;
   start_with(
       "blocks:\n"
       "  - {id: 1, colour: red, size: 0.038, x: -0.14, y: 0.21, yaw: 0.4}\n"
@@ -257,17 +276,9 @@ TEST_F(TaskTest, AnOffCalibrationIsFoundByTheTagsAndRedoneSoNoGripMisses) {
 // level's end-to-end test).
 TEST_F(TaskTest, PickNStackLevelOneReachesFullScoreWithAStackKnockedDownMidRun) {
   start_contest("pick-n-stack", 1, 3);
-  std::vector<std::string> args{"--config",
-                                std::string(ARMLAB_SOURCE_DIR) + "/config/rx200.yaml",
-                                "--controller",
-                                "127.0.0.1:" + std::to_string(port_),
-                                "--json",
-                                "contest",
-                                "pick-n-stack",
-                                "--level",
-                                "1",
-                                "--camera",
-                                camera_};
+  std::vector<std::string> args = host_args();
+  args.insert(args.end(),
+              {"--json", "contest", "pick-n-stack", "--level", "1", "--camera", camera_});
   ChildProcess run(ARMLAB_HOST_EXE, args, true);
   // After the second landing a stack has two blocks: knock its top one down.
   bool knocked = false;

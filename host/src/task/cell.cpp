@@ -52,11 +52,11 @@ double Cell::opening() {
 }
 
 void Cell::run(const PickPlacePlan& plan, const char* what) {
-  auto last = std::chrono::steady_clock::now();
+  double last = clock::now();
   execute_plan(client_, config_, plan, [&](const StepReport& r) {
-    const auto now = std::chrono::steady_clock::now();
-    spdlog::debug("{}: {} {} ({:.2f} s planned, {:.2f} s taken)", what, r.step->label, r.state,
-                  r.step->move.duration, std::chrono::duration<double>(now - last).count());
+    const double now = clock::now();
+    spdlog::debug("{}: {} {} at {:.3f} s ({:.2f} s planned, {:.3f} s taken)", what, r.step->label,
+                  r.state, now, r.step->move.duration, now - last);
     last = now;
   });
 }

@@ -30,6 +30,9 @@ namespace clock {
 // From now on this process runs on the simulated clock at `path`; the calling thread joins
 // as its driver. Throws IoError (no clock there) or Error (no free slot).
 void use_lockstep(const std::filesystem::path& path);
+// Back to the monotonic clock, the calling thread's slot left (tests that run lockstep and
+// real-time cases in one process; no other thread may be waiting on the clock).
+void use_monotonic();
 // The shared clock in lockstep, nullptr on the monotonic clock.
 [[nodiscard]] io::SimClock* simulated() noexcept;
 
