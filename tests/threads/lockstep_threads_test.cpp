@@ -80,7 +80,7 @@ TEST_F(LockstepThreadsTest, ATrajectoryTakesItsDurationInSimulatedTime) {
     EXPECT_TRUE(r.succeeded) << r.state << ": " << r.reason;
     // Its 1 s, plus a cycle or two on either side (the command's, the result's): simulated
     // time, however long the threads took on this machine.
-    EXPECT_GE(took, 1.0) << took;
+    EXPECT_GT(took, 1.0 - 1e-6) << took;  // (sent from a stream's wake, a nanosecond late)
     EXPECT_LT(took, 1.05) << took;
     const double before = host::clock::now();
     host::clock::sleep_for(2s);
