@@ -28,6 +28,14 @@ class CoreTest : public ::testing::Test {
     return base_ + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(t));
   }
   Clock::time_point base_ = Clock::now() + std::chrono::seconds(1);
+  // The emulator's time and physics forward to t [s] (never back): for a loop thread that
+  // steps it as it talks to the emulated servos.
+  void step_to(double t) {
+    if (t <= t_) return;
+    t_ = t;
+    port_.set_time(t);
+    hil_.advance(t);
+  }
   // Runs `n` cycles at the loop rate, the emulator's physics in step.
   void run(int n) {
     for (int i = 0; i < n; ++i) {

@@ -27,12 +27,7 @@ using namespace std::chrono_literals;
 
 class LockstepThreadsTest : public CoreTest {
  public:
-  void step_to(double t) {
-    if (t <= t_) return;
-    t_ = t;
-    port_.set_time(t);
-    hil_.advance(t);
-  }
+  using CoreTest::step_to;
 };
 
 // The emulated servos' physics follows the simulated clock, stepped whenever the loop

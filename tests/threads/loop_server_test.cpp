@@ -24,12 +24,7 @@ using namespace std::chrono_literals;
 
 class LoopServerTest : public CoreTest {
  public:
-  void step_to(double t) {
-    if (t <= t_) return;
-    t_ = t;
-    port_.set_time(t);
-    hil_.advance(t);
-  }
+  using CoreTest::step_to;
 };
 
 // The emulator's clock follows the real one, stepped whenever the loop thread talks to it.
