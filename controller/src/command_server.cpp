@@ -23,16 +23,9 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 
-constexpr auto kTick = std::chrono::milliseconds(1);
+constexpr std::chrono::microseconds kTick{1000};
 // In lockstep the clock waits for what the server forwards: a shorter tick.
 constexpr auto kSimulatedTick = std::chrono::microseconds(200);
-
-// Lockstep: a loop time point as the shared clock's time [ns].
-std::int64_t simulated_ns(Clock::time_point t) {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(t.time_since_epoch() -
-                                                              SimulatedClock::kEpoch)
-      .count();
-}
 
 io::SessionLimits session_limits(const ServerLimits& limits) {
   io::SessionLimits l;
@@ -372,8 +365,9 @@ struct CommandServer::Impl {
         ack(c, seq, false, pb::NOT_ALLOWED, "busy: the previous trajectory has not been taken yet");
         return;
       }
+      (void)refresh();  // the trajectory starts from the loop's newest setpoint
       const std::string error =
-          decode_trajectory(config, limits, dt, m.trajectory(), latest_commanded(), *slot);
+          decode_trajectory(config, limits, dt, m.trajectory(), commanded, *slot);
       if (!error.empty()) {
         ack(c, seq, false, pb::INVALID_ARGUMENT, error);
         return;
@@ -430,7 +424,8 @@ struct CommandServer::Impl {
   void post_stream_deadline() {
     std::int64_t wake = io::SimClock::kNoDeadline;
     for (const auto& [id, c] : clients) {
-      if (c.hello && c.lockstep != nullptr) wake = std::min(wake, simulated_ns(c.next_stream));
+      if (c.hello && c.lockstep != nullptr)
+        wake = std::min(wake, SimulatedClock::to_ns(c.next_stream));
     }
     // A nanosecond after the loop's cycle due at the same time: the stream then always
     // carries that cycle's state, never the one before it.
@@ -441,16 +436,15 @@ struct CommandServer::Impl {
     }
   }
 
-  // The loop's newest setpoint (where a new trajectory starts): fresher than the last tick's.
-  const JointVector& latest_commanded() {
+  // The loop's newest state, its setpoint kept in `commanded` (where a new trajectory starts).
+  const LoopState& refresh() {
     const LoopState& st = loop.latest();
     for (std::size_t j = 0; j < kMaxJoints; ++j) commanded[j] = st.state.commanded[j];
-    return commanded;
+    return st;
   }
 
   void on_tick() {
-    const LoopState& st = loop.latest();
-    for (std::size_t j = 0; j < kMaxJoints; ++j) commanded[j] = st.state.commanded[j];
+    const LoopState& st = refresh();
     CommandResult r;
     while (loop.pop_result(r)) {
       if (sim != nullptr) sim->handled();  // the loop counted it (LoopClock::handed_over)
@@ -475,11 +469,7 @@ struct CommandServer::Impl {
       if (sim->busy(stream_slot)) stream(loop.latest());
       post_stream_deadline();
     }
-    if (sim != nullptr) {
-      tick.expires_after(kSimulatedTick);
-    } else {
-      tick.expires_after(kTick);
-    }
+    tick.expires_after(sim != nullptr ? kSimulatedTick : kTick);
     tick.async_wait([this](std::error_code ec) {
       if (!ec) on_tick();
     });

@@ -41,9 +41,7 @@ SimulatedClock::Clock::time_point SimulatedClock::now() noexcept {
 }
 
 bool SimulatedClock::sleep_until(Clock::time_point t, const std::atomic<bool>& stop) noexcept {
-  const auto ns =
-      std::chrono::duration_cast<std::chrono::nanoseconds>(t.time_since_epoch() - kEpoch);
-  return clock_.sleep_until(slot_, ns.count(), &stop);
+  return clock_.sleep_until(slot_, to_ns(t), &stop);
 }
 
 SimulatedClock::Clock::time_point SimulatedClock::bus_deadline(Clock::time_point) noexcept {

@@ -66,6 +66,11 @@ class SimulatedClock final : public LoopClock {
   void handed_over(std::size_t n) noexcept override;
   [[nodiscard]] bool simulated() const noexcept override { return true; }
   [[nodiscard]] io::SimClock& shared() noexcept { return clock_; }
+  // A time point of this clock as the shared clock's time [ns].
+  [[nodiscard]] static std::int64_t to_ns(Clock::time_point t) noexcept {
+    return std::chrono::duration_cast<std::chrono::nanoseconds>(t.time_since_epoch() - kEpoch)
+        .count();
+  }
 
  private:
   io::SimClock& clock_;
