@@ -286,7 +286,9 @@ void print_detect_table(const DetectReport& d, const VisionArgs& a) {
                 << std::setw(11) << b.edge_mm << std::setw(9) << p.x() * 1e3 << std::setw(9)
                 << p.y() * 1e3 << std::setw(9) << p.z() * 1e3 << std::setw(11) << b.yaw * deg
                 << std::setw(7) << b.level << std::setprecision(2) << std::setw(12) << b.confidence
-                << (b.distractor ? "  distractor (not a cube)" : "") << "\n";
+                << (b.distractor ? "  not a cube: " + std::string(workspace::to_string(b.shape))
+                                 : "")
+                << "\n";
     }
   }
   const auto distractors = static_cast<std::size_t>(

@@ -202,6 +202,14 @@ TEST_F(TaskTest, StackEmHighLevelOneBuildsTheRainbowRedAtTheBottom) {
     EXPECT_EQ(block(w, order[level]).level(), level) << describe(w) << output_;
 }
 
+// Level 3 on its seeded board: the small cubes' rainbow and the semicircles' and arches' own,
+// each upright, every point of the level's 600 from the twin's truth.
+TEST_F(TaskTest, StackEmHighLevelThreeStacksTheSemicirclesAndArchesApart) {
+  start_contest("stack-em-high", 3, 4);
+  const auto r = run_contest(contest::Contest::kStackEmHigh, 3);
+  EXPECT_EQ(r.points, 600) << host::task::to_text(r) << describe(hil_control_->world()) << output_;
+}
+
 // One level of each remaining contest on its seeded board, scored from the twin's truth.
 TEST_F(TaskTest, LineEmUpLevelOneReachesFullScore) {
   start_contest("line-em-up", 1, 5);

@@ -90,6 +90,8 @@ struct Worst {
   double centre_mm = 0, yaw_deg = 0, ms = 0, total_ms = 0;
   int frames = 0, blocks = 0, hidden = 0;
   double outline_fit = 1, rms = 0;  // least share of a cube's outline on its sides, worst residual
+  int shapes = 0;                   // other shapes in full view, their shape and pose judged
+  double shape_centre_mm = 0, shape_yaw_deg = 0;
 };
 
 // Share of a block's top face in the camera's view: a 9 x 9 grid of points on the face
@@ -235,10 +237,34 @@ class SceneScore {
     if (!cube) {
       EXPECT_TRUE(d.distractor) << where_ << ": " << hil::to_string(bt.block.shape) << " block "
                                 << bt.block.id << " not flagged as a distractor";
-      if (!d.distractor) failed_.emplace_back(bt.block.id, top);
+      if (!d.distractor || (!d.occluded && !check_shape(bt, d, top)))
+        failed_.emplace_back(bt.block.id, top);
       return;
     }
     if (!check_cube(bt, d, top)) failed_.emplace_back(bt.block.id, top);
+  }
+
+  // A shape in full view: which it is, its top's centre, its yaw (detection.hpp: an arch's
+  // modulo a half turn, a semicircle's whole, its curve side included).
+  bool check_shape(const hil::BlockTruth& bt, const DetectedBlock& d, const Eigen::Vector3d& top) {
+    ++worst_.shapes;
+    const std::string what = where_ + ": " + std::string(hil::to_string(bt.block.shape)) +
+                             " block " + std::to_string(bt.block.id);
+    EXPECT_EQ(d.shape, bt.block.shape) << what << " told as a " << workspace::to_string(d.shape)
+                                       << " (fill " << d.fill << ", aspect " << d.aspect << ")";
+    const double err_mm = (d.top_centre.head<2>() - top.head<2>()).norm() * 1e3;
+    const Eigen::Matrix3d rot = bt.block.pose.linear();
+    const double truth = std::atan2(rot(1, 0), rot(0, 0));
+    const double period = bt.block.shape == hil::Shape::kSemicircle ? 2 * kPi : kPi;
+    double yaw_err = std::fmod(std::abs(d.yaw - truth), period);
+    yaw_err = std::min(yaw_err, period - yaw_err) * 180 / kPi;
+    if (bt.block.shape == hil::Shape::kCylinder) yaw_err = 0;  // round: no yaw
+    worst_.shape_centre_mm = std::max(worst_.shape_centre_mm, err_mm);
+    worst_.shape_yaw_deg = std::max(worst_.shape_yaw_deg, yaw_err);
+    EXPECT_LT(err_mm, 3.0) << what << " at (" << top.x() << ", " << top.y() << ")";
+    EXPECT_LT(yaw_err, 5.0) << what << ": yaw " << d.yaw * 180 / kPi << " deg, truth "
+                            << truth * 180 / kPi << " deg";
+    return d.shape == bt.block.shape && err_mm < 3.0 && yaw_err < 5.0;
   }
 
   bool check_cube(const hil::BlockTruth& bt, const DetectedBlock& d, const Eigen::Vector3d& top) {
@@ -346,9 +372,11 @@ Worst run_scenes(const hil::SceneSpec& spec, int scenes, std::uint64_t seed0, Li
   std::printf(
       "[ detection ] %s: %d scenes, %d blocks (%d more less than half in view): worst top-centre "
       "error %.2f mm, yaw %.2f deg, side residual %.2f mm, outline on the sides %.2f; detection "
-      "%.1f ms mean, %.1f ms worst\n",
+      "%.1f ms mean, %.1f ms worst; %d other shapes in full view: worst centre %.2f mm, yaw "
+      "%.2f deg\n",
       name, worst.frames, worst.blocks, worst.hidden, worst.centre_mm, worst.yaw_deg, worst.rms,
-      worst.outline_fit, worst.total_ms / std::max(1, worst.frames), worst.ms);
+      worst.outline_fit, worst.total_ms / std::max(1, worst.frames), worst.ms, worst.shapes,
+      worst.shape_centre_mm, worst.shape_yaw_deg);
   return worst;
 }
 

@@ -141,6 +141,49 @@ TEST(ContestPlans, StackEmHighTakesRedFirstAndOnlyTheNextColourAfter) {
   EXPECT_NEAR(second->place.surface.x(), site.x() + 0.002, 1e-9) << "on the top as it stands";
 }
 
+vision::DetectedBlock shape(workspace::Shape sh, Colour c, double x, double y, int level,
+                            double yaw) {
+  vision::DetectedBlock d = seen(c, BlockSize::kLarge, x, y, level, yaw);
+  d.distractor = true;
+  d.shape = sh;
+  d.edge_mm = 38.0;
+  return d;
+}
+
+// Level 3: the small cubes in their stack, the semicircles and arches in one of their own;
+// a shape is held across its length and set down turned as the one under it.
+TEST(ContestPlans, StackEmHighLevelThreeStacksTheShapesApartFromTheCubes) {
+  using workspace::Shape;
+  WorldModel m(board());
+  auto plan = make_plan(contest::Contest::kStackEmHigh, 3, board());
+  m.update({shape(Shape::kSemicircle, Colour::kRed, 0.10, 0.20, 0, 0.4),
+            shape(Shape::kArch, Colour::kOrange, -0.05, 0.25, 0, -1.2),
+            seen(Colour::kOrange, BlockSize::kSmall, 0.05, 0.30)});
+  // No red small cube: the red semicircle starts the shapes' stack.
+  const auto first = plan->next(m, {});
+  ASSERT_TRUE(first);
+  const TrackedBlock* red = m.find(first->block);
+  ASSERT_NE(red, nullptr);
+  EXPECT_EQ(red->shape, Shape::kSemicircle) << first->what;
+  EXPECT_FALSE(first->pick.either_pair) << first->what;
+  EXPECT_NEAR(first->pick.yaw, 0.4, 1e-9) << "closing along its length";
+  EXPECT_NEAR(first->pick.size, 0.038, 1e-9);
+  EXPECT_NE(first->what.find("red semicircle onto the arches"), std::string::npos) << first->what;
+  // The red semicircle on the site, turned to 0.1 rad: the orange arch goes on it, turned too.
+  const Eigen::Vector3d site = first->place.surface;
+  m.update({shape(Shape::kSemicircle, Colour::kRed, site.x(), site.y(), 0, 0.1),
+            shape(Shape::kArch, Colour::kOrange, -0.05, 0.25, 0, -1.2),
+            seen(Colour::kOrange, BlockSize::kSmall, 0.05, 0.30)});
+  const auto second = plan->next(m, {});
+  ASSERT_TRUE(second);
+  EXPECT_EQ(m.find(second->block)->shape, Shape::kArch) << second->what;
+  EXPECT_NEAR(second->place.surface.z(), 0.038, 1e-9) << second->what;
+  EXPECT_NEAR(second->place.yaw, 0.1, 1e-9) << second->what;
+  EXPECT_FALSE(second->place.either_pair);
+  EXPECT_NEAR(second->pick.yaw, -1.2, 1e-9);
+  EXPECT_FALSE(plan->done(m));
+}
+
 TEST(Reach, TheTallestStackIsBoundedByTheArmAndSideGraspsReachHigher) {
   const ArmConfig a = arm();
   ReachOptions down;

@@ -14,10 +14,16 @@ PickTarget pick_of(const TrackedBlock& b) {
   t.top_centre = b.top_centre;
   t.yaw = b.yaw;
   t.size = b.edge;
+  // A semicircle or an arch is held across its length (body x): its width (size / 2) is
+  // under the pads' least opening.
+  if (b.stackable_shape()) t.either_pair = false;
   return t;
 }
 
 std::string name_of(const TrackedBlock& b) {
+  if (b.stackable_shape())
+    return std::string(workspace::to_string(b.colour)) + " " +
+           std::string(workspace::to_string(b.shape));
   if (b.distractor) return std::string(workspace::to_string(b.colour)) + " distractor";
   return std::string(workspace::to_string(b.colour)) + " " +
          std::string(workspace::to_string(b.size));

@@ -56,7 +56,7 @@ class StackPlan final : public ContestPlan {
     for (const Site& s : sites_) {
       const TrackedBlock* top = top_of(model, s);
       if (top == nullptr || skip.contains(top->id)) continue;
-      if (!s.accepts(*top, top->level, nullptr) && !top->distractor)
+      if (!s.accepts(*top, top->level, nullptr))
         return aside(model, *top, "off " + s.name + " (out of order)");
     }
     // The next block for the fullest site that is not full.
@@ -94,6 +94,9 @@ class StackPlan final : public ContestPlan {
     const Eigen::Vector2d xy = top ? top->xy() : s.xy;  // on the top as it stands
     m.place.surface = Eigen::Vector3d(xy.x(), xy.y(), z);
     m.place.yaw = top ? top->yaw : 0.0;
+    // A semicircle or an arch turned onto the one under it, its curve the same way (held at
+    // its yaw: pick_of).
+    if (b.stackable_shape()) m.place.either_pair = false;
     std::ostringstream w;
     w << name_of(b) << " onto " << s.name << " as block " << count_of(top) + 1;
     m.what = w.str();
@@ -167,6 +170,18 @@ Site rainbow_site(std::string name, Eigen::Vector2d xy, workspace::BlockSize siz
   return s;
 }
 
+// Stack 'em high level 3: the semicircles and arches in a stack of their own, rainbow order.
+Site shapes_site(Eigen::Vector2d xy) {
+  Site s;
+  s.name = "the arches";
+  s.xy = xy;
+  s.capacity = 6;
+  s.accepts = [](const TrackedBlock& b, int position, const TrackedBlock*) {
+    return b.stackable_shape() && plans::rainbow_index(b.colour) == position;
+  };
+  return s;
+}
+
 }  // namespace
 
 std::unique_ptr<ContestPlan> make_tag_stack_plan(int level, const workspace::Board& board,
@@ -193,8 +208,13 @@ std::unique_ptr<ContestPlan> make_rainbow_stack_plan(int level, const workspace:
   sites.push_back(rainbow_site("the large stack", {0.15, -0.11}, workspace::BlockSize::kLarge));
   if (level >= 2)
     sites.push_back(rainbow_site("the small stack", {-0.15, -0.11}, workspace::BlockSize::kSmall));
-  if (level == 3) sites.erase(sites.begin());  // L3: a small stack (and arches)
-  return std::make_unique<StackPlan>(std::move(sites), is_cube, options);
+  if (level < 3) return std::make_unique<StackPlan>(std::move(sites), is_cube, options);
+  // L3: the small stack, and the semicircles and arches where the large stack would stand.
+  sites.front() = shapes_site(sites.front().xy);
+  std::swap(sites.front(), sites.back());
+  return std::make_unique<StackPlan>(
+      std::move(sites), [](const TrackedBlock& b) { return is_cube(b) || b.stackable_shape(); },
+      options);
 }
 
 std::unique_ptr<ContestPlan> make_sky_plan(const workspace::Board& board,

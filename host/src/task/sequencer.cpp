@@ -131,8 +131,14 @@ bool Sequencer::attempt(Move m) {
   // Room for the open pads beside the block: the pair of faces with it.
   const FingerShape fingers = finger_shape(cell_.config());
   const double grasp_z = b->top_centre.z() - 0.5 * b->edge;
-  if (!choose_pair(model_, fingers, b->xy(), grasp_z, b->id, m.pick.yaw, m.pick.either_pair))
+  if (b->stackable_shape()) {
+    // Held across its length only (pick_of): that pair has room or it is crowded.
+    if (finger_collisions(model_, fingers, b->xy(), m.pick.yaw, grasp_z, b->id) > 0)
+      say("crowded", "no room for the open pads at its ends; taking it as it stands");
+  } else if (!choose_pair(model_, fingers, b->xy(), grasp_z, b->id, m.pick.yaw,
+                          m.pick.either_pair)) {
     say("crowded", "no pair of faces has room for the open pads; taking the given one");
+  }
   if ((b->top_centre - (m.place.surface + Eigen::Vector3d(0, 0, b->edge))).norm() < 0.01) {
     // The plan wants it where it already is: its goal and its judgement disagree.
     skip_.insert(m.block);

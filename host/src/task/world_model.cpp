@@ -16,11 +16,14 @@ TrackedBlock from_detection(const vision::DetectedBlock& d) {
   b.colour = d.colour;
   b.size = d.size;
   b.distractor = d.distractor;
+  b.shape = d.shape;
   b.top_centre = d.top_centre;
   b.yaw = d.yaw;
   b.level = d.level;
-  b.edge = d.distractor ? std::max(d.edge_mm * 1e-3, workspace::kSmallBlock)
-                        : workspace::edge_of(d.size);
+  b.edge = workspace::edge_of(d.size);
+  // Another shape: its measured size, unless within 3 mm of the class's (as it was made).
+  if (d.distractor && std::abs(d.edge_mm * 1e-3 - b.edge) > 0.003)
+    b.edge = std::max(d.edge_mm * 1e-3, workspace::kSmallBlock);
   return b;
 }
 
@@ -35,7 +38,8 @@ void WorldModel::update(const std::vector<vision::DetectedBlock>& detections) {
     double best_distance = options_.match_distance;
     for (std::size_t i = 0; i < blocks_.size(); ++i) {
       const TrackedBlock& b = blocks_[i];
-      if (matched[i] || b.colour != d.colour || b.size != d.size || b.distractor != d.distractor)
+      if (matched[i] || b.colour != d.colour || b.size != d.size || b.distractor != d.distractor ||
+          b.shape != d.shape)
         continue;
       const double distance = (b.top_centre - d.top_centre).norm();
       if (distance < best_distance) best_distance = distance, best = static_cast<int>(i);

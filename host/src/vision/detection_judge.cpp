@@ -101,6 +101,47 @@ bool covered(const TopMeasure& m, double face_z, const FrameMaps& f) {
   return total > 0 && 2 * over > total;
 }
 
+// [-pi/2, pi/2)
+double fold_half(double a) {
+  a = std::fmod(a + kPi / 2, kPi);
+  if (a < 0) a += kPi;
+  return a - kPi / 2;
+}
+
+// A distractor's shape and pose from its top's outline (detection.hpp, step 7).
+void measure_shape(const Outline& face, double fill, double aspect, DetectedBlock& blk) {
+  using workspace::Shape;
+  const bool oblong = aspect > 1.5, round = fill < 0.89;
+  blk.shape = oblong ? (round ? Shape::kSemicircle : Shape::kArch) : Shape::kCylinder;
+  const cv::RotatedRect rect = cv::minAreaRect(face.world);
+  std::array<cv::Point2f, 4> c;
+  rect.points(c.data());
+  cv::Point2d along = cv::Point2d(c[1] - c[0]), side = cv::Point2d(c[2] - c[1]);
+  if (std::hypot(side.x, side.y) > std::hypot(along.x, along.y)) std::swap(along, side);
+  const double length = std::hypot(along.x, along.y), width = std::hypot(side.x, side.y);
+  double yaw = blk.shape == Shape::kCylinder ? 0.0 : fold_half(std::atan2(along.y, along.x));
+  if (blk.shape == Shape::kSemicircle) {
+    // The outline's points within 2 mm of each long side: the flat face's runs the length.
+    const cv::Point2d n(-std::sin(yaw), std::cos(yaw));
+    int plus = 0, minus = 0;
+    for (std::size_t i = 0; i < face.world.size(); ++i) {
+      if (face.occluded[i] != 0) continue;
+      const cv::Point2d d = cv::Point2d(face.world[i]) - cv::Point2d(rect.center);
+      const double v = d.dot(n);
+      plus += v > width / 2 - 2.0 ? 1 : 0;
+      minus += v < -width / 2 + 2.0 ? 1 : 0;
+    }
+    if (plus > minus) yaw += kPi;  // the flat face on the +y side: the curve toward -y
+    if (yaw >= kPi) yaw -= 2 * kPi;
+  }
+  blk.yaw = yaw;
+  blk.edge_mm = length;
+  const double mid_size = (workspace::kSmallBlock + workspace::kLargeBlock) / 2 * 1e3;
+  blk.size = length > mid_size ? workspace::BlockSize::kLarge : workspace::BlockSize::kSmall;
+  blk.top_centre = Eigen::Vector3d(rect.center.x * 1e-3, rect.center.y * 1e-3, face.z);
+  blk.level = stack_level(face.z, length * 1e-3);
+}
+
 }  // namespace
 
 std::optional<DetectedBlock> judge(const Outline& face, const std::optional<cv::RotatedRect>& start,
@@ -142,6 +183,7 @@ std::optional<DetectedBlock> judge(const Outline& face, const std::optional<cv::
   blk.distractor = m->fit.rms > o.max_side_rms || edge_aspect > o.max_aspect ||
                    (pair && size_err > o.max_edge_error) ||
                    (!partial && (fill < o.min_fill || aspect > o.max_aspect));
+  if (blk.distractor) measure_shape(face, fill, aspect, blk);
   const double height_err =
       std::abs(face.z - m->size_mm * 1e-3 * (blk.level + 1)) / (m->size_mm * 1e-3);
   blk.confidence = std::clamp(1.0 - 2 * (partial ? 0.0 : size_err) - (partial ? 0.2 : 0.0) -

@@ -22,7 +22,8 @@ std::string to_json(const std::vector<DetectedBlock>& blocks) {
                    {"colour", std::string(workspace::to_string(b.colour))},
                    {"level", b.level},
                    {"confidence", b.confidence},
-                   {"distractor", b.distractor}});
+                   {"distractor", b.distractor},
+                   {"shape", std::string(workspace::to_string(b.shape))}});
   }
   return arr.dump();
 }
@@ -52,10 +53,13 @@ cv::Mat annotate(const cv::Mat& colour, const std::vector<DetectedBlock>& blocks
     const DetectedBlock& b = blocks[n];
     const cv::Scalar ink = b.distractor ? distractor_colour : block_colour;
     const double h = b.edge_mm * 0.5e-3, c = std::cos(b.yaw), s = std::sin(b.yaw);
+    const bool oblong =
+        b.shape == workspace::Shape::kSemicircle || b.shape == workspace::Shape::kArch;
+    const double hv = oblong ? h / 2 : h;  // an oblong top's outline: its rectangle
     std::vector<cv::Point> square;
     for (const auto& [u, v] : {std::pair{1, 1}, {-1, 1}, {-1, -1}, {1, -1}}) {
       const Eigen::Vector3d w =
-          b.top_centre + Eigen::Vector3d(h * (c * u - s * v), h * (s * u + c * v), 0);
+          b.top_centre + Eigen::Vector3d(h * c * u - hv * s * v, h * s * u + hv * c * v, 0);
       if (const auto px = calibration.world_to_pixel(w)) square.push_back(to_px(*px));
     }
     const auto centre = calibration.world_to_pixel(b.top_centre);
@@ -70,10 +74,10 @@ cv::Mat annotate(const cv::Mat& colour, const std::vector<DetectedBlock>& blocks
     cv::drawMarker(out, cp, ink, cv::MARKER_CROSS, 8, 1, cv::LINE_AA);
     char conf[16];
     std::snprintf(conf, sizeof conf, "%.2f", b.confidence);
-    const std::string label = std::to_string(n) + " " +
-                              std::string(workspace::to_string(b.colour)) + " " +
-                              std::string(b.distractor ? "other" : workspace::to_string(b.size)) +
-                              " L" + std::to_string(b.level) + " " + conf;
+    const std::string label =
+        std::to_string(n) + " " + std::string(workspace::to_string(b.colour)) + " " +
+        std::string(b.distractor ? workspace::to_string(b.shape) : workspace::to_string(b.size)) +
+        " L" + std::to_string(b.level) + " " + conf;
     const cv::Point at = cp + cv::Point(18, -18);
     cv::putText(out, label, at, cv::FONT_HERSHEY_SIMPLEX, 0.45, shadow, 3, cv::LINE_AA);
     cv::putText(out, label, at, cv::FONT_HERSHEY_SIMPLEX, 0.45, ink, 1, cv::LINE_AA);

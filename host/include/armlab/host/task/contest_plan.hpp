@@ -13,7 +13,10 @@
 //   rainbow order from the arm outwards; each block straight to its colour's place;
 //   distractors are left alone unless one stands on a place, and then moved away.
 // - stack-em-high: one stack per size in rainbow order (red at the bottom) beside the arm;
-//   a block that covers the next colour needed is moved aside first.
+//   a block that covers the next colour needed is moved aside first. Level 3: the small
+//   cubes' stack, and the semicircles and arches in rainbow order in one of their own where
+//   the large stack would stand, each held across its length and set down turned as the
+//   shape under it.
 // - to-the-sky: one tower of the blocks beside the base, where the arm places highest
 //   (reach.hpp: from the side near the top), as many as PlanOptions::blocks.
 #pragma once

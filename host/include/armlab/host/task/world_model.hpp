@@ -7,7 +7,8 @@
 // none starts a new block with a new id. A tracked block that a frame does not show is
 // missed; after forget_after such frames (one, by default) it is dropped (a block picked
 // up, knocked off the board, or hidden under another). Ids are never reused, so a plan can name a
-// block across frames. Distractors (shapes that are not cubes) are tracked like blocks and flagged.
+// block across frames. Distractors (shapes that are not cubes) are tracked like blocks, flagged,
+// with their shape, and matched to blocks of the same shape only.
 //
 // Geometry: a block's footprint is taken as the disc of its half diagonal around its top
 // centre (yaw unknown to a caller that asks about a place), which errs on the safe side.
@@ -27,15 +28,20 @@ struct TrackedBlock {
   int id = 0;
   workspace::Colour colour = workspace::Colour::kRed;
   workspace::BlockSize size = workspace::BlockSize::kSmall;
-  bool distractor = false;
+  bool distractor = false;                               // not a cube
+  workspace::Shape shape = workspace::Shape::kCube;      // as the detector told it
   Eigen::Vector3d top_centre = Eigen::Vector3d::Zero();  // [m] world
-  double yaw = 0;                                        // [rad] [-pi/4, pi/4) for cubes
-  int level = 0;                                         // 0 on the board
-  double edge = 0.025;                                   // [m] the size class's edge
-  int seen = 0;                                          // frames that showed it
-  int missed = 0;                                        // frames in a row that did not
+  double yaw = 0;       // [rad] [-pi/4, pi/4) for cubes; other shapes: their body x (detection.hpp)
+  int level = 0;        // 0 on the board
+  double edge = 0.025;  // [m] the size class's edge; other shapes: their size (long and tall)
+  int seen = 0;         // frames that showed it
+  int missed = 0;       // frames in a row that did not
 
   [[nodiscard]] Eigen::Vector2d xy() const { return top_centre.head<2>(); }
+  // A semicircle or an arch: flat top and bottom, so others stack on it (stack 'em high).
+  [[nodiscard]] bool stackable_shape() const {
+    return shape == workspace::Shape::kSemicircle || shape == workspace::Shape::kArch;
+  }
   [[nodiscard]] double bottom() const { return top_centre.z() - edge; }
   // [m] half the diagonal of its top face: the radius of the disc its footprint stays in.
   [[nodiscard]] double radius() const { return edge * 0.7072; }

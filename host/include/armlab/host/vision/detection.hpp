@@ -28,9 +28,19 @@
 //      k-means (2..4) gives each part's middle, each outline point goes to the part whose
 //      square it is nearest, and each part's sides are fitted to its own points.
 //   6. Size class from the edge (25 vs 38 mm); stack level from the top's height.
+//   7. A distractor's shape (workspace::Shape, every one as tall as its top is long) from its
+//      top: a round top (fill of its rectangle near pi/4) about as long as wide is a
+//      cylinder's; an oblong one (about twice as long as wide) is a semicircle's when round
+//      (the half disk), an arch's when full (its rectangle). Its centre and long axis come
+//      from the outline's min-area rectangle; a semicircle's curve side from which long side
+//      the outline runs along (the flat face runs the whole length, the curve touches it in
+//      the middle only). Told from a partly hidden top, the shape is a guess.
 //
 // Conventions: world frame as calibration.hpp; yaw about +z [rad], folded into
-// [-pi/4, pi/4) for cubes (a cube's yaw is defined modulo a quarter turn).
+// [-pi/4, pi/4) for cubes (a cube's yaw is defined modulo a quarter turn). For the other
+// shapes the yaw is their body x (workspace.hpp: the long axis of an oblong top), in
+// [-pi/2, pi/2) for an arch (symmetric), in [-pi, pi) for a semicircle (its body +y, toward
+// the curve, at yaw + pi/2), 0 for a cylinder.
 #pragma once
 
 #include <Eigen/Core>
@@ -50,17 +60,19 @@ struct DetectedBlock {
   Eigen::Vector3d top_centre = Eigen::Vector3d::Zero();  // [m] world, centre of the top face
   double yaw = 0;                                        // [rad] in [-pi/4, pi/4)
   workspace::BlockSize size = workspace::BlockSize::kSmall;
-  double edge_mm = 0;  // [mm] mean edge of the top face's min-area rectangle
+  double edge_mm = 0;  // [mm] mean edge of the top face's min-area rectangle; other shapes:
+                       // its long side (their size: workspace.hpp)
   workspace::Colour colour = workspace::Colour::kRed;
-  int level = 0;            // 0 on the board, 1 on one block, ...
-  double confidence = 0;    // 0..1
-  bool distractor = false;  // top face not a cube's square
-  int pixels = 0;           // pixels in the top face's region
-  double fill = 0;          // top face's area over its min-area rectangle's
-  double aspect = 0;        // long over short side of the rectangle
-  double fit_rms_mm = 0;    // [mm] residual of the outline to the fitted sides
-  double outline_fit = 0;   // share of the visible outline (corners aside) on the sides
-  bool occluded = false;    // part of the top is hidden behind something higher
+  int level = 0;                                     // 0 on the board, 1 on one block, ...
+  double confidence = 0;                             // 0..1
+  bool distractor = false;                           // top face not a cube's square
+  workspace::Shape shape = workspace::Shape::kCube;  // a distractor's: see the file's comment
+  int pixels = 0;                                    // pixels in the top face's region
+  double fill = 0;         // top face's area over its min-area rectangle's
+  double aspect = 0;       // long over short side of the rectangle
+  double fit_rms_mm = 0;   // [mm] residual of the outline to the fitted sides
+  double outline_fit = 0;  // share of the visible outline (corners aside) on the sides
+  bool occluded = false;   // part of the top is hidden behind something higher
 };
 
 // The stack level (cubes under it) of a cube top of edge `size` [m] whose top face is at
@@ -140,13 +152,14 @@ class BlockDetector {
 };
 
 // JSON array of {x, y, z (m), yaw (rad), size ("small"/"large"), edge_mm, colour, level,
-// confidence, distractor}.
+// confidence, distractor, shape}.
 [[nodiscard]] std::string to_json(const std::vector<DetectedBlock>& blocks);
 
 // A copy of `colour` with the detections and tags drawn over it: each block's top face as
-// its square (edge_mm at yaw, projected through the calibration) with a cross at its
-// centre and a label "<n> <colour> <size> L<level> <confidence>", in white on blocks and
-// grey crossed out on distractors; each tag's outline, first corner marked, and its id.
+// its square (edge_mm at yaw, projected through the calibration; a semicircle's or an arch's
+// as its rectangle) with a cross at its centre and a label "<n> <colour> <size or shape>
+// L<level> <confidence>", in white on blocks and grey crossed out on distractors; each tag's
+// outline, first corner marked, and its id.
 [[nodiscard]] cv::Mat annotate(const cv::Mat& colour, const std::vector<DetectedBlock>& blocks,
                                const Calibration& calibration,
                                const std::vector<TagDetection>& tags = {});
