@@ -13,6 +13,8 @@ target_sources(armlab_host PRIVATE src/teach_file.cpp)
 # Analytic inverse kinematics (Eigen, through armlab::kinematics).
 target_sources(armlab_host PRIVATE src/ik.cpp)
 target_link_libraries(armlab_host PUBLIC armlab::kinematics)
+# The arm's solids, for the joint moves kept clear of a tower (pick_place.hpp KeepOut).
+target_link_libraries(armlab_host PRIVATE armlab::workspace)
 
 # Plots (OpenCV).
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)

@@ -139,8 +139,18 @@ void World::knock_check(int candidate) {
     contact(i, parts.data(), count, touch, hit, pusher);
     if (hit >= 0 && !touching_[i]) {
       ++events_.knocks;
-      spdlog::debug("world: {} knocks block {}",
-                    hit < static_cast<int>(count) ? "the arm" : "the held block", blocks_[i].id);
+      // The parts in arm_solids' order, the fingers (the grasp's) last.
+      static constexpr std::array<const char*, 8> kPartNames{
+          "base",  "shoulder bracket", "upper arm", "forearm",
+          "wrist", "gripper",          "finger",    "finger"};
+      const auto h = static_cast<std::size_t>(hit);
+      const Eigen::Vector3d at = blocks_[i].pose.translation() * 1e3;
+      const Eigen::Vector3d tool = tool_.translation() * 1e3;
+      spdlog::debug(
+          "world: the {} knocks block {} at ({:.1f}, {:.1f}, {:.1f}) mm, the tool at ({:.1f}, "
+          "{:.1f}, {:.1f}) mm, the fingers {:.1f} mm apart",
+          h < count ? (h < kPartNames.size() ? kPartNames[h] : "arm") : "held block", blocks_[i].id,
+          at.x(), at.y(), at.z(), tool.x(), tool.y(), tool.z(), 2e3 * finger_);
     }
     // One knock per touch: counted at its first push, until the parts are apart again.
     touching_[i] = touch && (touching_[i] || hit >= 0);

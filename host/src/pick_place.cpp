@@ -6,6 +6,7 @@
 #include <optional>
 #include <sstream>
 
+#include "armlab/common/arm_solids.hpp"
 #include "armlab/common/error.hpp"
 #include "armlab/host/host_clock.hpp"
 #include "controller.pb.h"
@@ -89,6 +90,24 @@ void PickPlacePlanner::append_line(kin::JointAngles& q, const IkTarget& target, 
   plan.steps.push_back(std::move(s));
 }
 
+bool PickPlacePlanner::sweeps_through(const kin::JointAngles& a, const kin::JointAngles& b,
+                                      const KeepOut& column, double held) const {
+  Eigen::Isometry3d box = Eigen::Isometry3d::Identity();
+  box.translation() = Eigen::Vector3d(column.xy.x(), column.xy.y(), column.top / 2);
+  const Eigen::Vector3d half(column.half, column.half, column.top / 2);
+  for (int k = 0; k <= 40; ++k) {
+    kin::JointAngles m{};
+    for (std::size_t j = 0; j < m.size(); ++j) m[j] = a[j] + (b[j] - a[j]) * k / 40.0;
+    for (const kin::Solid& solid : kin::arm_solids(fk_, m, std::max(held / 2, 0.012))) {
+      if (kin::boxes_overlap(solid.pose, solid.half_extents, box, half)) return true;
+    }
+    if (held > 0 &&
+        kin::boxes_overlap(fk_.fk_world(m), Eigen::Vector3d::Constant(held / 2), box, half))
+      return true;
+  }
+  return false;
+}
+
 void PickPlacePlanner::append_move(kin::JointAngles& q, const kin::JointAngles& goal,
                                    const char* label, PickPlacePlan& plan) const {
   // The tool's lowest point along the straight joint-space path, by FK.
@@ -161,7 +180,13 @@ void PickPlacePlanner::lift_to_safe_height(kin::JointAngles& q, PickPlacePlan& p
 
 void PickPlacePlanner::vertical_visit(kin::JointAngles& q, const Eigen::Vector3d& grasp_world,
                                       const IkTarget& shape, PlanStep::Kind action,
-                                      const char* down, const char* up, PickPlacePlan& plan) const {
+                                      const char* down, const char* up, const Sweep& sweep,
+                                      PickPlacePlan& plan) const {
+  const double back_out = sweep.back_out;
+  // Level, toward the arm's axis from the grasp point.
+  Eigen::Vector3d inward = fk_.world_from_base().translation() - grasp_world;
+  inward.z() = 0;
+  inward.normalize();
   // The point above must be reachable at the same pitch as the grasp point, for the line
   // between them. Far out it may not be: then tilt further toward horizontal (within
   // max_pitch_change of straight down), and failing that, approach from approach_height
@@ -188,47 +213,108 @@ void PickPlacePlanner::vertical_visit(kin::JointAngles& q, const Eigen::Vector3d
         }
         continue;
       }
-      // The lines down and up may still cross a singularity at this pitch: then the next.
-      PickPlacePlan tried = plan;
-      kin::JointAngles qt = q;
-      if (std::abs(pitch - shape.pitch) > 1e-9 || rise < full_rise) {
-        std::ostringstream note;
-        note.precision(3);
-        note << "approach from " << rise * 1e3 << " mm above at pitch " << pitch
-             << " rad (the point above is out of reach at pitch " << shape.pitch << " rad)";
-        tried.note += (tried.note.empty() ? "" : "; ") + note.str();
+      // The lines down and up may still cross a singularity from this solution above (the
+      // arm near straight, elbow up and down close): then the next solution, the next pitch.
+      for (const IkSolution& start : ra.solutions) {
+        PickPlacePlan tried = plan;
+        kin::JointAngles qt = q;
+        if (std::abs(pitch - shape.pitch) > 1e-9 || rise < full_rise) {
+          std::ostringstream note;
+          note.precision(3);
+          note << "approach from " << rise * 1e3 << " mm above at pitch " << pitch
+               << " rad (the point above is out of reach at pitch " << shape.pitch << " rad)";
+          tried.note += (tried.note.empty() ? "" : "; ") + note.str();
+        }
+        try {
+          tried.pitch = pitch;
+          if (back_out > 0) {
+            // The way the retreat goes, reversed: to back_out inward of the point above, then
+            // level out over it.
+            IkTarget in = above;
+            in.position =
+                base_from_world * (grasp_world + Eigen::Vector3d(0, 0, rise) + inward * back_out);
+            // On the branch of this solution above: the level line out keeps it.
+            const IkResult ri = ik_.solve(in, q);
+            const auto same =
+                std::find_if(ri.solutions.begin(), ri.solutions.end(), [&](const IkSolution& c) {
+                  return c.elbow_up == start.elbow_up && c.waist_flipped == start.waist_flipped;
+                });
+            if (same == ri.solutions.end()) throw Error("no solution inward on its branch");
+            const kin::JointAngles in_q = same->q;
+            std::vector<kin::JointAngles> legs{in_q};
+            if (sweep.keep_out && sweeps_through(qt, in_q, *sweep.keep_out, sweep.held)) {
+              // Take that shape where the arm points now, then turn the waist alone: turning,
+              // nothing comes nearer the stack than the held block's far side.
+              kin::JointAngles shaped = in_q;
+              shaped[0] = qt[0];
+              legs = {shaped, in_q};
+              kin::JointAngles from = qt;
+              for (const kin::JointAngles& leg : legs) {
+                if (sweeps_through(from, leg, *sweep.keep_out, sweep.held))
+                  throw Error("the joint move to " + mm(fk_.world_from_base() * in.position) +
+                              " sweeps the arm through the stack, turned there or not");
+                from = leg;
+              }
+            }
+            for (const kin::JointAngles& leg : legs) append_move(qt, leg, "approach", tried);
+            append_line(qt, above, "approach", tried);
+          } else if (sweep.keep_out && sweeps_through(qt, start.q, *sweep.keep_out, sweep.held)) {
+            // As above: the shape where the arm points now, then the waist alone.
+            kin::JointAngles shaped = start.q;
+            shaped[0] = qt[0];
+            if (sweeps_through(qt, shaped, *sweep.keep_out, sweep.held) ||
+                sweeps_through(shaped, start.q, *sweep.keep_out, sweep.held))
+              throw Error(
+                  "the joint move over the stack sweeps the arm through it, turned there "
+                  "or not");
+            append_move(qt, shaped, "approach", tried);
+            append_move(qt, start.q, "approach", tried);
+          } else {
+            append_move(qt, start.q, "approach", tried);
+          }
+          append_line(qt, at, down, tried);
+          PlanStep g;
+          g.kind = action;
+          g.label = action == PlanStep::Kind::kClose ? "close" : "open";
+          g.end = qt;
+          tried.steps.push_back(g);
+          if (back_out > 0) {
+            // Level, straight toward the arm's axis: the open pads slide past the block's sides
+            // and the fingers come off it before anything turns.
+            IkTarget out = at;
+            out.position = base_from_world * (grasp_world + inward * back_out);
+            append_line(qt, out, up, tried);
+          } else {
+            append_line(qt, above, up, tried);
+          }
+        } catch (const Error& e) {
+          if (!first_error) first_error = std::string(down) + ": " + e.what();
+          continue;
+        }
+        plan = std::move(tried);
+        q = qt;
+        return;
       }
-      try {
-        tried.pitch = pitch;
-        append_move(qt, ra.solutions.front().q, "approach", tried);
-        append_line(qt, at, down, tried);
-        PlanStep g;
-        g.kind = action;
-        g.label = action == PlanStep::Kind::kClose ? "close" : "open";
-        g.end = qt;
-        tried.steps.push_back(g);
-        append_line(qt, above, up, tried);
-      } catch (const Error& e) {
-        if (!first_error) first_error = std::string(down) + ": " + e.what();
-        continue;
-      }
-      plan = std::move(tried);
-      q = qt;
-      return;
     }
   }
   throw Error(*first_error);
 }
 
 void PickPlacePlanner::visit(kin::JointAngles& q, const Eigen::Vector3d& point, double yaw,
-                             bool either_pair, const std::string& what, PlanStep::Kind action,
-                             const char* up, PickPlacePlan& plan) const {
-  // Straight down if it can, else the nearest pitch that works; the roll folded by the
-  // cube's symmetry to the faces nearest the wrist.
+                             bool either_pair, std::optional<double> pitch, const Sweep& sweep,
+                             const std::string& what, PlanStep::Kind action, const char* up,
+                             PickPlacePlan& plan) const {
+  // Straight down if it can, else the nearest pitch that works (or the pitch given); the
+  // roll folded by the cube's symmetry to the faces nearest the wrist.
   IkResult r;
   try {
-    r = ik_.solve_nearest_pitch(base_target(point, kPi / 2, yaw, either_pair), q,
-                                options_.max_pitch_change);
+    if (pitch) {
+      r = ik_.solve(base_target(point, *pitch, yaw, either_pair), q);
+      r.pitch_used = *pitch;
+    } else {
+      r = ik_.solve_nearest_pitch(base_target(point, kPi / 2, yaw, either_pair), q,
+                                  options_.max_pitch_change);
+    }
   } catch (const Error& e) {
     throw Error(what + ": " + e.what());
   }
@@ -237,7 +323,7 @@ void PickPlacePlanner::visit(kin::JointAngles& q, const Eigen::Vector3d& point, 
   IkTarget shape;
   shape.pitch = r.pitch_used;
   shape.roll = r.solutions.front().roll;
-  vertical_visit(q, point, shape, action, "descend", up, plan);
+  vertical_visit(q, point, shape, action, "descend", up, sweep, plan);
 }
 
 PickPlacePlan PickPlacePlanner::pick(const kin::JointAngles& current,
@@ -254,8 +340,8 @@ PickPlacePlan PickPlacePlanner::pick(const kin::JointAngles& current,
   plan.steps.push_back(open);
   const Eigen::Vector3d grasp =
       block.top_centre - Eigen::Vector3d(0, 0, options_.grasp_depth * block.size);
-  visit(q, grasp, block.yaw, block.either_pair, "pick at " + mm(block.top_centre),
-        PlanStep::Kind::kClose, "lift", plan);
+  visit(q, grasp, block.yaw, block.either_pair, std::nullopt, Sweep{},
+        "pick at " + mm(block.top_centre), PlanStep::Kind::kClose, "lift", plan);
   return plan;
 }
 
@@ -269,7 +355,20 @@ PickPlacePlan PickPlacePlanner::place(const kin::JointAngles& current, const Pla
   const Eigen::Vector3d release =
       where.surface +
       Eigen::Vector3d(0, 0, (1 - options_.grasp_depth) * size + options_.release_clearance);
-  visit(q, release, where.yaw, where.either_pair, "place at " + mm(where.surface),
+  double yaw = where.yaw;
+  bool either = where.either_pair;
+  if (where.level_pads) {
+    // The closing direction across the arm's reach, horizontal at any pitch (wrist_rotate 0,
+    // or pi reaching back over the base): q_wrist_rotate = q_waist + pi/2 - roll.
+    const Eigen::Vector3d out = release - fk_.world_from_base().translation();
+    yaw = std::atan2(out.y(), out.x()) + kPi / 2;
+    either = false;
+  }
+  Sweep sweep;
+  sweep.back_out = where.back_out;
+  sweep.keep_out = where.keep_out ? &*where.keep_out : nullptr;
+  sweep.held = size;
+  visit(q, release, yaw, either, where.pitch, sweep, "place at " + mm(where.surface),
         PlanStep::Kind::kOpen, "retreat", plan);
   return plan;
 }

@@ -230,6 +230,22 @@ TEST_F(TaskTest, ToTheSkyStacksTheBlocksItIsAskedFor) {
   EXPECT_EQ(w.events().knocks(), 0U) << output_;
 }
 
+// The whole tower on a seeded board: the bound the reach analysis states (19 cubes of 25 mm),
+// its high places tilted toward the side with the pads level, approached and left level
+// toward the base, so that no place knocks the tower (every knock and topple the twin saw
+// is printed on failure).
+TEST_F(TaskTest, ToTheSkyBuildsTheTowerToTheArmsBoundWithoutToppling) {
+  start_contest("to-the-sky", 1, 5);
+  const auto r = run_contest(contest::Contest::kToTheSky, 1);
+  int tallest = 0;
+  const auto w = hil_control_->world();
+  for (const auto& b : w.blocks()) tallest = std::max(tallest, b.level() + 1);
+  EXPECT_EQ(tallest, 19) << host::task::to_text(r) << describe(w) << output_;
+  EXPECT_EQ(r.points, 8 * 30 + 11 * 50) << host::task::to_text(r);
+  EXPECT_EQ(w.events().topples(), 0U) << w.events().knocks() << " knocks\n" << output_;
+  EXPECT_NE(output_.find("the arm can build 19 cubes of 25 mm"), std::string::npos) << output_;
+}
+
 // The course team's failure modes (../shared/CONTESTS.md): grips that fail, stacks that
 // fall, runs over time. Each test makes the cause happen in the twin and checks the recovery.
 

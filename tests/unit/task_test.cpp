@@ -5,9 +5,11 @@
 #include <cmath>
 
 #include "armlab/common/arm_config.hpp"
+#include "armlab/common/arm_solids.hpp"
 #include "armlab/host/task/contest_plan.hpp"
 #include "armlab/host/task/finger_room.hpp"
 #include "armlab/host/task/reach.hpp"
+#include "armlab/host/task/tower.hpp"
 #include "armlab/host/task/world_model.hpp"
 
 namespace armlab::host::task {
@@ -203,6 +205,84 @@ TEST(Reach, TheTallestStackIsBoundedByTheArmAndSideGraspsReachHigher) {
     EXPECT_FALSE(can_place_on(a, size, any.blocks * size, any.distance, {}, pitch));
     // Never above what the links can reach: shoulder height plus both links and the tool.
     EXPECT_LT(any.top, 0.7);
+    // Where the pads hold it: the tool point lower on the cube raises the reach by as much,
+    // but lowers the fingers as far toward the stack's top (the pads, 24 mm wide, hang 12 mm
+    // under the tool point in a side place): held by its middle is about the best there is.
+    for (const double depth : {0.3, 0.6, 0.76}) {
+      ReachOptions held = {};
+      held.grasp_depth = depth;
+      const StackBound b = highest_stack(a, size, held);
+      std::cout << "  the tool point " << depth * size * 1e3 << " mm under the cube's top: "
+                << b.blocks << " (top " << b.top * 1e3 << " mm)\n";
+      EXPECT_LE(b.blocks, any.blocks + 1) << "grasp depth " << depth;
+    }
+  }
+}
+
+// To the sky's high places (tower.hpp): each at the pitch its reach analysis found, the pads
+// level, the approach and the retreat level toward the base, and no joint move sweeping the
+// arm, its fingers or the held cube through the tower standing there.
+TEST(Tower, APlaceHighOnTheTowerKeepsThePadsLevelAndTheArmClearOfTheTower) {
+  const ArmConfig a = arm();
+  CellOptions cell;
+  PlanOptions po;
+  const StackBound bound = plan_tower(a, 0, cell, po);
+  ASSERT_EQ(static_cast<int>(po.tower_pitches.size()), bound.blocks);
+  EXPECT_NEAR(po.tower_pitches.front(), kPi / 2, 1e-9) << "the first places straight down";
+  EXPECT_LT(po.tower_pitches.back(), 0.5) << "the last from the side";
+  const PickPlacePlanner planner(a, cell.motion);
+  const kin::ArmKinematics fk(a);
+  const double edge = workspace::kSmallBlock;
+  for (const int n : {12, 16, bound.blocks - 1}) {
+    // A tower of n cubes on the site; a cube taken from the board beyond it, far side.
+    const Eigen::Vector3d top(po.tower.x(), po.tower.y(), n * edge);
+    PickTarget cube;
+    cube.top_centre = {-0.25, 0.12, edge};
+    cube.size = edge;
+    PlaceTarget on;
+    on.surface = top;
+    on.level_pads = true;
+    on.pitch = po.tower_pitches[static_cast<std::size_t>(n)];
+    on.back_out = po.tower_back_out;
+    on.keep_out = KeepOut{po.tower, edge / std::sqrt(2.0), top.z()};
+    const PickPlacePlan plan = planner.pick_and_place(kin::JointAngles{}, cube, on);
+    std::string kinds;
+    const PlanStep* release = nullptr;  // the last opening: the place's
+    for (const PlanStep& st : plan.steps) {
+      kinds += st.label + " ";
+      if (st.kind == PlanStep::Kind::kOpen) release = &st;
+    }
+    EXPECT_NE(kinds.find("approach descend open retreat"),
+              std::string::npos)
+        << "n " << n << ": " << kinds;
+    // Level pads: wrist_rotate 0 (or a half turn) at the release.
+    const double wrist = std::remainder(release->end[4], kPi);
+    EXPECT_NEAR(wrist, 0.0, 1e-6) << "n " << n << ": wrist_rotate " << release->end[4];
+    const Eigen::Vector3d at = fk.fk_world(release->end).translation();
+    EXPECT_LT((at - (top + Eigen::Vector3d(0, 0, edge / 2 + cell.motion.release_clearance))).norm(),
+              1e-6)
+        << "n " << n << ": released at " << at.transpose();
+    // The retreat ends level and back_out nearer the base.
+    const Eigen::Vector3d out = fk.fk_world(plan.steps.back().end).translation();
+    EXPECT_NEAR(out.z(), at.z(), 1e-4) << "n " << n;
+    EXPECT_NEAR(at.head<2>().norm() - out.head<2>().norm(), po.tower_back_out, 1e-4) << "n " << n;
+    // No point of any move of the place (after the pick's lift) puts a solid in the tower.
+    Eigen::Isometry3d column = Eigen::Isometry3d::Identity();
+    column.translation() = Eigen::Vector3d(top.x(), top.y(), top.z() / 2);
+    const Eigen::Vector3d half(edge / std::sqrt(2.0) - 0.001, edge / std::sqrt(2.0) - 0.001,
+                               top.z() / 2 - 0.001);
+    bool placing = false;
+    for (const PlanStep& st : plan.steps) {
+      placing |= st.kind == PlanStep::Kind::kClose;
+      if (!placing || st.kind != PlanStep::Kind::kMove) continue;
+      for (const auto& point : st.move.trajectory.points) {
+        const kin::JointAngles q = kin::to_joint_angles(point.positions);
+        for (const kin::Solid& solid : kin::arm_solids(fk, q, edge / 2))
+          ASSERT_FALSE(kin::boxes_overlap(solid.pose, solid.half_extents, column, half))
+              << "n " << n << ": " << st.label << " puts the arm in the tower at tool "
+              << fk.fk_world(q).translation().transpose();
+      }
+    }
   }
 }
 

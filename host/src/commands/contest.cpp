@@ -98,6 +98,11 @@ void plan_tower(const ArmConfig& config, const ContestArgs& a, bool as_json, tas
               << bound.top * 1e3 << " mm, " << bound.distance * 1e3
               << " mm from the base, the last at pitch " << bound.pitch * 180 / kPi
               << " deg); stacking " << po.blocks << std::endl;
+  if (!as_json && !po.tower_pitches.empty()) {
+    std::cout << "to-the-sky: each place's pitch [deg], from the first:";
+    for (double p : po.tower_pitches) std::cout << " " << std::lround(p * 180 / kPi);
+    std::cout << std::endl;
+  }
 }
 
 int run_contest(const GlobalOptions& g, const ContestArgs& a) {

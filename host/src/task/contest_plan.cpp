@@ -1,6 +1,7 @@
 // The plans' shared parts and the factory; each contest's plan is in plan_*.cpp.
 #include "armlab/host/task/contest_plan.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -80,6 +81,21 @@ std::vector<const TrackedBlock*> by_height_then_reach(
     return a->xy().norm() < b->xy().norm();
   });
   return out;
+}
+
+bool has_room(const WorldModel& model, const FingerShape& fingers, const TrackedBlock& b) {
+  const double grasp_z = b.top_centre.z() - 0.5 * b.edge;
+  if (b.stackable_shape())
+    return finger_collisions(model, fingers, b.xy(), b.yaw, grasp_z, b.id) == 0;
+  double yaw = b.yaw;
+  bool either = true;
+  return choose_pair(model, fingers, b.xy(), grasp_z, b.id, yaw, either);
+}
+
+void room_first(const WorldModel& model, const FingerShape& fingers,
+                std::vector<const TrackedBlock*>& blocks) {
+  std::stable_partition(blocks.begin(), blocks.end(),
+                        [&](const TrackedBlock* b) { return has_room(model, fingers, *b); });
 }
 
 std::optional<Move> board_move(const WorldModel& model, const PlanOptions& options,

@@ -48,8 +48,9 @@ class LinePlan final : public ContestPlan {
         for (int k = 0; k < 6; ++k)
           if (on_place(model, size, k) == &b) return away(model, b);
     }
-    const auto todo = plans::by_height_then_reach(
+    auto todo = plans::by_height_then_reach(
         model, skip, [&](const TrackedBlock& b) { return !b.distractor && !in_place(b); });
+    plans::room_first(model, options_.fingers, todo);
     for (const TrackedBlock* b : todo) {
       const int k = plans::rainbow_index(b->colour);
       const Eigen::Vector2d p = place_of(b->size, k);

@@ -33,8 +33,9 @@ class SortPlan final : public ContestPlan {
   }
 
   std::optional<Move> next(const WorldModel& model, const std::set<int>& skip) override {
-    const auto todo =
+    auto todo =
         plans::by_height_then_reach(model, skip, [&](const TrackedBlock& b) { return !sorted(b); });
+    plans::room_first(model, options_.fingers, todo);
     for (const TrackedBlock* b : todo) {
       const double side = b->size == workspace::BlockSize::kLarge ? 1.0 : -1.0;
       for (const Eigen::Vector2d& p : places_) {

@@ -22,11 +22,16 @@ struct Site {
   std::string name;
   Eigen::Vector2d xy;
   int capacity = 3;
+  bool level_pads = false;  // places on it keep the pads level (PlaceTarget), the yaw free
   // Whether `b` may go at `position` (0 = bottom) on a stack whose top is `top` (or none).
   std::function<bool(const TrackedBlock& b, int position, const TrackedBlock* top)> accepts;
 };
 
 constexpr double kOnSite = 0.015;  // [m] a block this near a site's centre stands on it
+// [m] a block this near a tower's axis is beside it: the open gripper (60 mm across) and the
+// fingers coming down over it pass the tower's side.
+constexpr double kBesideTower = 0.075;
+constexpr int kShortTower = 3;  // blocks: a tower this short stays under the pick's approach
 
 class StackPlan final : public ContestPlan {
  public:
@@ -62,8 +67,20 @@ class StackPlan final : public ContestPlan {
     // The next block for the fullest site that is not full.
     const auto candidates = plans::by_height_then_reach(
         model, skip, [&](const TrackedBlock& b) { return wanted_(b) && !on_a_site(model, b); });
-    // The largest that fits first: a stack's base takes the large blocks.
+    // The largest that fits first: a stack's base takes the large blocks; of those alike, one
+    // with room for the open pads beside it before one crowded by a neighbour (a pad coming
+    // down on the neighbour pushes both, and the grasp closes on nothing).
     auto largest = candidates;
+    plans::room_first(model, options_.fingers, largest);
+    // Beside a tower the gripper comes down past it: a block there is taken while the tower
+    // is short, else last (its pick would sweep the gripper through the tower).
+    for (const Site& s : sites_) {
+      if (!s.level_pads) continue;
+      const bool short_tower = count_of(top_of(model, s)) < kShortTower;
+      std::stable_partition(largest.begin(), largest.end(), [&](const TrackedBlock* b) {
+        return ((b->xy() - s.xy).norm() < kBesideTower) == short_tower;
+      });
+    }
     std::stable_sort(
         largest.begin(), largest.end(),
         [](const TrackedBlock* a, const TrackedBlock* b) { return a->edge > b->edge; });
@@ -91,12 +108,33 @@ class StackPlan final : public ContestPlan {
     m.block = b.id;
     m.pick = pick_of(b);
     const double z = top ? top->top_centre.z() : 0.0;
-    const Eigen::Vector2d xy = top ? top->xy() : s.xy;  // on the top as it stands
+    Eigen::Vector2d xy = top ? top->xy() : s.xy;  // on the top as it stands
+    if (top && s.level_pads) {
+      // The tower: on its axis, where its reach was worked out and where each place undoes
+      // the lean of the ones before, when the top stands near it (a cube set 6 mm off the
+      // one under it still has its centre of mass well over it).
+      constexpr double kToAxis = 0.006;  // [m]
+      const Eigen::Vector2d off = s.xy - top->xy();
+      xy += off.norm() <= kToAxis ? off : off.normalized() * kToAxis;
+    }
     m.place.surface = Eigen::Vector3d(xy.x(), xy.y(), z);
     m.place.yaw = top ? top->yaw : 0.0;
     // A semicircle or an arch turned onto the one under it, its curve the same way (held at
     // its yaw: pick_of).
     if (b.stackable_shape()) m.place.either_pair = false;
+    m.place.level_pads = s.level_pads;
+    const auto n = static_cast<std::size_t>(count_of(top));
+    if (s.level_pads && n < options_.tower_pitches.size())
+      m.place.pitch = options_.tower_pitches[n];
+    if (s.level_pads && top) {
+      KeepOut k;  // the tower under the place, as wide as its top at any yaw
+      k.xy = top->xy();
+      k.half = 0.5 * std::sqrt(2.0) * top->edge;
+      k.top = z;
+      m.place.keep_out = k;
+    }
+    if (m.place.pitch && *m.place.pitch < kPi / 2 - 1e-9)
+      m.place.back_out = options_.tower_back_out;
     std::ostringstream w;
     w << name_of(b) << " onto " << s.name << " as block " << count_of(top) + 1;
     m.what = w.str();
@@ -132,6 +170,12 @@ class StackPlan final : public ContestPlan {
       if (count_of(top) < s.capacity || !s.accepts(*top, top->level, nullptr)) return false;
     }
     return true;
+  }
+
+  std::optional<Eigen::Vector2d> passed_by() const override {
+    for (const Site& s : sites_)
+      if (s.level_pads) return s.xy;
+    return std::nullopt;
   }
 
   std::string progress(const WorldModel& model) const override {
@@ -225,6 +269,9 @@ std::unique_ptr<ContestPlan> make_sky_plan(const workspace::Board& board,
   s.xy = options.tower;
   s.capacity = options.blocks > 0 ? options.blocks : 40;
   s.accepts = size_rule;
+  // Its high places are tilted toward the side: a rolled wrist would swing a finger down
+  // through the tower's top as the pads open.
+  s.level_pads = true;
   std::vector<Site> sites{s};
   return std::make_unique<StackPlan>(std::move(sites), is_cube, options);
 }

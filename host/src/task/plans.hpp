@@ -35,6 +35,16 @@ namespace plans {
     const WorldModel& model, const std::set<int>& skip,
     const std::function<bool(const TrackedBlock&)>& want);
 
+// Whether the open pads have room beside `b` (finger_room.hpp): a cube on either pair of
+// faces, a semicircle or an arch at its ends.
+[[nodiscard]] bool has_room(const WorldModel& model, const FingerShape& fingers,
+                            const TrackedBlock& b);
+// `blocks` reordered, stably: those with room for the open pads first. A pad coming down on
+// a crowding neighbour pushes both and the grasp closes on nothing; taken first, an
+// uncrowded neighbour leaves room.
+void room_first(const WorldModel& model, const FingerShape& fingers,
+                std::vector<const TrackedBlock*>& blocks);
+
 // The move of `b` onto the board at `at`, holding a pair of faces with room for the open
 // pads there; nullopt when neither pair has room. `what` describes it.
 [[nodiscard]] std::optional<Move> board_move(const WorldModel& model, const PlanOptions& options,

@@ -79,7 +79,11 @@ void Sequencer::look() {
   s << " seen; " << plan_.progress(model_);
   say("look", s.str());
   double tallest = 0;
-  for (const TrackedBlock& b : model_.blocks()) tallest = std::max(tallest, b.top_centre.z());
+  const std::optional<Eigen::Vector2d> passed = plan_.passed_by();
+  for (const TrackedBlock& b : model_.blocks()) {
+    if (passed && (b.xy() - *passed).norm() < 0.03) continue;  // the tower: passed by
+    tallest = std::max(tallest, b.top_centre.z());
+  }
   cell_.set_tallest(tallest);
   check_landing();
 }
@@ -192,7 +196,8 @@ bool Sequencer::attempt(Move m) {
     return false;
   }
   say("grasp", "holding it, pads " + mm(g.opening) + " apart");
-  model_.forget(m.block);
+  const std::string name = name_of(*b);
+  model_.forget(m.block);  // `b` is gone with it
   // An interrupted place is planned again from where the arm stopped, block in hand, for
   // as long as the run's interruptions last (recover() counts them).
   for (;;) {
@@ -200,7 +205,21 @@ bool Sequencer::attempt(Move m) {
       cell_.place(m.place, m.pick.size);
       break;
     } catch (const std::exception& e) {
-      if (!recover(e)) throw;
+      if (recover(e)) continue;
+      const auto* planning = dynamic_cast<const Error*>(&e);
+      if (planning == nullptr || dynamic_cast<const MoveAborted*>(&e) != nullptr) throw;
+      // No plan from where the pick ended (the check before the pick planned it from the
+      // look pose): the block goes back where it was taken, and is given up.
+      skip_.insert(m.block);
+      ++report_.given_up;
+      say("give-up", name + ": its place cannot be planned with it in hand (" + e.what() +
+                         "); putting it back where it was");
+      PlaceTarget back;
+      back.surface = m.pick.top_centre - Eigen::Vector3d(0, 0, m.pick.size);
+      back.yaw = m.pick.yaw;
+      back.either_pair = m.pick.either_pair;
+      cell_.place(back, m.pick.size);
+      return false;
     }
   }
   ++report_.moves;

@@ -7,7 +7,8 @@
 //           approach_height above it and at least at safe_height, so transit between stacks
 //           happens above them; the tool's height along the move is checked by FK;
 // descend / lift / retreat: straight vertical lines of the tool point (CartesianPlanner,
-//           IK at 1 mm steps), at the grasp's pitch and roll;
+//           IK at 1 mm steps), at the grasp's pitch and roll; a place may retreat level
+//           toward the arm instead (PlaceTarget::back_out);
 // open / close: the gripper, which the executor waits on until the fingers stop.
 //
 // Targets are in the world frame (metres, radians). A cube is taken at its top-face centre
@@ -20,6 +21,7 @@
 
 #include <Eigen/Core>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -49,11 +51,36 @@ struct PickTarget {
   bool either_pair = true;
 };
 
+// A column standing on the board that the arm must not sweep through (to the sky's tower):
+// its footprint's centre and half width [m] (at any yaw: a cube's half diagonal) and its top.
+struct KeepOut {
+  Eigen::Vector2d xy = Eigen::Vector2d::Zero();
+  double half = 0;
+  double top = 0;
+};
+
 struct PlaceTarget {
   Eigen::Vector3d surface =
       Eigen::Vector3d::Zero();  // [m] world: where the bottom face's centre goes
   double yaw = 0;               // [rad] world
   bool either_pair = true;      // as PickTarget's
+  // The yaw left free (`yaw` ignored): the pads close level, across the arm's reach, so that
+  // on a tilted place opening them dips neither finger into what the block is set on (a
+  // rolled wrist at a side place swings the lower finger down through the stack's top).
+  bool level_pads = false;
+  // [rad] Placed at exactly this grasp pitch (to the sky: the one its reach analysis found
+  // clear of the stack, reach.hpp); none: straight down if it can, else the nearest that works.
+  std::optional<double> pitch;
+  // [m] After opening, pull back this far level toward the arm's axis instead of rising
+  // straight up: the open pads of a tilted place hang beside the block they let go of, and
+  // rising leaves them there, where the arm's next move sweeps them down through the stack.
+  double back_out = 0;
+  // With back_out, the approach comes the same way (to back_out inward of the point above,
+  // then level out over it). The approach's joint moves keep the arm, the fingers and the
+  // held block clear of `keep_out`: when the direct move would sweep through it, the arm
+  // takes the approach's shape where it points and then turns its waist alone; a place that
+  // cannot is refused.
+  std::optional<KeepOut> keep_out;
 };
 
 struct PlanStep {
@@ -95,14 +122,23 @@ class PickPlacePlanner {
  private:
   // From `current` to straight above `grasp` (base frame), down to it, the gripper action,
   // and back up: appends the steps to `plan`. `pitch`/`roll` fixed by the caller.
+  struct Sweep {  // what a visit's joint moves keep clear of, and what the gripper holds
+    double back_out = 0;
+    const KeepOut* keep_out = nullptr;
+    double held = 0;  // [m] the held cube's edge (0: none)
+  };
   void vertical_visit(kin::JointAngles& q, const Eigen::Vector3d& grasp, const IkTarget& shape,
-                      PlanStep::Kind action, const char* down, const char* up,
+                      PlanStep::Kind action, const char* down, const char* up, const Sweep& sweep,
                       PickPlacePlan& plan) const;
+  // Whether the straight joint path a -> b sweeps the arm (fingers at `held` / 2, and the
+  // held cube) through the column.
+  [[nodiscard]] bool sweeps_through(const kin::JointAngles& a, const kin::JointAngles& b,
+                                    const KeepOut& column, double held) const;
   // The grasp shape at `point` (world) for a block at `yaw`, then vertical_visit; IK errors
   // are prefixed with `what`.
   void visit(kin::JointAngles& q, const Eigen::Vector3d& point, double yaw, bool either_pair,
-             const std::string& what, PlanStep::Kind action, const char* up,
-             PickPlacePlan& plan) const;
+             std::optional<double> pitch, const Sweep& sweep, const std::string& what,
+             PlanStep::Kind action, const char* up, PickPlacePlan& plan) const;
   void lift_to_safe_height(kin::JointAngles& q, PickPlacePlan& plan) const;
   void append_move(kin::JointAngles& q, const kin::JointAngles& goal, const char* label,
                    PickPlacePlan& plan) const;

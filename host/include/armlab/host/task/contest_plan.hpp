@@ -25,6 +25,7 @@
 #include <optional>
 #include <set>
 #include <string>
+#include <vector>
 
 #include "armlab/common/contests.hpp"
 #include "armlab/host/pick_place.hpp"
@@ -51,6 +52,9 @@ class ContestPlan {
   [[nodiscard]] virtual bool done(const WorldModel& model) const = 0;
   // "4 of 6 sorted".
   [[nodiscard]] virtual std::string progress(const WorldModel& model) const = 0;
+  // Where a stack stands that transits pass by rather than over (to the sky's tower, whose
+  // places keep the arm clear of it): its blocks do not raise the transit height.
+  [[nodiscard]] virtual std::optional<Eigen::Vector2d> passed_by() const { return std::nullopt; }
 };
 
 struct PlanOptions {
@@ -58,6 +62,10 @@ struct PlanOptions {
   FingerShape fingers;                // a place needs room for the open pads on one pair of faces
   int blocks = 0;                     // to the sky: blocks to stack (0: as many as there are)
   Eigen::Vector2d tower{-0.09, 0.0};  // [m] to the sky: where the tower stands (reach.hpp)
+  // [rad] to the sky: the grasp pitch of the place onto a tower of n blocks (n = 0, 1, ...),
+  // the straightest clear of the tower (reach.hpp); empty: the planner's own choice.
+  std::vector<double> tower_pitches;
+  double tower_back_out = 0;  // [m] to the sky: each place's retreat back along the fingers
 };
 
 // Throws armlab::Error for a level the contest does not have.

@@ -3,7 +3,8 @@
 //
 // A place is a vertical descent of the tool point onto the stack's top at a fixed grasp
 // pitch (straight down, tilted, or from the side: pitch 0, the fingers level), ending with
-// the held cube's bottom `clearance` over the top; the descent starts `approach` above. Both
+// the held cube's bottom `clearance` over the top; the descent starts `approach` above, and
+// a tilted place retreats `back_out` level toward the base (when set). Both
 // ends need an inverse-kinematics solution inside the joint limits in which no link, the
 // gripper nor a finger (kin::arm_solids) runs into the stack below: a place beside the base
 // at a steep tilt reaches high, but the upper arm and forearm lean through the tower there.
@@ -25,10 +26,11 @@ struct StackBound {
 };
 
 struct ReachOptions {
-  double approach = 0.02;      // [m] the descent's length
-  double clearance = 0.003;    // [m] the cube's bottom over the top when released
-  double grasp_depth = 0.5;    // the tool point this share of the edge below the cube's top
-  double min_pitch = 0;        // [rad] the most tilted grasp considered (0: from the side)
+  double approach = 0.02;    // [m] the descent's length
+  double back_out = 0;       // [m] a tilted place's retreat, level toward the base (0: straight up)
+  double clearance = 0.003;  // [m] the cube's bottom over the top when released
+  double grasp_depth = 0.5;  // the tool point this share of the edge below the cube's top
+  double min_pitch = 0;      // [rad] the most tilted grasp considered (0: from the side)
   double link_margin = 0.001;  // [m] a link may graze the stack by this much (its boxes are
                                // drawn around the real parts)
   // [m] where a stack may stand: clear of the base plate (0.06 m square half width) by a
