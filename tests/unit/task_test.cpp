@@ -212,8 +212,8 @@ TEST(Reach, TheTallestStackIsBoundedByTheArmAndSideGraspsReachHigher) {
       ReachOptions held = {};
       held.grasp_depth = depth;
       const StackBound b = highest_stack(a, size, held);
-      std::cout << "  the tool point " << depth * size * 1e3 << " mm under the cube's top: "
-                << b.blocks << " (top " << b.top * 1e3 << " mm)\n";
+      std::cout << "  the tool point " << depth * size * 1e3
+                << " mm under the cube's top: " << b.blocks << " (top " << b.top * 1e3 << " mm)\n";
       EXPECT_LE(b.blocks, any.blocks + 1) << "grasp depth " << depth;
     }
   }
@@ -252,8 +252,7 @@ TEST(Tower, APlaceHighOnTheTowerKeepsThePadsLevelAndTheArmClearOfTheTower) {
       kinds += st.label + " ";
       if (st.kind == PlanStep::Kind::kOpen) release = &st;
     }
-    EXPECT_NE(kinds.find("approach descend open retreat"),
-              std::string::npos)
+    EXPECT_NE(kinds.find("approach descend open retreat"), std::string::npos)
         << "n " << n << ": " << kinds;
     // Level pads: wrist_rotate 0 (or a half turn) at the release.
     const double wrist = std::remainder(release->end[4], kPi);
