@@ -230,6 +230,17 @@ TEST_F(TaskTest, ToTheSkyStacksTheBlocksItIsAskedFor) {
   EXPECT_EQ(w.events().knocks(), 0U) << output_;
 }
 
+// Grips that fail on a crowded block: on this board the orange large cube, next for the large
+// stack, has neighbours in the way of both pairs of pads, and a grasp there misses (the pad
+// comes down on a neighbour and pushes both). Missed once, the neighbour in the way is moved
+// aside and the cube is taken; the level ends at full score.
+TEST_F(TaskTest, AGraspMissedOnACrowdedBlockMovesTheNeighbourAsideAndTakesIt) {
+  start_contest("stack-em-high", 2, 3);
+  const auto r = run_contest(contest::Contest::kStackEmHigh, 2);
+  EXPECT_NE(output_.find("out of the way of the orange large"), std::string::npos) << output_;
+  EXPECT_EQ(r.points, 500) << host::task::to_text(r) << describe(hil_control_->world()) << output_;
+}
+
 // The whole tower on a seeded board: the bound the reach analysis states (19 cubes of 25 mm),
 // its high places tilted toward the side with the pads level, approached and left level
 // toward the base, so that no place knocks the tower (every knock and topple the twin saw

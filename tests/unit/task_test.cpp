@@ -73,6 +73,23 @@ TEST(WorldModel, APlaceIsFreeOnlyClearOfBlocksTagsAndTheBasePlate) {
   EXPECT_EQ(m.top_near({0.30, 0.30}, 0.01), 0.0);
 }
 
+// Squares pack closer than their discs: 45 mm apart two 38 mm cubes square to the axes have
+// 7 mm between them (free at 2 mm), though their half-diagonal discs overlap; at 39 mm, or
+// with the neighbour turned 45 deg at 45 mm (its corner 8 mm nearer), they do not fit.
+TEST(WorldModel, APlaceIsFreeAsASquareWhereItsDiscIsNot) {
+  WorldModel m(board());
+  m.update({seen(Colour::kRed, BlockSize::kLarge, 0.15, -0.10)});
+  const Eigen::Vector2d beside(0.195, -0.10);
+  EXPECT_FALSE(m.is_free(beside, 0.038 * 0.7072, 0.002));
+  EXPECT_TRUE(m.is_free_square(beside, 0.019, 0.0, 0.002));
+  EXPECT_FALSE(m.is_free_square({0.189, -0.10}, 0.019, 0.0, 0.002));
+  WorldModel turned(board());
+  turned.update({seen(Colour::kRed, BlockSize::kLarge, 0.15, -0.10, 0, kPi / 4)});
+  EXPECT_FALSE(turned.is_free_square(beside, 0.019, 0.0, 0.002));
+  // The board's edge, the base and the tags as is_free: tag 2 at (250, -25) mm.
+  EXPECT_FALSE(m.is_free_square({0.25, -0.03}, 0.019, 0.0, 0.002));
+}
+
 TEST(FingerRoom, ANeighbourBesideOnePairOfFacesLeavesTheOtherPair) {
   WorldModel m(board());
   // A 25 mm cube with a neighbour 32 mm away along x: the open pads (inner faces 33 mm from

@@ -26,10 +26,15 @@ bool in_square(const Eigen::Vector2d& p, const Eigen::Vector2d& c, double h, dou
 
 int finger_collisions(const WorldModel& model, const FingerShape& f, const Eigen::Vector2d& xy,
                       double yaw, double grasp_z, int ignore) {
+  return static_cast<int>(finger_hits(model, f, xy, yaw, grasp_z, ignore).size());
+}
+
+std::vector<int> finger_hits(const WorldModel& model, const FingerShape& f,
+                             const Eigen::Vector2d& xy, double yaw, double grasp_z, int ignore) {
   // The closing direction is the faces' normal at `yaw`; each finger a slab beyond the pad.
   const Eigen::Vector2d close(std::cos(yaw), std::sin(yaw));
   const Eigen::Vector2d across(-close.y(), close.x());
-  int hits = 0;
+  std::vector<int> hits;
   for (const TrackedBlock& b : model.blocks()) {
     if (b.id == ignore || b.top_centre.z() <= grasp_z) continue;
     if ((b.xy() - xy).norm() > f.inner + f.thickness + f.width + b.radius() + f.margin) continue;
@@ -45,7 +50,7 @@ int finger_collisions(const WorldModel& model, const FingerShape& f, const Eigen
         }
       }
     }
-    if (hit) ++hits;
+    if (hit) hits.push_back(b.id);
   }
   return hits;
 }

@@ -25,6 +25,8 @@ class SortPlan final : public ContestPlan {
               [](const auto& a, const auto& b) { return a.norm() < b.norm(); });
   }
 
+  static constexpr double kTightClearance = 0.002;  // [m]
+
   bool sorted(const TrackedBlock& b) const {
     if (b.distractor) return true;
     const bool large = b.size == workspace::BlockSize::kLarge;
@@ -36,16 +38,25 @@ class SortPlan final : public ContestPlan {
     auto todo =
         plans::by_height_then_reach(model, skip, [&](const TrackedBlock& b) { return !sorted(b); });
     plans::room_first(model, options_.fingers, todo);
-    for (const TrackedBlock* b : todo) {
-      const double side = b->size == workspace::BlockSize::kLarge ? 1.0 : -1.0;
-      for (const Eigen::Vector2d& p : places_) {
-        const Eigen::Vector2d at(side * p.x(), p.y());
-        if (at.y() + b->radius() + kZoneMargin > 0) continue;  // wholly in the -y half
-        if (!model.is_free(at, b->radius(), options_.clearance, b->id)) continue;
-        if (auto m = plans::board_move(model, options_, *b, at,
-                                       name_of(*b) + " to the " + (side > 0 ? "large" : "small") +
-                                           " side at " + mm_xy(at)))
-          return m;
+    // The usual clearance first; a side full at that packs closer, as squares (nine large
+    // blocks of level 3 need it), the pads' room still checked at each place.
+    for (const double clearance : {options_.clearance, kTightClearance}) {
+      for (const TrackedBlock* b : todo) {
+        const double side = b->size == workspace::BlockSize::kLarge ? 1.0 : -1.0;
+        for (const Eigen::Vector2d& p : places_) {
+          const Eigen::Vector2d at(side * p.x(), p.y());
+          if (at.y() + b->radius() + kZoneMargin > 0) continue;  // wholly in the -y half
+          // Packed closer, as the square it lands as (board_move turns it square to the
+          // board's axes, or a quarter turn off).
+          const bool free = clearance == kTightClearance
+                                ? model.is_free_square(at, b->edge / 2, 0.0, clearance, b->id)
+                                : model.is_free(at, b->radius(), clearance, b->id);
+          if (!free) continue;
+          if (auto m = plans::board_move(model, options_, *b, at,
+                                         name_of(*b) + " to the " + (side > 0 ? "large" : "small") +
+                                             " side at " + mm_xy(at)))
+            return m;
+        }
       }
     }
     return std::nullopt;

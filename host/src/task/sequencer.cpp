@@ -7,6 +7,7 @@
 #include "armlab/common/error.hpp"
 #include "armlab/host/host_clock.hpp"
 #include "armlab/host/task/finger_room.hpp"
+#include "plans.hpp"
 
 namespace armlab::host::task {
 
@@ -141,6 +142,8 @@ bool Sequencer::attempt(Move m) {
       say("crowded", "no room for the open pads at its ends; taking it as it stands");
   } else if (!choose_pair(model_, fingers, b->xy(), grasp_z, b->id, m.pick.yaw,
                           m.pick.either_pair)) {
+    // Missed like this before: the pads came down on a neighbour and pushed both.
+    if (!clearing_ && attempts_[m.block] > 0 && clear_beside(*b)) return false;
     say("crowded", "no pair of faces has room for the open pads; taking the given one");
   }
   if ((b->top_centre - (m.place.surface + Eigen::Vector3d(0, 0, b->edge))).norm() < 0.01) {
@@ -225,6 +228,47 @@ bool Sequencer::attempt(Move m) {
   ++report_.moves;
   placed_ = m;
   return true;
+}
+
+bool Sequencer::clear_beside(const TrackedBlock& b) {
+  const FingerShape fingers = finger_shape(cell_.config());
+  const double grasp_z = b.top_centre.z() - 0.5 * b.edge;
+  std::vector<int> in_way = finger_hits(model_, fingers, b.xy(), b.yaw, grasp_z, b.id);
+  for (int id : finger_hits(model_, fingers, b.xy(), b.yaw + kPi / 2, grasp_z, b.id))
+    in_way.push_back(id);
+  PlanOptions po;
+  po.fingers = fingers;
+  const Eigen::Vector2d from = b.xy();
+  const std::string crowded = name_of(b);
+  for (const int id : in_way) {
+    const TrackedBlock* n = model_.find(id);
+    if (n == nullptr || n->level > 0 || skip_.contains(id) || !plans::has_room(model_, fingers, *n))
+      continue;
+    // The nearest free place on rings around it, off the crowded block, in its half.
+    for (double r = 0.06; r < 0.25; r += 0.03) {
+      for (int k = 0; k < 16; ++k) {
+        const double a = k * kPi / 8;
+        const Eigen::Vector2d at = n->xy() + r * Eigen::Vector2d(std::cos(a), std::sin(a));
+        if ((at - from).norm() < 0.06 || (at.y() > 0) != (n->xy().y() > 0)) continue;
+        if (at.norm() < 0.12 || at.norm() > 0.33) continue;
+        if (!model_.is_free(at, n->radius(), po.clearance, n->id)) continue;
+        std::optional<Move> m = plans::board_move(
+            model_, po, *n, at,
+            name_of(*n) + " aside to " + mm_xy(at) + ", out of the way of the " + crowded);
+        if (!m) continue;
+        clearing_ = true;
+        try {
+          (void)attempt(*m);
+        } catch (...) {
+          clearing_ = false;
+          throw;
+        }
+        clearing_ = false;
+        return true;
+      }
+    }
+  }
+  return false;
 }
 
 RunReport Sequencer::run() {

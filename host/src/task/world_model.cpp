@@ -115,4 +115,25 @@ bool WorldModel::is_free(const Eigen::Vector2d& xy, double radius, double cleara
   return clearance_at(xy, ignore) >= r;
 }
 
+bool WorldModel::is_free_square(const Eigen::Vector2d& xy, double half, double yaw,
+                                double clearance, int ignore) const {
+  // The board, the base and the tags with the square's disc and no clearance among blocks.
+  const double radius = half * std::sqrt(2.0);
+  WorldModel bare(board_, options_);
+  if (!bare.is_free(xy, radius, clearance)) return false;
+  // Half a square's extent along the direction at angle `a`, the square at `yaw`.
+  const auto extent = [](double h, double square_yaw, double a) {
+    return h * (std::abs(std::cos(a - square_yaw)) + std::abs(std::sin(a - square_yaw)));
+  };
+  for (const TrackedBlock& b : blocks_) {
+    if (b.id == ignore) continue;
+    const Eigen::Vector2d d = b.xy() - xy;
+    const double dist = d.norm();
+    if (dist > radius + b.radius() + clearance) continue;
+    const double a = std::atan2(d.y(), d.x());
+    if (dist < extent(half, yaw, a) + extent(b.edge / 2, b.yaw, a) + clearance) return false;
+  }
+  return true;
+}
+
 }  // namespace armlab::host::task

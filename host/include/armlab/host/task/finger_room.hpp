@@ -6,6 +6,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <vector>
 
 #include "armlab/common/arm_config.hpp"
 #include "armlab/host/task/world_model.hpp"
@@ -20,6 +21,12 @@ struct FingerShape {
 };
 // The open fingers of `config`'s gripper.
 [[nodiscard]] FingerShape finger_shape(const ArmConfig& config);
+
+// The ids of the model's blocks (but `ignore`) the open fingers would touch, coming down
+// over (xy, yaw) to the height `grasp_z` (as finger_collisions counts them).
+[[nodiscard]] std::vector<int> finger_hits(const WorldModel& model, const FingerShape& fingers,
+                                           const Eigen::Vector2d& xy, double yaw, double grasp_z,
+                                           int ignore = -1);
 
 // How many of the model's blocks (but `ignore`) the open fingers would touch, coming down
 // over (xy, yaw) to the height `grasp_z` [m] (the tool point: blocks whose top is under it

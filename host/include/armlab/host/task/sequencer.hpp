@@ -5,7 +5,10 @@
 // Recovery
 // - A grasp that holds nothing (the pads closed past the block's width): the gripper opens
 //   where it is, the board is looked at again (the block may have been pushed) and the plan
-//   chooses again; a block missed max_attempts times is given up, with the reason.
+//   chooses again; a block missed max_attempts times is given up, with the reason. A block
+//   missed with neighbours in the way of both pairs of pads is not tried the same way again:
+//   a neighbour in the way (one on the board with room for its own pick) is first moved
+//   aside, at least 60 mm off, in its half of the board.
 // - A pick or place that cannot be planned (out of reach, no straight line): the block is
 //   given up at once, with the planner's reason.
 // - A block that did not land where it was placed (re-detected more than landing_tolerance
@@ -78,6 +81,9 @@ class Sequencer {
   void look();
   // One move: true when the block was placed.
   bool attempt(Move move);
+  // Moves aside a neighbour in the way of the open pads over `b` (either pair); true when one
+  // was taken (placed or not: the board is to be looked at again).
+  bool clear_beside(const TrackedBlock& b);
   void check_landing();
   // After a step threw: clears a controller FAULT (true), or rethrows.
   bool recover(const std::exception& e);
@@ -90,6 +96,7 @@ class Sequencer {
   double start_ = 0;  // [s] on the host's clock (host_clock.hpp: simulated in lockstep)
   std::set<int> skip_;
   std::map<int, int> attempts_;
+  bool clearing_ = false;  // inside clear_beside's move
   RunReport report_;
   // The last place, checked at the next look.
   std::optional<Move> placed_;

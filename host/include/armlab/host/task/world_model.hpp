@@ -76,6 +76,12 @@ class WorldModel {
   // tracked block (but `ignore`), stays on the board and off the base plate and the tags.
   [[nodiscard]] bool is_free(const Eigen::Vector2d& xy, double radius, double clearance,
                              int ignore = -1) const;
+  // As is_free for a square of half edge `half` at `yaw` (a block placed turned so), tighter
+  // among blocks: it and each tracked block, a square at its yaw, have projections onto the
+  // line between their centres at least `clearance` apart (a sufficient test of their being
+  // that far apart). The board, the base plate and the tags as is_free.
+  [[nodiscard]] bool is_free_square(const Eigen::Vector2d& xy, double half, double yaw,
+                                    double clearance, int ignore = -1) const;
   // The nearest neighbour's distance [m] from `xy` to the edge of its footprint disc, among
   // the blocks at or above height `z_min` [m] (infinity when there are none); `ignore` out.
   [[nodiscard]] double clearance_at(const Eigen::Vector2d& xy, int ignore = -1,
