@@ -15,6 +15,8 @@ namespace armlab::host {
 
 namespace {
 
+constexpr double kReleaseRoom = 0.004;  // [m] between a released block and each pad
+
 namespace pb = armlab::controller::v1;
 
 std::string mm(const Eigen::Vector3d& p) {
@@ -277,6 +279,9 @@ void PickPlacePlanner::vertical_visit(kin::JointAngles& q, const Eigen::Vector3d
           g.kind = action;
           g.label = action == PlanStep::Kind::kClose ? "close" : "open";
           g.end = qt;
+          // A place's open: the block is free once the pads clear it by 4 mm a side.
+          if (action == PlanStep::Kind::kOpen && sweep.held > 0)
+            g.release_opening = sweep.held + 2 * kReleaseRoom;
           tried.steps.push_back(g);
           if (back_out > 0) {
             // Level, straight toward the arm's axis: the open pads slide past the block's sides
@@ -448,6 +453,12 @@ void execute_plan(ControllerClient& client, const ArmConfig& config, const PickP
         last = a;
         if (now - start > 0.200 && now - still_since > 0.150) {
           report.state = "done";
+          break;
+        }
+        // Releasing: done once the pads clear the block (they open on through the retreat).
+        if (step.release_opening > 0 &&
+            2 * (config.finger_offset(a) - config.gripper.pad_thickness) >= step.release_opening) {
+          report.state = "released";
           break;
         }
       }

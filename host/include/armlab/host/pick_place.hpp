@@ -89,6 +89,10 @@ struct PlanStep {
   std::string label;       // "approach", "descend", ...
   TimedMove move;          // kMove only
   kin::JointAngles end{};  // [rad] the arm after the step
+  // kOpen releasing a block: done once the pads stand this far apart [m] (the block's width
+  // and room on either side), the fingers opening on through the next move; 0: done when
+  // they stop.
+  double release_opening = 0;
 };
 
 struct PickPlacePlan {
