@@ -110,6 +110,22 @@ bool PickPlacePlanner::sweeps_through(const kin::JointAngles& a, const kin::Join
   return false;
 }
 
+std::vector<kin::JointAngles> PickPlacePlanner::clear_legs(const kin::JointAngles& from,
+                                                           const kin::JointAngles& to,
+                                                           const Sweep& sweep) const {
+  if (sweep.keep_out == nullptr || !sweeps_through(from, to, *sweep.keep_out, sweep.held))
+    return {to};
+  // Take that shape where the arm points now, then turn the waist alone: turning, nothing
+  // comes nearer the stack than the held block's far side.
+  kin::JointAngles shaped = to;
+  shaped[0] = from[0];
+  if (sweeps_through(from, shaped, *sweep.keep_out, sweep.held) ||
+      sweeps_through(shaped, to, *sweep.keep_out, sweep.held))
+    throw Error("the joint move to " + mm(fk_.fk_world(to).translation()) +
+                " sweeps the arm through the stack, turned there or not");
+  return {shaped, to};
+}
+
 void PickPlacePlanner::append_move(kin::JointAngles& q, const kin::JointAngles& goal,
                                    const char* label, PickPlacePlan& plan) const {
   // The tool's lowest point along the straight joint-space path, by FK.
@@ -243,36 +259,12 @@ void PickPlacePlanner::vertical_visit(kin::JointAngles& q, const Eigen::Vector3d
                 });
             if (same == ri.solutions.end()) throw Error("no solution inward on its branch");
             const kin::JointAngles in_q = same->q;
-            std::vector<kin::JointAngles> legs{in_q};
-            if (sweep.keep_out && sweeps_through(qt, in_q, *sweep.keep_out, sweep.held)) {
-              // Take that shape where the arm points now, then turn the waist alone: turning,
-              // nothing comes nearer the stack than the held block's far side.
-              kin::JointAngles shaped = in_q;
-              shaped[0] = qt[0];
-              legs = {shaped, in_q};
-              kin::JointAngles from = qt;
-              for (const kin::JointAngles& leg : legs) {
-                if (sweeps_through(from, leg, *sweep.keep_out, sweep.held))
-                  throw Error("the joint move to " + mm(fk_.world_from_base() * in.position) +
-                              " sweeps the arm through the stack, turned there or not");
-                from = leg;
-              }
-            }
-            for (const kin::JointAngles& leg : legs) append_move(qt, leg, "approach", tried);
+            for (const kin::JointAngles& leg : clear_legs(qt, in_q, sweep))
+              append_move(qt, leg, "approach", tried);
             append_line(qt, above, "approach", tried);
-          } else if (sweep.keep_out && sweeps_through(qt, start.q, *sweep.keep_out, sweep.held)) {
-            // As above: the shape where the arm points now, then the waist alone.
-            kin::JointAngles shaped = start.q;
-            shaped[0] = qt[0];
-            if (sweeps_through(qt, shaped, *sweep.keep_out, sweep.held) ||
-                sweeps_through(shaped, start.q, *sweep.keep_out, sweep.held))
-              throw Error(
-                  "the joint move over the stack sweeps the arm through it, turned there "
-                  "or not");
-            append_move(qt, shaped, "approach", tried);
-            append_move(qt, start.q, "approach", tried);
           } else {
-            append_move(qt, start.q, "approach", tried);
+            for (const kin::JointAngles& leg : clear_legs(qt, start.q, sweep))
+              append_move(qt, leg, "approach", tried);
           }
           append_line(qt, at, down, tried);
           PlanStep g;

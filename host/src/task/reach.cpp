@@ -59,22 +59,6 @@ bool line_works(const kin::ArmKinematics& fk, const CartesianPlanner& line,
   }
 }
 
-// Whether the level line from the release pose `at` toward the arm's axis, `distance` from
-// it, holds its branch (PlaceTarget::back_out).
-bool backs_out(const kin::ArmKinematics& fk, const CartesianPlanner& line,
-               const kin::JointAngles& at, double distance, double back_out, double z,
-               double pitch) {
-  const Eigen::Vector3d world = fk.world_from_base() * Eigen::Vector3d(distance - back_out, 0, z);
-  IkTarget t = world_to_base_target(fk, world, pitch, 0.0);
-  t.fold_cube_symmetry = true;
-  try {
-    (void)line.line(std::vector<double>(at.begin(), at.end()), t);
-    return true;
-  } catch (const Error&) {
-    return false;
-  }
-}
-
 }  // namespace
 
 bool can_place_on(const ArmConfig& config, double size, double top, double distance,
@@ -91,7 +75,7 @@ bool can_place_on(const ArmConfig& config, double size, double top, double dista
     if (!high || hits_stack(fk, *high, size, top, distance, o.link_margin)) continue;
     if (!line_works(fk, line, *high, distance, release, p)) continue;
     if (o.back_out > 0 && p < kPi / 2 - 1e-9 &&
-        !backs_out(fk, line, *low, distance, o.back_out, release, p))
+        !line_works(fk, line, *low, distance - o.back_out, release, p))  // level, inward
       continue;
     pitch = p;
     return true;

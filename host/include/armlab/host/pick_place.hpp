@@ -136,6 +136,12 @@ class PickPlacePlanner {
                       PickPlacePlan& plan) const;
   // Whether the straight joint path a -> b sweeps the arm (fingers at `held` / 2, and the
   // held cube) through the column.
+  // The joint moves from `from` to `to` that keep clear of sweep.keep_out: the direct one,
+  // or the shape of `to` at the waist angle of `from` and then the waist alone; throws
+  // when neither does.
+  [[nodiscard]] std::vector<kin::JointAngles> clear_legs(const kin::JointAngles& from,
+                                                         const kin::JointAngles& to,
+                                                         const Sweep& sweep) const;
   [[nodiscard]] bool sweeps_through(const kin::JointAngles& a, const kin::JointAngles& b,
                                     const KeepOut& column, double held) const;
   // The grasp shape at `point` (world) for a block at `yaw`, then vertical_visit; IK errors
