@@ -365,7 +365,15 @@ void ControlCore::read_health(Clock::time_point now) noexcept {
     state_.temperature[i] = temp;
     note_status(i, error, now);
   }
-  if (bus_.read_each_cycle(i)) return;
+  if (bus_.read_each_cycle(i)) {
+    // Seen answering by the state read; a lost health reply only costs time. A servo whose
+    // health was never read is asked again the next cycle, so a fresh state is whole soon.
+    if (!ok && state_.voltage[i] == 0) {
+      health_next_ = i;
+      health_due_ = true;
+    }
+    return;
+  }
   state_.responding[i] = ok;
   misses_[i] = ok ? 0 : misses_[i] + 1;
   state_.misses[i] = static_cast<std::uint32_t>(misses_[i]);

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -421,7 +422,18 @@ TEST_F(ControllerTest, OneClientAtATimeHoldsTheCommandLock) {
 
 TEST_F(ControllerTest, StateIsStreamedWithAgeAndHealth) {
   auto client = connect("observer", false);
-  std::this_thread::sleep_for(1200ms);
+  // Voltage and temperature are read one servo a tenth of a second: the first round takes
+  // 0.7 s; a loaded machine is given up to 3 s for it.
+  const auto start = std::chrono::steady_clock::now();
+  for (;;) {
+    const pb::JointState s = client->next_state(1s);
+    bool whole = s.servos_size() == 7;
+    for (const auto& h : s.servos()) whole = whole && h.voltage() > 0.0;
+    if (whole) break;
+    const auto waited = std::chrono::steady_clock::now() - start;
+    ASSERT_LT(waited, 3s) << "after " << std::chrono::duration<double>(waited).count()
+                          << " s a servo's health is still unread: " << s.DebugString();
+  }
   // One state is one bus read; a loaded machine may lose a single read now and then, which
   // the state reports honestly. Health is judged over a stretch of states.
   constexpr int kStates = 20;
