@@ -30,52 +30,137 @@ std::vector<double> sample_times(const JerkLimitedProfile& profile, double perio
   return times;
 }
 
-// Speed, acceleration and jerk limits of the path parameter s in [0, 1] along a joint path
-// sampled at uniform s, from each joint's limits (times `scale`). Joint j moves with
+// A joint path sampled at uniform steps of the path parameter s in [0, 1], with each joint's
+// first three derivatives d/ds at every sample (central differences, shifted inward at the
+// ends). Joint j moves with
 //   velocity q' s',  acceleration q' s'' + q'' s'^2,  jerk q' s''' + 3 q'' s' s'' + q''' s'^3
-// (primes on q: d/ds; the line is curved in joint space). The acceleration budget goes half
-// to each of its terms and the jerk budget a third to each.
-struct LineLimits {
-  double sv = 1e9, sa = 1e9, sj = 1e9;
+// (primes on q: d/ds; the line is curved in joint space).
+struct PathDerivatives {
+  std::vector<kin::JointAngles> d1, d2, d3;
 };
 
-LineLimits limits_along(const std::vector<kin::JointAngles>& path, const std::vector<double>& vmax,
-                        const std::vector<double>& amax, const std::vector<double>& jmax,
-                        double scale = 1.0) {
-  LineLimits l;
+PathDerivatives derivatives_along(const std::vector<kin::JointAngles>& path, std::size_t joints) {
   const std::size_t steps = path.size() - 1;
   const double ds = 1.0 / static_cast<double>(steps);
-  std::vector<double> d1(vmax.size(), 0), d2(vmax.size(), 0), d3(vmax.size(), 0);
-  for (std::size_t i = 0; i < steps; ++i) {
-    for (std::size_t j = 0; j < vmax.size(); ++j) {
-      d1[j] = std::max(d1[j], std::abs(path[i + 1][j] - path[i][j]) / ds);
-      if (i + 2 <= steps) {
-        d2[j] =
-            std::max(d2[j], std::abs(path[i + 2][j] - 2 * path[i + 1][j] + path[i][j]) / (ds * ds));
+  PathDerivatives d;
+  d.d1.assign(path.size(), kin::JointAngles{});
+  d.d2 = d.d1;
+  d.d3 = d.d1;
+  const auto at = [&](std::size_t i, int k, std::size_t j) {
+    return path[static_cast<std::size_t>(static_cast<long>(i) + k)][j];
+  };
+  for (std::size_t i = 0; i <= steps; ++i) {
+    for (std::size_t j = 0; j < joints; ++j) {
+      if (steps >= 2) {
+        const std::size_t c = std::clamp<std::size_t>(i, 1, steps - 1);
+        d.d1[i][j] = (at(c, 1, j) - at(c, -1, j)) / (2 * ds);
+        d.d2[i][j] = (at(c, 1, j) - 2 * at(c, 0, j) + at(c, -1, j)) / (ds * ds);
+      } else {
+        d.d1[i][j] = (path[1][j] - path[0][j]) / ds;
       }
-      if (i + 3 <= steps) {
-        d3[j] = std::max(
-            d3[j], std::abs(path[i + 3][j] - 3 * path[i + 2][j] + 3 * path[i + 1][j] - path[i][j]) /
-                       (ds * ds * ds));
+      if (steps >= 4) {
+        const std::size_t c = std::clamp<std::size_t>(i, 2, steps - 2);
+        d.d3[i][j] =
+            (at(c, 2, j) - 2 * at(c, 1, j) + 2 * at(c, -1, j) - at(c, -2, j)) / (2 * ds * ds * ds);
       }
     }
   }
-  for (std::size_t j = 0; j < vmax.size(); ++j) {
-    const double v = vmax[j] * scale, a = amax[j] * scale, jk = jmax[j] * scale;
-    if (d1[j] > 1e-12) {
-      l.sv = std::min(l.sv, v / d1[j]);
-      l.sa = std::min(l.sa, 0.5 * a / d1[j]);
-      l.sj = std::min(l.sj, jk / 3 / d1[j]);
+  return d;
+}
+
+// When the profile reaches each sample's s (s(t) is monotonic: bisection).
+std::vector<double> times_at_samples(const JerkLimitedProfile& profile, std::size_t steps) {
+  std::vector<double> times(steps + 1, 0.0);
+  double t_prev = 0;
+  for (std::size_t k = 1; k <= steps; ++k) {
+    const double s = static_cast<double>(k) / static_cast<double>(steps);
+    double lo = t_prev, hi = profile.duration();
+    for (int it = 0; it < 60 && hi - lo > 1e-10; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      (profile.at(mid).s < s ? lo : hi) = mid;
     }
-    if (d2[j] > 1e-12) l.sv = std::min(l.sv, std::sqrt(0.5 * a / d2[j]));
-    if (d3[j] > 1e-12) l.sv = std::min(l.sv, std::cbrt(jk / 3 / d3[j]));
+    times[k] = t_prev = k == steps ? profile.duration() : hi;
   }
-  // The middle jerk term, 3 q'' s' s'' <= jmax / 3: lower the acceleration where it binds.
+  return times;
+}
+
+// The largest share of a joint's velocity, acceleration and jerk limit that following the
+// path on `profile` takes, over every sample (and just before it: both sides of a corner).
+struct Usage {
+  double v = 0, a = 0, j = 0;
+};
+
+Usage usage_along(const PathDerivatives& d, const JerkLimitedProfile& profile,
+                  const std::vector<double>& vmax, const std::vector<double>& amax,
+                  const std::vector<double>& jmax) {
+  Usage u;
+  const std::vector<double> times = times_at_samples(profile, d.d1.size() - 1);
+  for (std::size_t i = 0; i < times.size(); ++i) {
+    for (const double t : {times[i], std::max(0.0, times[i] - 1e-6)}) {
+      const ProfileSample p = profile.at(t);
+      for (std::size_t j = 0; j < vmax.size(); ++j) {
+        const double q1 = d.d1[i][j], q2 = d.d2[i][j], q3 = d.d3[i][j];
+        u.v = std::max(u.v, std::abs(q1 * p.ds) / vmax[j]);
+        u.a = std::max(u.a, std::abs(q1 * p.dds + q2 * p.ds * p.ds) / amax[j]);
+        const double jerk = q1 * p.jerk + 3 * q2 * p.ds * p.dds + q3 * p.ds * p.ds * p.ds;
+        u.j = std::max(u.j, std::abs(jerk) / jmax[j]);
+      }
+    }
+  }
+  return u;
+}
+
+// The uniform time stretch k that brings the worst usage to its limit: speed scales with
+// 1 / k, acceleration with 1 / k^2, jerk with 1 / k^3 (k below 1: it may run faster).
+double stretch_for(const Usage& u) {
+  return std::max({u.v, std::sqrt(u.a), std::cbrt(u.j)});
+}
+
+// The line's profile of s. Its limits come first from each joint's distance alone (as for a
+// straight move in joint space); then they are reshaped a few times by how much of each
+// limit the curved path really takes, and every candidate is stretched uniformly until the
+// worst joint is exactly at its limit. The shortest wins; its lower bound is the stretch
+// that the unscaled limits would need.
+struct LineProfile {
+  double sv = 0, sa = 0, sj = 0;
+  double duration = -1;  // none: no joint moves
+  double lower_bound = 0;
+};
+
+LineProfile fit_line(const PathDerivatives& d, const std::vector<double>& vmax,
+                     const std::vector<double>& amax, const std::vector<double>& jmax,
+                     double scale) {
+  double sv = 1e9, sa = 1e9, sj = 1e9;
   for (std::size_t j = 0; j < vmax.size(); ++j) {
-    const double jk = jmax[j] * scale;
-    if (d2[j] > 1e-12) l.sa = std::min(l.sa, jk / 9 / (d2[j] * l.sv));
+    double most = 0;
+    for (const auto& q : d.d1) most = std::max(most, std::abs(q[j]));
+    if (most < 1e-12) continue;
+    sv = std::min(sv, vmax[j] / most);
+    sa = std::min(sa, amax[j] / most);
+    sj = std::min(sj, jmax[j] / most);
   }
-  return l;
+  LineProfile best;
+  if (sv >= 1e9) return best;
+  for (int round = 0; round < 4; ++round) {
+    const JerkLimitedProfile trial(1.0, sv, sa, sj);
+    const Usage u = usage_along(d, trial, vmax, amax, jmax);
+    const double k = stretch_for(u);
+    if (!std::isfinite(k) || k < 1e-9) break;
+    if (best.duration < 0 || trial.duration() * k < best.duration) {
+      best.sv = sv / k;
+      best.sa = sa / (k * k);
+      best.sj = sj / (k * k * k);
+      best.duration = trial.duration() * k;
+      best.lower_bound =
+          trial.duration() * stretch_for(Usage{u.v * scale, u.a * scale, u.j * scale});
+    }
+    // The next shape: each limit of s by its own share (the terms mix, so this is a guess
+    // that the stretch then makes exact).
+    if (u.v > 1e-12) sv /= u.v;
+    if (u.a > 1e-12) sa /= u.a;
+    if (u.j > 1e-12) sj /= u.j;
+  }
+  return best;
 }
 
 }  // namespace
@@ -199,11 +284,11 @@ TimedMove CartesianPlanner::line(const std::vector<double>& start, const IkTarge
     }
     path.push_back(q);
   }
-  const LineLimits limits = limits_along(path, vmax_, amax_, jmax_);
-  const LineLimits full = limits_along(path, vmax_, amax_, jmax_, 1.0 / scale_);
-  const JerkLimitedProfile profile(1.0, limits.sv, limits.sa, limits.sj);
+  const LineProfile fit = fit_line(derivatives_along(path, n), vmax_, amax_, jmax_, scale_);
+  if (fit.duration < 0) return out;  // no joint moves
+  const JerkLimitedProfile profile(1.0, fit.sv, fit.sa, fit.sj);
   out.duration = profile.duration();
-  out.lower_bound = JerkLimitedProfile::minimum_time(1.0, full.sv, full.sa, full.sj);
+  out.lower_bound = fit.lower_bound;
   const double ds = 1.0 / steps;
   // Each IK step's time on the profile (s(t) is monotonic: bisection), and its ds/dt.
   double t_prev = 0;

@@ -48,19 +48,19 @@ double JerkLimitedProfile::minimum_time(double distance, double v_max, double a_
 
 ProfileSample JerkLimitedProfile::accelerating(double t) const noexcept {
   const double j = jerk_, a = a_peak_, v = v_peak_;
-  if (t < tj_) return {j * t * t * t / 6, j * t * t / 2, j * t};
-  if (t < ta_ - tj_) return {a / 6 * (3 * t * t - 3 * tj_ * t + tj_ * tj_), a * (t - tj_ / 2), a};
+  if (t < tj_) return {j * t * t * t / 6, j * t * t / 2, j * t, j};
+  if (t < ta_ - tj_) return {a / 6 * (3 * t * t - 3 * tj_ * t + tj_ * tj_), a * (t - tj_ / 2), a, 0};
   const double r = ta_ - t;
-  return {v * ta_ / 2 - v * r + j * r * r * r / 6, v - j * r * r / 2, j * r};
+  return {v * ta_ / 2 - v * r + j * r * r * r / 6, v - j * r * r / 2, j * r, -j};
 }
 
 ProfileSample JerkLimitedProfile::at(double t) const noexcept {
   if (total_ <= 0 || t >= total_) return {distance_, 0, 0};
   if (t <= 0) return {};
   if (t < ta_) return accelerating(t);
-  if (t < ta_ + tv_) return {v_peak_ * ta_ / 2 + v_peak_ * (t - ta_), v_peak_, 0};
+  if (t < ta_ + tv_) return {v_peak_ * ta_ / 2 + v_peak_ * (t - ta_), v_peak_, 0, 0};
   const ProfileSample m = accelerating(total_ - t);
-  return {distance_ - m.s, m.ds, -m.dds};
+  return {distance_ - m.s, m.ds, -m.dds, m.jerk};
 }
 
 std::array<double, 8> JerkLimitedProfile::corners() const noexcept {

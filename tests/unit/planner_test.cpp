@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -217,6 +218,75 @@ TEST(CartesianPlanner, ADescentStaysOnTheStraightLineWithinHalfAMillimetre) {
                below.position)
                   .norm(),
               0.0, 1e-6);
+}
+
+TEST(CartesianPlanner, RandomVerticalLinesUseTheLimitsTheyAreGivenAndNoMore) {
+  // Descents and lifts over the board at straight-down and tilted grasps: the controller's
+  // executor, sampled every millisecond, keeps every joint within the planner's 80 % of its
+  // velocity, acceleration and jerk limits, and some joint reaches one of them (the line is
+  // as short as its path allows, not a fixed share of the limits).
+  const InverseKinematics ik(config());
+  const CartesianPlanner planner(config());
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> ux(0.12, 0.32), uy(-0.25, 0.25), uz(0.02, 0.10),
+      ulen(0.01, 0.16), upitch(1.0, kPi / 2), uroll(-1.5, 1.5);
+  int planned = 0;
+  for (int n = 0; n < 60; ++n) {
+    IkTarget low;
+    low.position = Eigen::Vector3d(ux(rng), uy(rng), uz(rng));
+    low.pitch = upitch(rng);
+    low.roll = uroll(rng);
+    IkTarget high = low;
+    high.position.z() += ulen(rng);
+    kin::JointAngles start{};
+    try {
+      start = ik.solve(n % 2 == 0 ? high : low, kin::JointAngles{}).solutions.front().q;
+    } catch (const Error&) {
+      continue;
+    }
+    const std::vector<double> from(start.begin(), start.end());
+    TimedMove m;
+    try {
+      m = planner.line(from, n % 2 == 0 ? low : high);
+    } catch (const Error&) {
+      continue;  // out of reach on the way
+    }
+    ++planned;
+    double wv = 0, wa = 0;
+    check_in_controller(m, from, wv, wa);
+    // The jerk of the planned motion, from the waypoints' velocities (the executor's cubic
+    // segments between 1 mm waypoints step the acceleration at each one, which a line's
+    // motion does not), where the waypoints are about evenly spaced in time (central
+    // differences over uneven steps are biased: near the ends a step lasts up to 0.1 s).
+    const auto& pts = m.trajectory.points;
+    const auto gap = [&](std::size_t i) {
+      return pts[i + 1].time_from_start - pts[i].time_from_start;
+    };
+    double wj = 0;
+    for (std::size_t k = 2; k + 2 < pts.size(); ++k) {
+      const double g[] = {gap(k - 2), gap(k - 1), gap(k), gap(k + 1)};
+      if (*std::max_element(g, g + 4) > 1.2 * *std::min_element(g, g + 4)) continue;
+      for (std::size_t j = 0; j < from.size(); ++j) {
+        const auto acc = [&](std::size_t i) {
+          return (pts[i + 1].velocities[j] - pts[i - 1].velocities[j]) /
+                 (pts[i + 1].time_from_start - pts[i - 1].time_from_start);
+        };
+        const double jerk =
+            (acc(k + 1) - acc(k - 1)) / (pts[k + 1].time_from_start - pts[k - 1].time_from_start);
+        wj = std::max(wj, std::abs(jerk) / config().joints[j].jerk_limit);
+      }
+    }
+    EXPECT_LE(wv, 0.8 + 1e-3) << "line " << n;
+    EXPECT_LE(wa, 0.8 + 0.02) << "line " << n;
+    EXPECT_LE(wj, 0.8 + 0.08) << "line " << n << ": jerk / limit";
+    // (the jerk that binds may be at an end, which the estimate above skips)
+    EXPECT_GE(std::max({wv, wa, wj}), 0.8 - 0.15)
+        << "line " << n << ": v " << wv << " a " << wa << " j " << wj
+        << " of the limits: it could be faster";
+    EXPECT_GE(m.duration, m.lower_bound - 1e-9) << "line " << n;
+    EXPECT_NEAR(m.lower_bound / m.duration, std::cbrt(0.8), 0.11) << "line " << n;
+  }
+  EXPECT_GE(planned, 40);
 }
 
 TEST(CartesianPlanner, ALineThroughAnUnreachablePointIsRefusedNamingTheStep) {

@@ -17,6 +17,7 @@ struct ProfileSample {
   double s = 0;    // position
   double ds = 0;   // speed
   double dds = 0;  // acceleration
+  double jerk = 0;
 };
 
 class JerkLimitedProfile {
