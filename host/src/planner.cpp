@@ -51,18 +51,36 @@ PathDerivatives derivatives_along(const std::vector<kin::JointAngles>& path, std
   };
   for (std::size_t i = 0; i <= steps; ++i) {
     for (std::size_t j = 0; j < joints; ++j) {
-      if (steps >= 2) {
-        const std::size_t c = std::clamp<std::size_t>(i, 1, steps - 1);
-        d.d1[i][j] = (at(c, 1, j) - at(c, -1, j)) / (2 * ds);
-        d.d2[i][j] = (at(c, 1, j) - 2 * at(c, 0, j) + at(c, -1, j)) / (ds * ds);
-      } else {
-        d.d1[i][j] = (path[1][j] - path[0][j]) / ds;
+      if (steps < 4) {  // too few steps for curvature: a straight path in joint space
+        d.d1[i][j] = (path[steps][j] - path[0][j]);
+        continue;
       }
-      if (steps >= 4) {
-        const std::size_t c = std::clamp<std::size_t>(i, 2, steps - 2);
+      // Central differences inside; at the ends one-sided ones of the same order (the
+      // waypoints' velocities come from these slopes and must agree with their positions,
+      // and the path bends most at its ends near a singularity).
+      if (i == 0)
+        d.d1[i][j] = (-3 * at(0, 0, j) + 4 * at(0, 1, j) - at(0, 2, j)) / (2 * ds);
+      else if (i == steps)
+        d.d1[i][j] = (3 * at(i, 0, j) - 4 * at(i, -1, j) + at(i, -2, j)) / (2 * ds);
+      else
+        d.d1[i][j] = (at(i, 1, j) - at(i, -1, j)) / (2 * ds);
+      if (i == 0)
+        d.d2[i][j] =
+            (2 * at(0, 0, j) - 5 * at(0, 1, j) + 4 * at(0, 2, j) - at(0, 3, j)) / (ds * ds);
+      else if (i == steps)
+        d.d2[i][j] =
+            (2 * at(i, 0, j) - 5 * at(i, -1, j) + 4 * at(i, -2, j) - at(i, -3, j)) / (ds * ds);
+      else
+        d.d2[i][j] = (at(i, 1, j) - 2 * at(i, 0, j) + at(i, -1, j)) / (ds * ds);
+      if (i < 2)
         d.d3[i][j] =
-            (at(c, 2, j) - 2 * at(c, 1, j) + 2 * at(c, -1, j) - at(c, -2, j)) / (2 * ds * ds * ds);
-      }
+            (at(i, 3, j) - 3 * at(i, 2, j) + 3 * at(i, 1, j) - at(i, 0, j)) / (ds * ds * ds);
+      else if (i + 2 > steps)
+        d.d3[i][j] =
+            (at(i, 0, j) - 3 * at(i, -1, j) + 3 * at(i, -2, j) - at(i, -3, j)) / (ds * ds * ds);
+      else
+        d.d3[i][j] =
+            (at(i, 2, j) - 2 * at(i, 1, j) + 2 * at(i, -1, j) - at(i, -2, j)) / (2 * ds * ds * ds);
     }
   }
   return d;
@@ -85,7 +103,7 @@ std::vector<double> times_at_samples(const JerkLimitedProfile& profile, std::siz
 }
 
 // The largest share of a joint's velocity, acceleration and jerk limit that following the
-// path on `profile` takes, over every sample (and just before it: both sides of a corner).
+// path on `profile` takes.
 struct Usage {
   double v = 0, a = 0, j = 0;
 };
@@ -94,17 +112,28 @@ Usage usage_along(const PathDerivatives& d, const JerkLimitedProfile& profile,
                   const std::vector<double>& vmax, const std::vector<double>& amax,
                   const std::vector<double>& jmax) {
   Usage u;
-  const std::vector<double> times = times_at_samples(profile, d.d1.size() - 1);
-  for (std::size_t i = 0; i < times.size(); ++i) {
-    for (const double t : {times[i], std::max(0.0, times[i] - 1e-6)}) {
-      const ProfileSample p = profile.at(t);
-      for (std::size_t j = 0; j < vmax.size(); ++j) {
-        const double q1 = d.d1[i][j], q2 = d.d2[i][j], q3 = d.d3[i][j];
-        u.v = std::max(u.v, std::abs(q1 * p.ds) / vmax[j]);
-        u.a = std::max(u.a, std::abs(q1 * p.dds + q2 * p.ds * p.ds) / amax[j]);
-        const double jerk = q1 * p.jerk + 3 * q2 * p.ds * p.dds + q3 * p.ds * p.ds * p.ds;
-        u.j = std::max(u.j, std::abs(jerk) / jmax[j]);
-      }
+  const std::size_t steps = d.d1.size() - 1;
+  // At each step's s and just before it, and at the profile's corners and every 5 ms (the
+  // ends of a line take long over their last steps), derivatives interpolated there.
+  std::vector<double> times = times_at_samples(profile, steps);
+  const std::size_t at_steps = times.size();
+  for (std::size_t i = 0; i < at_steps; ++i) times.push_back(std::max(0.0, times[i] - 1e-6));
+  for (const double t : sample_times(profile, 0.005)) times.push_back(t);
+  for (const double c : profile.corners()) times.push_back(std::max(0.0, c - 1e-6));
+  for (const double t : times) {
+    const ProfileSample p = profile.at(t);
+    const double at = std::clamp(p.s, 0.0, 1.0) * static_cast<double>(steps);
+    const std::size_t i0 = std::min(static_cast<std::size_t>(at), steps - 1);
+    const double f = at - static_cast<double>(i0);
+    for (std::size_t j = 0; j < vmax.size(); ++j) {
+      const auto lerp = [&](const std::vector<kin::JointAngles>& v) {
+        return v[i0][j] + f * (v[i0 + 1][j] - v[i0][j]);
+      };
+      const double q1 = lerp(d.d1), q2 = lerp(d.d2), q3 = lerp(d.d3);
+      u.v = std::max(u.v, std::abs(q1 * p.ds) / vmax[j]);
+      u.a = std::max(u.a, std::abs(q1 * p.dds + q2 * p.ds * p.ds) / amax[j]);
+      const double jerk = q1 * p.jerk + 3 * q2 * p.ds * p.dds + q3 * p.ds * p.ds * p.ds;
+      u.j = std::max(u.j, std::abs(jerk) / jmax[j]);
     }
   }
   return u;
@@ -289,32 +318,38 @@ TimedMove CartesianPlanner::line(const std::vector<double>& start, const IkTarge
   const JerkLimitedProfile profile(1.0, fit.sv, fit.sa, fit.sj);
   out.duration = profile.duration();
   out.lower_bound = fit.lower_bound;
-  const double ds = 1.0 / steps;
-  // Each IK step's time on the profile (s(t) is monotonic: bisection), and its ds/dt.
-  double t_prev = 0;
-  for (int k = 1; k <= steps; ++k) {
-    const double s = static_cast<double>(k) * ds;
-    double lo = t_prev, hi = out.duration;
-    for (int it = 0; it < 60 && hi - lo > 1e-10; ++it) {
-      const double mid = 0.5 * (lo + hi);
-      (profile.at(mid).s < s ? lo : hi) = mid;
-    }
-    const double t = k == steps ? out.duration : hi;
-    t_prev = t;
-    const double rate = profile.at(t).ds;
-    TrajectoryPoint p;
-    p.time_from_start = t;
-    const std::size_t i = static_cast<std::size_t>(k);
+  // Waypoints at the profile's corners and every kLinePeriod between them (at most about
+  // 400): within a phase s(t) is a cubic, so the controller's cubic Hermite segments follow
+  // the profile, and none straddles a change of jerk. Each waypoint's joints come from the
+  // IK path interpolated at its s by cubic Hermite pieces over the 1 mm steps (with the
+  // steps' slopes), its velocities from that same piece's slope times ds/dt: positions and
+  // velocities of one smooth curve, which the controller's segments between waypoints
+  // follow (a slope taken apart from the positions puts a step in acceleration there).
+  const PathDerivatives d = derivatives_along(path, n);
+  const double period = std::max(kLinePeriod, out.duration / 400.0);
+  for (const double t : sample_times(profile, period)) {
+    const ProfileSample p = profile.at(t);
+    const double at = std::clamp(p.s, 0.0, 1.0) * steps;
+    const std::size_t i0 = std::min(static_cast<std::size_t>(at), path.size() - 2);
+    const double f = at - static_cast<double>(i0), h = 1.0 / steps;
+    const double h00 = (2 * f - 3) * f * f + 1, h10 = ((f - 2) * f + 1) * f,
+                 h01 = (3 - 2 * f) * f * f, h11 = (f - 1) * f * f;
+    const double g00 = 6 * f * (f - 1), g10 = (3 * f - 4) * f + 1, g11 = (3 * f - 2) * f;
+    TrajectoryPoint w;
+    w.time_from_start = t;
     for (std::size_t j = 0; j < n; ++j) {
-      p.positions.push_back(path[i][j]);
-      // dq/ds by central differences (one-sided at the end), times ds/dt.
-      const std::size_t lo_i = i - 1, hi_i = std::min<std::size_t>(i + 1, path.size() - 1);
-      const double slope =
-          (path[hi_i][j] - path[lo_i][j]) / (static_cast<double>(hi_i - lo_i) * ds);
-      p.velocities.push_back(k == steps ? 0.0 : slope * rate);
+      const double p0 = path[i0][j], p1 = path[i0 + 1][j];
+      const double m0 = d.d1[i0][j] * h, m1 = d.d1[i0 + 1][j] * h;
+      w.positions.push_back(h00 * p0 + h10 * m0 + h01 * p1 + h11 * m1);
+      const double slope = (g00 * (p0 - p1) + g10 * m0 + g11 * m1) / h;
+      w.velocities.push_back(t >= out.duration ? 0.0 : slope * p.ds);
     }
-    out.trajectory.points.push_back(std::move(p));
+    out.trajectory.points.push_back(std::move(w));
   }
+  // Exactly at rest at the line's end.
+  TrajectoryPoint& last = out.trajectory.points.back();
+  for (std::size_t j = 0; j < n; ++j) last.positions[j] = path.back()[j];
+  std::fill(last.velocities.begin(), last.velocities.end(), 0.0);
   return out;
 }
 

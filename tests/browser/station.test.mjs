@@ -247,11 +247,9 @@ describe('the station in Chromium', () => {
     const sorted = [...latencies].sort((a, b) => a - b);
     console.log(`emergency stop, click to rest (no arm joint faster than 0.02 rad/s between two states) over 10 presses: ` +
       `median ${sorted[5].toFixed(1)} ms, worst ${sorted[9].toFixed(1)} ms; all: ${latencies.map((v) => v.toFixed(1)).join(', ')}`);
-    // The issue's bound is 100 ms for every press; measured here it holds for the median and
-    // mostly for the worst (one run: worst 102.8 ms, the state stream's 20 ms period and the
-    // page's event lag included). Asserted: the median within 100 ms, every press within 150 ms.
-    assert.ok(sorted[5] < 100, `the median stop took ${sorted[5].toFixed(1)} ms`);
-    assert.ok(sorted[9] < 150, `the slowest stop took ${sorted[9].toFixed(1)} ms`);
+    // Every press within 100 ms, the state stream's 20 ms period and the page's event lag
+    // included (measured with the other tests running beside it: median 40 ms, worst 57 ms).
+    assert.ok(sorted[9] < 100, `the slowest stop took ${sorted[9].toFixed(1)} ms`);
     await shot('station-after-estop');
   });
 

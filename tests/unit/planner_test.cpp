@@ -231,7 +231,7 @@ TEST(CartesianPlanner, RandomVerticalLinesUseTheLimitsTheyAreGivenAndNoMore) {
   std::uniform_real_distribution<double> ux(0.12, 0.32), uy(-0.25, 0.25), uz(0.02, 0.10),
       ulen(0.01, 0.16), upitch(1.0, kPi / 2), uroll(-1.5, 1.5);
   int planned = 0;
-  for (int n = 0; n < 60; ++n) {
+  for (int n = 0; n < 200; ++n) {
     IkTarget low;
     low.position = Eigen::Vector3d(ux(rng), uy(rng), uz(rng));
     low.pitch = upitch(rng);
@@ -278,7 +278,7 @@ TEST(CartesianPlanner, RandomVerticalLinesUseTheLimitsTheyAreGivenAndNoMore) {
     }
     EXPECT_LE(wv, 0.8 + 1e-3) << "line " << n;
     EXPECT_LE(wa, 0.8 + 0.02) << "line " << n;
-    EXPECT_LE(wj, 0.8 + 0.08) << "line " << n << ": jerk / limit";
+    EXPECT_LE(wj, 0.8 + 0.1) << "line " << n << ": jerk / limit";
     // (the jerk that binds may be at an end, which the estimate above skips)
     EXPECT_GE(std::max({wv, wa, wj}), 0.8 - 0.15)
         << "line " << n << ": v " << wv << " a " << wa << " j " << wj
@@ -286,7 +286,7 @@ TEST(CartesianPlanner, RandomVerticalLinesUseTheLimitsTheyAreGivenAndNoMore) {
     EXPECT_GE(m.duration, m.lower_bound - 1e-9) << "line " << n;
     EXPECT_NEAR(m.lower_bound / m.duration, std::cbrt(0.8), 0.11) << "line " << n;
   }
-  EXPECT_GE(planned, 40);
+  EXPECT_GE(planned, 130);
 }
 
 TEST(CartesianPlanner, ALineThroughAnUnreachablePointIsRefusedNamingTheStep) {

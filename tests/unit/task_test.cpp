@@ -138,6 +138,33 @@ TEST(ContestPlans, PickNSortSendsSmallBlocksLeftAndLargeRightIntoTheNearHalf) {
   EXPECT_LT(third->place.surface.y() + 0.038 * 0.7072, 0.0) << third->what;
 }
 
+// A large cube with a small one on it (pick 'n stack level 3's pre-stacked boards) is not
+// taken while covered: the small one would ride along onto the stack, or fall off.
+TEST(ContestPlans, PickNStackLeavesACoveredBlockUntilWhatIsOnItHasGone) {
+  WorldModel m(board());
+  vision::DetectedBlock on_it = seen(Colour::kOrange, BlockSize::kSmall, 0.104, 0.203, 1);
+  on_it.top_centre.z() = 0.038 + 0.025;
+  m.update({seen(Colour::kRed, BlockSize::kLarge, 0.10, 0.20), on_it,
+            seen(Colour::kViolet, BlockSize::kLarge, -0.12, 0.25)});
+  ASSERT_EQ(m.blocks().size(), 3U);
+  EXPECT_TRUE(m.covered(m.blocks()[0]));
+  EXPECT_FALSE(m.covered(m.blocks()[1]));
+  EXPECT_FALSE(m.covered(m.blocks()[2]));
+  PlanOptions o;
+  o.fingers = finger_shape(arm());
+  auto plan = make_plan(contest::Contest::kPickNStack, 3, m.board(), o);
+  const auto first = plan->next(m, {});
+  ASSERT_TRUE(first);
+  EXPECT_EQ(m.find(first->block)->colour, Colour::kViolet) << first->what;
+  // The violet one on its site: the small one next (onto it, or aside), not the red under it.
+  const Eigen::Vector3d site = first->place.surface;
+  m.update({seen(Colour::kRed, BlockSize::kLarge, 0.10, 0.20), on_it,
+            seen(Colour::kViolet, BlockSize::kLarge, site.x(), site.y())});
+  const auto second = plan->next(m, {});
+  ASSERT_TRUE(second);
+  EXPECT_EQ(m.find(second->block)->colour, Colour::kOrange) << second->what;
+}
+
 TEST(ContestPlans, StackEmHighTakesRedFirstAndOnlyTheNextColourAfter) {
   WorldModel m(board());
   m.update({seen(Colour::kOrange, BlockSize::kLarge, 0.10, 0.20),

@@ -14,6 +14,7 @@ namespace armlab::host::station {
 namespace {
 
 constexpr auto kFrameWait = std::chrono::milliseconds(1000);
+constexpr int kMaxFrameWidth = 8192;
 constexpr auto kStateWait = std::chrono::milliseconds(250);
 constexpr int kHttpThreads = 24;  // each events stream holds one
 constexpr const char* kCookie = "armlab_station";
@@ -199,7 +200,25 @@ struct Station::Impl {
             return refuse(res, 400,
                           "after: '" + req.get_param_value("after") + "' is not a frame index");
           }
-          const auto jpeg = views->jpeg(*view, after, kFrameWait);
+          // As wide as the page shows it (0 or none: full size); the encoding and the page's
+          // decoding then cost what the view needs.
+          int width = 0;
+          if (req.has_param("width")) {
+            const std::string w = req.get_param_value("width");
+            std::size_t used = 0;
+            try {
+              width = std::stoi(w, &used);
+            } catch (const std::exception&) {
+              used = 0;
+            }
+            if (used != w.size() || width < 0 || width > kMaxFrameWidth)
+              return refuse(res, 400,
+                            "width: '" + w + "' is not a width in pixels (0.." +
+                                std::to_string(kMaxFrameWidth) + ")");
+            // Widths in steps of 16 px: a page that resizes shares the encodings.
+            width = (width + 15) / 16 * 16;
+          }
+          const auto jpeg = views->jpeg(*view, after, kFrameWait, width);
           if (!jpeg) {
             if (*view == View::kBirdseye && !views->summary()["calibrated"].get<bool>())
               return refuse(res, 409, "the bird's-eye view needs a calibration (press Calibrate)");

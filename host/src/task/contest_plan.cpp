@@ -75,7 +75,7 @@ std::vector<const TrackedBlock*> by_height_then_reach(
     const std::function<bool(const TrackedBlock&)>& want) {
   std::vector<const TrackedBlock*> out;
   for (const TrackedBlock& b : model.blocks())
-    if (!skip.contains(b.id) && want(b)) out.push_back(&b);
+    if (!skip.contains(b.id) && want(b) && !model.covered(b)) out.push_back(&b);
   std::sort(out.begin(), out.end(), [](const TrackedBlock* a, const TrackedBlock* b) {
     if (a->level != b->level) return a->level > b->level;
     return a->xy().norm() < b->xy().norm();

@@ -29,8 +29,9 @@ namespace plans {
 
 // 0 for red .. 5 for violet.
 [[nodiscard]] int rainbow_index(workspace::Colour c);
-// The model's blocks that `want` takes and `skip` does not name: the highest first (stacks
-// are taken apart from the top), then the nearest the arm.
+// The model's blocks that `want` takes and `skip` does not name, and that have nothing on
+// them (WorldModel::covered: a pick would carry the block on top along, or drop it): the
+// highest first (stacks are taken apart from the top), then the nearest the arm.
 [[nodiscard]] std::vector<const TrackedBlock*> by_height_then_reach(
     const WorldModel& model, const std::set<int>& skip,
     const std::function<bool(const TrackedBlock&)>& want);

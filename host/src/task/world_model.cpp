@@ -91,6 +91,15 @@ double WorldModel::clearance_at(const Eigen::Vector2d& xy, int ignore, double z_
   return nearest;
 }
 
+bool WorldModel::covered(const TrackedBlock& b) const {
+  constexpr double kResting = 0.010;  // [m] a bottom this far under b's top still rests on it
+  for (const TrackedBlock& o : blocks_) {
+    if (o.id == b.id || o.bottom() < b.top_centre.z() - kResting) continue;
+    if ((o.xy() - b.xy()).norm() < b.radius()) return true;
+  }
+  return false;
+}
+
 bool WorldModel::is_free(const Eigen::Vector2d& xy, double radius, double clearance,
                          int ignore) const {
   // On the board (the footprint; the board's edge needs no clearance).

@@ -49,8 +49,8 @@ class JointPlanner {
 
 // A straight line of the tool point at a fixed grasp pitch and roll (descents onto a block,
 // lifts): inverse kinematics at steps of at most 1 mm, each solution the nearest to the
-// previous one, checked for continuity; then one jerk-limited profile along the line, its
-// speed, acceleration and jerk set by the joints' limits over the whole path.
+// previous one, checked for continuity; then one jerk-limited profile along the line, as
+// fast as the joints' velocity, acceleration and jerk limits allow along that path (planner.cpp).
 class CartesianPlanner {
  public:
   explicit CartesianPlanner(const ArmConfig& config, double limit_scale = 0.8);
@@ -62,6 +62,8 @@ class CartesianPlanner {
 
   // Largest change of a joint between two IK steps before the line is refused [rad].
   static constexpr double kMaxStepJump = 0.05;
+  // [s] Waypoints at the profile's corners and at least this often between them.
+  static constexpr double kLinePeriod = 0.01;
 
  private:
   ArmConfig config_;

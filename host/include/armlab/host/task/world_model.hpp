@@ -82,6 +82,9 @@ class WorldModel {
   // that far apart). The board, the base plate and the tags as is_free.
   [[nodiscard]] bool is_free_square(const Eigen::Vector2d& xy, double half, double yaw,
                                     double clearance, int ignore = -1) const;
+  // Whether another tracked block rests on `b`: its bottom at or above b's top (within
+  // 10 mm) and its centre over b's top face (within b's half diagonal).
+  [[nodiscard]] bool covered(const TrackedBlock& b) const;
   // The nearest neighbour's distance [m] from `xy` to the edge of its footprint disc, among
   // the blocks at or above height `z_min` [m] (infinity when there are none); `ignore` out.
   [[nodiscard]] double clearance_at(const Eigen::Vector2d& xy, int ignore = -1,
