@@ -326,6 +326,17 @@ describe('the station in Chromium', () => {
       assert.equal(answer.status, status, JSON.stringify(answer));
       assert.match(answer.body.error, rule);
     }
+    const wide = await fetch(`${url}api/frame/colour.jpg?width=wide`);
+    assert.equal(wide.status, 400);
+    assert.match((await wide.json()).error, /width: 'wide' is not a width in pixels/);
+    // A frame as wide as asked (in steps of 16 px), its scale to the full 1280 px image.
+    const small = await fetch(`${url}api/frame/colour.jpg?width=320`);
+    assert.equal(small.status, 200);
+    assert.equal(Number(small.headers.get('X-Frame-Scale')), 4);
+    const jpeg = Buffer.from(await small.arrayBuffer());
+    const sof = jpeg.indexOf(Buffer.from([0xff, 0xc0]));
+    assert.ok(sof > 0, 'no baseline JPEG frame header');
+    assert.equal(jpeg.readUInt16BE(sof + 7), 320, 'the JPEG is not 320 px wide');
     const pixel = await fetch(`${url}api/pixel?u=5000&v=10`);
     assert.equal(pixel.status, 400);
     assert.match((await pixel.json()).error, /pixel \(5000.* is outside the 1280 x 720 image/);
