@@ -54,13 +54,14 @@ add_dependencies(armlab_task_tests armlab-hil armlab-controller armlab-host)
 gtest_discover_tests(armlab_task_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS functional RUN_SERIAL TRUE TIMEOUT 900)
 
 # Every test that starts threads in one process: the controller's lock-free handoffs and its
-# socket and loop threads, armlab::io's server thread and clients, and armlab-hil's serial link,
-# control interface and camera threads (scripts/test-threads builds and runs these under
-# ThreadSanitizer).
+# socket and loop threads, armlab::io's server thread and clients, armlab-hil's serial link,
+# control interface and camera threads, and the control station's threads under a page's
+# traffic (scripts/test-threads builds and runs these under ThreadSanitizer).
 file(GLOB ARMLAB_THREAD_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/threads/*_test.cpp)
 add_executable(armlab_thread_tests ${ARMLAB_THREAD_TESTS})
 target_link_libraries(armlab_thread_tests PRIVATE armlab::controller armlab::hil armlab::host armlab::proto
-                      armlab::io armlab_test_support armlab::options GTest::gtest_main Threads::Threads)
+                      armlab::io armlab::host_station armlab_test_support armlab::options GTest::gtest_main
+                      Threads::Threads)
 target_compile_definitions(armlab_thread_tests PRIVATE ARMLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(armlab_thread_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 
