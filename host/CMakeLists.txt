@@ -75,7 +75,9 @@ target_link_libraries(armlab_host_task_score PUBLIC armlab::common armlab::works
 # its API over HTTP (cpp-httplib, Debian's compiled library). The page's files and the npm
 # packages it uses (uPlot; scripts/setup installs them into host/web/node_modules) are built
 # into the binary.
-pkg_check_modules(ARMLAB_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+# GLOBAL: code that includes httplib.h must see the same -DCPPHTTPLIB_*_SUPPORT flags that
+# the library was built with (they change its classes' layout); the tests link it too.
+pkg_check_modules(ARMLAB_HTTPLIB REQUIRED IMPORTED_TARGET GLOBAL cpp-httplib)
 set(_web ${CMAKE_CURRENT_SOURCE_DIR}/web)
 set(ARMLAB_STATION_ASSETS
     "/index.html=${_web}/index.html"

@@ -60,8 +60,8 @@ gtest_discover_tests(armlab_task_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS fu
 file(GLOB ARMLAB_THREAD_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/threads/*_test.cpp)
 add_executable(armlab_thread_tests ${ARMLAB_THREAD_TESTS})
 target_link_libraries(armlab_thread_tests PRIVATE armlab::controller armlab::hil armlab::host armlab::proto
-                      armlab::io armlab::host_station armlab_test_support armlab::options GTest::gtest_main
-                      Threads::Threads)
+                      armlab::io armlab::host_station PkgConfig::ARMLAB_HTTPLIB armlab_test_support
+                      armlab::options GTest::gtest_main Threads::Threads)
 target_compile_definitions(armlab_thread_tests PRIVATE ARMLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(armlab_thread_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 
