@@ -528,6 +528,17 @@ TEST(IntrinsicCalibration, SavesAndLoadsAsYaml) {
                                           "900, cx: 640, distortion: [0, 0, 0, 0, 0]}\n";
   const std::string m = message_of([&] { (void)load_intrinsics(dir_path / "bad.yaml"); });
   EXPECT_NE(m.find("bad.yaml: intrinsics.cy: missing"), std::string::npos) << m;
+  // A side beyond any image (and beyond int, which the fuzzer found) or not whole is named
+  for (const char* width : {"333333333333333333640", "1280.5", "0", ".nan"}) {
+    const std::string wide = message_of([&] {
+      (void)parse_intrinsics_file(std::string("intrinsics: {width: ") + width +
+                                      ", height: 720, fx: 900, fy: 900, cx: 640, cy: 360}\n",
+                                  "wide.yaml");
+    });
+    EXPECT_NE(wide.find("intrinsics.width: "), std::string::npos) << width << ": " << wide;
+    EXPECT_NE(wide.find("is not a whole number of pixels in 1..65536"), std::string::npos)
+        << width << ": " << wide;
+  }
   std::ofstream(dir_path / "none.yaml") << "camera: {}\n";
   EXPECT_THROW((void)load_intrinsics(dir_path / "none.yaml"), ConfigError);
   EXPECT_THROW((void)load_intrinsics(dir_path / "missing.yaml"), ConfigError);

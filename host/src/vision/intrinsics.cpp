@@ -152,15 +152,29 @@ Intrinsics parse_intrinsics(const YAML::Node& node, const std::string& where) {
       if (!n) throw ConfigError(where + "." + name + ": missing");
       return n.as<double>();
     };
+    // An image side: a whole number of pixels, 1..kMaxSide (checked before the cast: a
+    // double beyond int's range does not convert).
+    constexpr double kMaxSide = 65536;
+    const auto side = [&](const std::string& name) {
+      const double v = number(name);
+      if (!(v >= 1 && v <= kMaxSide) || v != std::floor(v)) {
+        std::ostringstream m;
+        m << where << "." << name << ": " << v << " is not a whole number of pixels in 1.."
+          << kMaxSide;
+        throw ConfigError(m.str());
+      }
+      return static_cast<int>(v);
+    };
     Intrinsics out;
-    out.width = static_cast<int>(number("width"));
-    out.height = static_cast<int>(number("height"));
+    out.width = side("width");
+    out.height = side("height");
     out.fx = number("fx");
     out.fy = number("fy");
     out.cx = number("cx");
     out.cy = number("cy");
-    if (out.fx <= 0 || out.fy <= 0 || out.width <= 0 || out.height <= 0)
-      throw ConfigError(where + ": width, height, fx and fy must be > 0");
+    if (!(out.fx > 0) || !(out.fy > 0) || !std::isfinite(out.fx) || !std::isfinite(out.fy) ||
+        !std::isfinite(out.cx) || !std::isfinite(out.cy))
+      throw ConfigError(where + ": fx and fy must be finite and > 0, cx and cy finite");
     field = "distortion";
     const YAML::Node d = node["distortion"];
     if (d) {
