@@ -24,25 +24,14 @@
 #include "armlab/io/framed_client.hpp"
 #include "camera.pb.h"
 #include "hil.pb.h"
+#include "support/small_camera.hpp"
 
 namespace armlab::hil {
 namespace {
 
 using namespace std::chrono_literals;
 
-// A camera a quarter of the configured size: the same code, a sixteenth of the pixels.
-CameraConfig small_camera() {
-  CameraConfig c = load_camera_config(default_camera_config_path());
-  Intrinsics& k = c.intrinsics;
-  k.width /= 4;
-  k.height /= 4;
-  k.fx /= 4;
-  k.fy /= 4;
-  k.cx /= 4;
-  k.cy /= 4;
-  c.fps = 20;
-  return c;
-}
+using test::small_camera;
 
 // One ping over the link end `fd`; true when its status came back within the timeout.
 bool ping(int fd, std::uint8_t id) {

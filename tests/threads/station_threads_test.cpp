@@ -24,6 +24,7 @@
 #include "armlab/hil/world.hpp"
 #include "armlab/host/station/station.hpp"
 #include "support/core_fixture.hpp"
+#include "support/small_camera.hpp"
 
 // Last: it brings <resolv.h>, whose _res macro breaks Eigen's headers.
 #include <httplib.h>
@@ -46,19 +47,7 @@ void step_emulator() {
   g_fixture->step_to(t);
 }
 
-// The twin's camera at a quarter of its size: the same code, a sixteenth of the pixels.
-hil::CameraConfig small_camera() {
-  hil::CameraConfig c = hil::load_camera_config(hil::default_camera_config_path());
-  hil::Intrinsics& k = c.intrinsics;
-  k.width /= 4;
-  k.height /= 4;
-  k.fx /= 4;
-  k.fy /= 4;
-  k.cx /= 4;
-  k.cy /= 4;
-  c.fps = 20;
-  return c;
-}
+using test::small_camera;
 
 TEST_F(StationThreadsTest, FramesStateAndCommandsCrossTheStationsThreads) {
   core_->configure();
