@@ -313,7 +313,8 @@ TimedMove CartesianPlanner::line(const std::vector<double>& start, const IkTarge
     }
     path.push_back(q);
   }
-  const LineProfile fit = fit_line(derivatives_along(path, n), vmax_, amax_, jmax_, scale_);
+  const PathDerivatives d = derivatives_along(path, n);
+  const LineProfile fit = fit_line(d, vmax_, amax_, jmax_, scale_);
   if (fit.duration < 0) return out;  // no joint moves
   const JerkLimitedProfile profile(1.0, fit.sv, fit.sa, fit.sj);
   out.duration = profile.duration();
@@ -325,7 +326,6 @@ TimedMove CartesianPlanner::line(const std::vector<double>& start, const IkTarge
   // steps' slopes), its velocities from that same piece's slope times ds/dt: positions and
   // velocities of one smooth curve, which the controller's segments between waypoints
   // follow (a slope taken apart from the positions puts a step in acceleration there).
-  const PathDerivatives d = derivatives_along(path, n);
   const double period = std::max(kLinePeriod, out.duration / 400.0);
   for (const double t : sample_times(profile, period)) {
     const ProfileSample p = profile.at(t);
