@@ -12,7 +12,9 @@ const station = {
   state: null,
   overlay: { blocks: [], tags: [] },
   stats: { frames: {}, fps: {}, states: 0, stateRate: 0, lagMs: [], lagP50: 0, lagMax: 0 },
-  estop: { pressedAt: null, restAt: null, latencyMs: null, history: [] },
+  // latencyMs: click to the reading in which the arm was at rest (the joint stream's own
+  // time of it); seenMs: click to this page receiving the state that showed it.
+  estop: { pressedAt: null, restAt: null, latencyMs: null, seenMs: null, history: [] },
   hover: null,
   jobs: [],
 };
@@ -35,9 +37,10 @@ async function command(name, body = {}) {
 const quietly = (p) => p.catch(() => {});
 
 function estop() {
-  station.estop.pressedAt = performance.now();
+  station.estop.pressedAt = Date.now();
   station.estop.restAt = null;
   station.estop.latencyMs = null;
+  station.estop.seenMs = null;
   quietly(command('emergency-stop'));
 }
 $('estop').addEventListener('click', estop);
@@ -151,26 +154,42 @@ function speed(s) {
   return fastest;
 }
 
+// The station's wall clock read against this page's: the least of (arrival - sent_ms)
+// over the last 250 states. Arrival can only be late, so the least has the least delay
+// in it, and sampled_ms + offset is a state's reading time on this page's clock, late by
+// at most the fastest delivery seen (and true when the two machines' clocks differ).
+const offsets = [];
+function pageOffset(s, now) {
+  if (!s.sent_ms) return 0;
+  offsets.push(now - s.sent_ms);
+  if (offsets.length > 250) offsets.shift();
+  return Math.min(...offsets);
+}
+
 function onState(s) {
+  const now = Date.now();
+  const before = previous;
   station.speed = speed(s);
   previous = s;
   station.state = s;
   if (station.listener) station.listener(s);
   station.stats.states += 1;
+  const offset = pageOffset(s, now);
   if (s.sent_ms) {
-    const lag = Date.now() - s.sent_ms;
+    const lag = now - s.sent_ms;
     const l = station.stats.lagMs;
     l.push(lag);
     if (l.length > 500) l.shift();
   }
   const e = station.estop;
-  if (e.pressedAt !== null && e.restAt === null) {
-    // At rest: no arm joint moved faster than 0.02 rad/s between the last two states.
-    if (station.speed < 0.02) {
-      e.restAt = performance.now();
-      e.latencyMs = e.restAt - e.pressedAt;
-      e.history.push(e.latencyMs);
-    }
+  if (e.pressedAt !== null && e.restAt === null && station.speed < 0.02) {
+    // At rest: no arm joint moved faster than 0.02 rad/s between the last two states, so
+    // the arm was at rest by the earlier one's reading.
+    const at = before && before.sampled_ms ? before : s;
+    e.restAt = at.sampled_ms ? Math.max(e.pressedAt, at.sampled_ms + offset) : now;
+    e.latencyMs = e.restAt - e.pressedAt;
+    e.seenMs = now - e.pressedAt;
+    e.history.push(e.latencyMs);
   }
   const t = s.t;
   if (plotData.length) {

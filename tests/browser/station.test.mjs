@@ -210,6 +210,7 @@ describe('the station in Chromium', () => {
 
   test('the emergency stop brings the arm to rest within 100 ms of the click', async () => {
     const latencies = [];
+    const seen = [];
     for (let k = 0; k < 10; ++k) {
       await page.fill('#move-time', '0');
       const latency = await retryOnFault(`press ${k}`, async () => {
@@ -236,20 +237,26 @@ describe('the station in Chromium', () => {
         }
         await page.click('#estop');
         await page.waitForFunction(() => window.station.estop.latencyMs !== null, null, { timeout: 5000, polling: 5 });
-        const l = await page.evaluate(() => window.station.estop.latencyMs);
+        const l = await page.evaluate(() => ({ rest: window.station.estop.latencyMs, seen: window.station.estop.seenMs }));
         const jog = await job('jog', 10000);
         if (faulty(JSON.stringify(jog))) throw new Error(`press ${k}: ${JSON.stringify(jog)}`);
         return l;
       });
-      latencies.push(latency);
+      latencies.push(latency.rest);
+      seen.push(latency.seen);
       await sleep(300);
     }
     const sorted = [...latencies].sort((a, b) => a - b);
-    console.log(`emergency stop, click to rest (no arm joint faster than 0.02 rad/s between two states) over 10 presses: ` +
-      `median ${sorted[5].toFixed(1)} ms, worst ${sorted[9].toFixed(1)} ms; all: ${latencies.map((v) => v.toFixed(1)).join(', ')}`);
-    // Every press within 100 ms, the state stream's 20 ms period and the page's event lag
-    // included (measured with the other tests running beside it: median 40 ms, worst 57 ms).
-    assert.ok(sorted[9] < 100, `the slowest stop took ${sorted[9].toFixed(1)} ms`);
+    const seenSorted = [...seen].sort((a, b) => a - b);
+    const list = (v) => v.map((x) => x.toFixed(1)).join(', ');
+    console.log(`emergency stop, click to rest (the reading after which no arm joint moved faster than 0.02 rad/s) over 10 presses: ` +
+      `median ${sorted[5].toFixed(1)} ms, worst ${sorted[9].toFixed(1)} ms; all: ${list(latencies)}`);
+    console.log(`  click to the page seeing it: median ${seenSorted[5].toFixed(1)} ms, worst ${seenSorted[9].toFixed(1)} ms; all: ${list(seen)}`);
+    // Every press within 100 ms, measured from the joint stream: the click on the page's
+    // clock to the reading in which the arm was at rest, the stream's clock moved onto the
+    // page's (station.js). The delivery of that state to the page is the second figure.
+    assert.ok(sorted[9] < 100, `the slowest stop took ${sorted[9].toFixed(1)} ms (all: ${list(latencies)})`);
+    for (const [i, v] of latencies.entries()) assert.ok(v > 0 && v <= seen[i], `press ${i}: rest at ${v.toFixed(1)} ms, seen at ${seen[i].toFixed(1)} ms`);
     await shot('station-after-estop');
   });
 

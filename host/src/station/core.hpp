@@ -154,8 +154,10 @@ class Feed {
   Feed(const Feed&) = delete;
   Feed& operator=(const Feed&) = delete;
   // The first state newer than `after` (its stamp_ns; moved on), waiting up to `wait`:
-  // {t, age, joints: [{name, position, velocity, effort, commanded}], tool: {x, y, z [mm],
-  // roll, pitch, yaw [deg]}, servos: [...], status: {...}}; nullopt when none came.
+  // {t, sampled_ms, age, joints: [{name, position, velocity, effort, commanded}], tool:
+  // {x, y, z [mm], roll, pitch, yaw [deg]}, servos: [...], status: {...}}; nullopt when
+  // none came. t is the controller's clock [s]; sampled_ms the wall time of the reading
+  // on this machine's clock [ms since the epoch] (0 before the first state is recorded).
   [[nodiscard]] std::optional<json> next(std::int64_t& after, std::chrono::milliseconds wait);
   // The recording as CSV: t [s], then each joint [rad].
   [[nodiscard]] std::string csv() const;

@@ -1,4 +1,5 @@
 // The station's log, its shared calibration and its feed of the controller's state.
+#include <algorithm>
 #include <cmath>
 #include <iomanip>
 #include <sstream>
@@ -10,6 +11,14 @@
 namespace armlab::host::station {
 
 namespace pb = armlab::controller::v1;
+
+namespace {
+double wall_ms() {
+  return std::chrono::duration<double, std::milli>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+}  // namespace
 
 void EventLog::add(const std::string& kind, const std::string& text, json extra) {
   const std::lock_guard lock(mutex_);
@@ -63,6 +72,14 @@ struct Feed::Impl {
   };
   mutable std::mutex mutex;  // guards below
   std::deque<Sample> samples;
+  // The controller's clock read against this machine's wall clock: for each state, the
+  // wall time it reached the recorder minus its stamp. The least over the last kOffsetKeep
+  // states is the offset with the least delay in it (the arrival of a state can only be
+  // late), so stamp + offset is the wall time of the reading, late by at most the
+  // fastest transport seen.
+  static constexpr std::size_t kOffsetKeep = 250;
+  std::deque<double> offsets_ms;
+  double offset_ms = 0;
   std::vector<std::string> names;
   std::atomic<bool> stopping{false};
   std::thread thread;
@@ -71,12 +88,16 @@ struct Feed::Impl {
     while (!stopping) {
       try {
         const pb::JointState s = observer.next_state(std::chrono::milliseconds(200));
+        const double arrived_ms = wall_ms();
         Sample x{s.stamp_ns(), {}};
         for (const auto& j : s.joints()) x.q.push_back(j.position());
         const std::lock_guard lock(mutex);
         if (names.empty())
           for (const auto& j : s.joints()) names.push_back(j.name());
         if (!samples.empty() && samples.back().stamp == x.stamp) continue;
+        offsets_ms.push_back(arrived_ms - static_cast<double>(x.stamp) * 1e-6);
+        while (offsets_ms.size() > kOffsetKeep) offsets_ms.pop_front();
+        offset_ms = *std::min_element(offsets_ms.begin(), offsets_ms.end());
         samples.push_back(std::move(x));
         while (samples.size() > 1 &&
                static_cast<double>(samples.back().stamp - samples.front().stamp) * 1e-9 >
@@ -128,7 +149,13 @@ struct Feed::Impl {
                 {"read_timeouts", loop.read_timeouts()},
                 {"crc_errors", loop.crc_errors()}};
     const auto r1 = [](double v) { return std::round(v * 10) / 10; };
+    double sampled_ms = 0;
+    {
+      const std::lock_guard lock(mutex);
+      if (!offsets_ms.empty()) sampled_ms = static_cast<double>(s.stamp_ns()) * 1e-6 + offset_ms;
+    }
     return json{{"t", static_cast<double>(s.stamp_ns()) * 1e-9},
+                {"sampled_ms", sampled_ms},
                 {"age", s.age()},
                 {"joints", std::move(joints)},
                 {"tool",
