@@ -94,4 +94,5 @@ controller:
   read_timeout: 0.0015        # [s] wait for a bus reply beyond its wire time (U2D2 latency timer 1 ms)
   fast_read_failures_to_fallback: 10  # consecutive Fast Sync Read failures before Sync Read (retried every 10 s)
   read_failures_to_fault: 25  # consecutive cycles in which a servo did not answer before the fault state
+  read_silence_to_fault: 0.1  # [s] ... and for at least this long (25 cycles are 12.5 ms at 2 kHz)
   gripper_effort: 0.35        # [0..1] default share of full PWM for open/close

@@ -320,6 +320,8 @@ void parse_controller(const Reader& r, const YAML::Node& root, ArmConfig& cfg) {
       static_cast<int>(r.integer(c, "controller", "fast_read_failures_to_fallback", 1, 100000));
   cc.read_failures_to_fault =
       static_cast<int>(r.integer(c, "controller", "read_failures_to_fault", 1, 100000));
+  if (Reader::has(c, "read_silence_to_fault"))
+    cc.read_silence_to_fault = positive("read_silence_to_fault", 0, 10);
   cc.gripper_effort = positive("gripper_effort", 0.01, 1.0);
 }
 

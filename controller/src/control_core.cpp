@@ -222,8 +222,9 @@ void ControlCore::read(Clock::time_point now, Clock::time_point deadline) noexce
 
 void ControlCore::count_misses(Clock::time_point now) noexcept {
   // A servo that misses a read keeps its last values, and they age; the fault comes when
-  // one servo has missed read_failures_to_fault cycles in a row. A servo that is rebooting
-  // is expected to be silent.
+  // one servo has missed read_failures_to_fault cycles in a row and has been silent for
+  // read_silence_to_fault (at a high rate the cycles alone would make a short stall of the
+  // machine a fault). A servo that is rebooting is expected to be silent.
   const bool rebooting = procedure_.step == Step::kRebootWait;
   int worst_misses = 0;
   std::size_t worst = 0;
@@ -242,13 +243,17 @@ void ControlCore::count_misses(Clock::time_point now) noexcept {
       worst_misses = misses_[i];
       worst = i;
     }
-    oldest = std::max(oldest,
-                      last_fresh_[i] == Clock::time_point{} ? 1e9 : seconds(now, last_fresh_[i]));
+    oldest = std::max(oldest, silent_for(i, now));
   }
   consecutive_failures_ = worst_misses;
   state_.age = oldest;
-  if (consecutive_failures_ >= config_.controller.read_failures_to_fault)
+  if (consecutive_failures_ >= config_.controller.read_failures_to_fault &&
+      silent_for(worst, now) >= config_.controller.read_silence_to_fault)
     enter_fault(StateSnapshot::FaultReason::kReadFailures, worst);
+}
+
+double ControlCore::silent_for(std::size_t i, Clock::time_point now) const noexcept {
+  return last_fresh_[i] == Clock::time_point{} ? 1e9 : seconds(now, last_fresh_[i]);
 }
 
 void ControlCore::enter_fault(StateSnapshot::FaultReason why, std::size_t servo) noexcept {
@@ -361,6 +366,7 @@ void ControlCore::read_health(Clock::time_point now) noexcept {
   std::uint8_t error = 0;
   const bool ok = bus_.read_health(i, volts, temp, error, bus_end_);
   if (ok) {
+    if (!bus_.read_each_cycle(i)) last_fresh_[i] = now;
     state_.voltage[i] = volts;
     state_.temperature[i] = temp;
     note_status(i, error, now);
@@ -382,7 +388,8 @@ void ControlCore::read_health(Clock::time_point now) noexcept {
   // cycle, and the fault comes after as many tries as a servo of the state read may miss.
   health_next_ = i;
   health_due_ = true;
-  if (misses_[i] >= config_.controller.read_failures_to_fault)
+  if (misses_[i] >= config_.controller.read_failures_to_fault &&
+      silent_for(i, now) >= config_.controller.read_silence_to_fault)
     enter_fault(StateSnapshot::FaultReason::kNoHealthAnswer, i);
 }
 

@@ -1,6 +1,7 @@
 #include "armlab/controller/packet_port.hpp"
 
 #include <algorithm>
+#include <array>
 
 namespace armlab::controller {
 
@@ -20,6 +21,7 @@ bool PacketPort::send(std::span<const std::uint8_t> instruction,
   parser_.reset();
   rx_size_ = rx_at_ = 0;
   received_ = 0;
+  header_matched_ = 0;
   return port_.write(instruction, deadline);
 }
 
@@ -54,8 +56,23 @@ RxResult PacketPort::receive(StatusPacket& out, Clock::time_point deadline,
     if (n < 0) return RxResult::kIoError;
     rx_size_ = static_cast<std::size_t>(n);
     rx_at_ = 0;
-    received_ += rx_size_;
+    count(std::span<const std::uint8_t>(rx_.data(), rx_size_));
   }
+}
+
+void PacketPort::count(std::span<const std::uint8_t> bytes) noexcept {
+  constexpr std::array<std::uint8_t, 3> kStart{dxl::kHeader0, dxl::kHeader1, dxl::kHeader2};
+  std::size_t i = 0;
+  for (; i < bytes.size() && header_matched_ < kStart.size(); ++i) {
+    const std::uint8_t b = bytes[i];
+    if (b == kStart[header_matched_]) {
+      ++header_matched_;
+    } else if (b != dxl::kHeader0) {
+      header_matched_ = 0;  // (a third FF keeps FF FF in hand)
+    }
+    if (header_matched_ == kStart.size()) received_ = kStart.size();
+  }
+  if (header_matched_ == kStart.size()) received_ += bytes.size() - i;
 }
 
 RxResult PacketPort::transact(std::span<const std::uint8_t> instruction, std::uint8_t expect_id,

@@ -256,6 +256,16 @@ TEST(ArmConfigErrors, BaudRateThatTheServosDoNotHave) {
               HasSubstr("bus.baud_rate: 0 is outside 1..10000000"));
 }
 
+TEST(ArmConfigErrors, ReadSilenceToFaultIsSecondsWithinTen) {
+  EXPECT_THAT(config_error(replaced("read_silence_to_fault: 0.1", "read_silence_to_fault: -1")),
+              HasSubstr("rx200.yaml: controller.read_silence_to_fault: -1 is outside 0..10"));
+  // Optional: without it, 0.1 s.
+  const ArmConfig c = parse_arm_config(without_line("read_silence_to_fault: 0.1"), "rx200.yaml");
+  EXPECT_DOUBLE_EQ(c.controller.read_silence_to_fault, 0.1);
+  EXPECT_DOUBLE_EQ(parse_arm_config(config_text(), "rx200.yaml").controller.read_silence_to_fault,
+                   0.1);
+}
+
 TEST(ArmConfigErrors, UnknownModel) {
   EXPECT_EQ(
       "rx200.yaml: servos[0].model: 'XM999' is not a known servo model (known: XM430-W350, "

@@ -247,6 +247,27 @@ TEST_F(CoreTest, AFaultNamesTheServoThatStoppedAnsweringAndHowLong) {
             static_cast<std::uint32_t>(config_.controller.read_failures_to_fault));
 }
 
+TEST_F(CoreTest, ASilentServoFaultsOnlyWhenSilentLongEnoughInTimeAsWellAsInCycles) {
+  // At a high rate 25 cycles are a few milliseconds, which a stall of the machine can take:
+  // the silence must also last read_silence_to_fault. Here 0.2975 s: 59.5 cycles at 200 Hz.
+  config_.controller.read_silence_to_fault = 0.2975;
+  core_ = std::make_unique<ControlCore>(config_, bus_);
+  core_->configure();
+  ASSERT_EQ(send(Command::Kind::kTorqueOn).code, CommandResult::Code::kOk);
+  hil_.set_silent(4, true);
+  run(59);
+  EXPECT_EQ(core_->state().lifecycle, Lifecycle::kActive)
+      << "59 cycles (0.295 s) silent, fault " << core_->state().fault_misses << " misses";
+  hil_.set_silent(4, false);
+  run(1);
+  EXPECT_EQ(core_->state().lifecycle, Lifecycle::kActive);
+  hil_.set_silent(4, true);
+  run(60);
+  EXPECT_EQ(core_->state().lifecycle, Lifecycle::kFault) << "60 cycles (0.300 s) silent";
+  EXPECT_EQ(core_->state().fault_servo, 4);
+  EXPECT_EQ(core_->state().fault_misses, 60U);
+}
+
 TEST_F(CoreTest, TheShadowServoIsWatchedByHealthReadsAndItsSilenceFaultsNamingIt) {
   core_->configure();
   ASSERT_EQ(send(Command::Kind::kTorqueOn).code, CommandResult::Code::kOk);

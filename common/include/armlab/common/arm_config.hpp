@@ -119,7 +119,8 @@ struct ControllerConfig {
   double read_timeout = 0.0015;  // [s]
   int fast_read_failures_to_fallback = 10;
   int read_failures_to_fault = 25;
-  double gripper_effort = 0.35;  // [0..1]
+  double read_silence_to_fault = 0.1;  // [s] and silent this long (the cycles go fast at 2 kHz)
+  double gripper_effort = 0.35;        // [0..1]
 };
 
 struct ArmConfig {

@@ -257,6 +257,8 @@ class ControlCore {
   void count_misses(Clock::time_point now) noexcept;
   void watch_hardware_errors(Clock::time_point now) noexcept;
   void note_status(std::size_t servo, std::uint8_t error, Clock::time_point now) noexcept;
+  // [s] since servo i last answered (its state read, or its health read outside it).
+  [[nodiscard]] double silent_for(std::size_t i, Clock::time_point now) const noexcept;
   void enter_fault(StateSnapshot::FaultReason why, std::size_t servo) noexcept;
   [[nodiscard]] Setpoint update(Clock::time_point now) noexcept;
   void follow_trajectory(Clock::time_point now, Setpoint& next) noexcept;

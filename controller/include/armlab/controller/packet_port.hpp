@@ -45,7 +45,10 @@ class PacketPort {
   [[nodiscard]] bool send(std::span<const std::uint8_t> instruction,
                           Clock::time_point deadline = Clock::time_point::max()) noexcept;
   // The next status packet, waiting until `deadline`. With `byte_budget`, gives up early
-  // once that many bytes came since send() without a valid packet (a corrupted reply).
+  // once that many bytes came, counted from the first packet header after send(), without
+  // a valid packet (a corrupted reply). Bytes before that header (the tail of a reply that
+  // was still on its way when send() discarded the input) do not count: the reply itself
+  // may still be coming behind them.
   [[nodiscard]] RxResult receive(StatusPacket& out, Clock::time_point deadline,
                                  std::size_t byte_budget = 0) noexcept;
   // send() + receive() of one status from `expect_id`; other IDs' packets are skipped.
@@ -67,7 +70,9 @@ class PacketPort {
   std::array<std::uint8_t, 512> rx_{};
   std::size_t rx_size_ = 0;  // bytes read but not yet fed
   std::size_t rx_at_ = 0;
-  std::size_t received_ = 0;  // bytes read since send()
+  std::size_t received_ = 0;        // bytes read since the first header after send()
+  std::size_t header_matched_ = 0;  // of that header's first three bytes (FF FF FD); 3: found
+  void count(std::span<const std::uint8_t> bytes) noexcept;
 };
 
 }  // namespace armlab::controller
