@@ -100,6 +100,7 @@ function showScore(score) {
 // ---- state --------------------------------------------------------------------------
 const plotWindow = 20; // [s]
 const plotData = [];
+let plotOrigin = null; // [s] the controller's clock at the page's first state
 let plot = null;
 let lastPlot = 0;
 
@@ -133,7 +134,9 @@ function setupArm(info) {
   plot = new uPlot({
     width: Math.max(400, $('plot').clientWidth || 600), height: 220,
     scales: { x: { time: false } },
-    axes: [{ stroke: '#8a94a3', label: 't [s]' }, { stroke: '#8a94a3', label: 'deg' }],
+    // Time since the page's first state: short labels that do not run into each other
+    // (the controller's clock counts from its boot, tens of thousands of seconds).
+    axes: [{ stroke: '#8a94a3', label: 't [s] since the page opened', space: 60 }, { stroke: '#8a94a3', label: 'deg' }],
     series: [{}, ...names.map((n, i) => ({ label: n, stroke: colours[i % colours.length], width: 1.5 }))],
   }, plotData, $('plot'));
   for (const sel of [$('twin-joint')]) sel.innerHTML = names.map((n) => `<option>${n}</option>`).join('');
@@ -191,7 +194,8 @@ function onState(s) {
     e.seenMs = now - e.pressedAt;
     e.history.push(e.latencyMs);
   }
-  const t = s.t;
+  if (plotOrigin === null) plotOrigin = s.t;
+  const t = s.t - plotOrigin;
   if (plotData.length) {
     plotData[0].push(t);
     s.joints.forEach((j, i) => plotData[i + 1] && plotData[i + 1].push(deg(j.position)));
