@@ -169,6 +169,9 @@ class Feed {
   std::unique_ptr<Impl> impl_;
 };
 
+// This machine's wall clock [ms since the epoch]: the stamps the page compares with its own.
+[[nodiscard]] double wall_ms();
+
 // A number from a JSON body: `key` must be there (or `fallback` given) and finite, within
 // [lo, hi]; else armlab::Error naming the key, the value and the rule.
 [[nodiscard]] double number(const json& body, const std::string& key, double lo, double hi,

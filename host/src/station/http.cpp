@@ -236,22 +236,21 @@ struct Station::Impl {
       const std::uint64_t last = log.last();
       auto seq = std::make_shared<std::uint64_t>(last > 50 ? last - 50 : 0);
       auto stamp = std::make_shared<std::int64_t>(0);
-      res.set_chunked_content_provider(
-          "text/event-stream", [this, seq, stamp](std::size_t, httplib::DataSink& sink) {
-            if (stopping) return false;
-            std::string out;
-            if (auto s = feed->next(*stamp, kStateWait)) {
-              (*s)["job"] = jobs->status();
-              (*s)["camera"] = views->summary();
-              (*s)["sent_ms"] = std::chrono::duration<double, std::milli>(
-                                    std::chrono::system_clock::now().time_since_epoch())
-                                    .count();
-              out += "event: state\ndata: " + s->dump() + "\n\n";
-            }
-            for (const json& e : log.since(*seq)) out += "event: log\ndata: " + e.dump() + "\n\n";
-            if (out.empty()) out = ": waiting for the controller\n\n";
-            return sink.write(out.data(), out.size());
-          });
+      res.set_chunked_content_provider("text/event-stream",
+                                       [this, seq, stamp](std::size_t, httplib::DataSink& sink) {
+                                         if (stopping) return false;
+                                         std::string out;
+                                         if (auto s = feed->next(*stamp, kStateWait)) {
+                                           (*s)["job"] = jobs->status();
+                                           (*s)["camera"] = views->summary();
+                                           (*s)["sent_ms"] = wall_ms();
+                                           out += "event: state\ndata: " + s->dump() + "\n\n";
+                                         }
+                                         for (const json& e : log.since(*seq))
+                                           out += "event: log\ndata: " + e.dump() + "\n\n";
+                                         if (out.empty()) out = ": waiting for the controller\n\n";
+                                         return sink.write(out.data(), out.size());
+                                       });
     });
     server.Post(R"(/api/command/([a-z-]+))",
                 [this](const httplib::Request& req, httplib::Response& res) {

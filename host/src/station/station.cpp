@@ -12,13 +12,11 @@ namespace armlab::host::station {
 
 namespace pb = armlab::controller::v1;
 
-namespace {
 double wall_ms() {
   return std::chrono::duration<double, std::milli>(
              std::chrono::system_clock::now().time_since_epoch())
       .count();
 }
-}  // namespace
 
 void EventLog::add(const std::string& kind, const std::string& text, json extra) {
   const std::lock_guard lock(mutex_);
