@@ -56,7 +56,9 @@ document.addEventListener('keydown', (e) => {
 // ---- the log ------------------------------------------------------------------------
 function addLog(e) {
   const li = document.createElement('li');
-  li.className = e.kind + (e.data && e.data.ok === false ? ' failed' : '');
+  // A job the emergency stop (or Stop) ended is marked stopped, not failed.
+  const ended = e.data && e.data.ok === false ? (e.data.stopped ? ' stopped' : ' failed') : '';
+  li.className = e.kind + ended;
   li.textContent = `${e.t !== undefined ? e.t.toFixed(1) + ' s ' : ''}[${e.kind}] ${e.text}`;
   const log = $('log');
   log.appendChild(li);

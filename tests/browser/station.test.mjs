@@ -95,6 +95,9 @@ async function retryOnFault(what, step) {
 }
 async function shot(name) {
   fs.mkdirSync(shots, { recursive: true });
+  // From the top: a full-page capture of a scrolled page draws the sticky header where the
+  // view was, over the panels.
+  await page.evaluate(() => window.scrollTo(0, 0));
   await page.screenshot({ path: path.join(shots, `${name}.png`), fullPage: true });
 }
 
@@ -240,10 +243,13 @@ describe('the station in Chromium', () => {
         const l = await page.evaluate(() => ({ rest: window.station.estop.latencyMs, seen: window.station.estop.seenMs }));
         const jog = await job('jog', 10000);
         if (faulty(JSON.stringify(jog))) throw new Error(`press ${k}: ${JSON.stringify(jog)}`);
-        return l;
+        return { ...l, jog };
       });
       latencies.push(latency.rest);
       seen.push(latency.seen);
+      // The log says the jog was stopped (what the person asked for), not that it failed.
+      assert.ok(latency.jog.ok === false && latency.jog.stopped === true,
+        `press ${k}: the jog's end is not marked stopped: ${JSON.stringify(latency.jog).slice(0, 300)}`);
       await sleep(300);
     }
     const sorted = [...latencies].sort((a, b) => a - b);

@@ -120,15 +120,32 @@ struct Jobs::Impl {
         result["error"] = e.what();
       }
       result["seconds"] = std::chrono::duration<double>(Clock::now() - started).count();
-      log.add("job",
-              name + (result["ok"].get<bool>() ? ": done" : ": failed") +
-                  (result.contains("error") ? " (" + result["error"].get<std::string>() + ")"
-                                            : std::string()),
-              result);
+      const std::string text = outcome(name, result);  // before the copy: it marks result
+      log.add("job", text, result);
       lock.lock();
       last = result;
       running.clear();
     }
+  }
+
+  // The log's line for a job that ended: done; stopped (an emergency stop or Stop ended it,
+  // which is what the person asked for, not a failure); or failed, with the error or the
+  // motion's reason. Marks `result` "stopped" for the page.
+  std::string outcome(const std::string& name, json& result) const {
+    if (result["ok"].get<bool>()) return name + ": done";
+    if (stop_requested) {
+      result["stopped"] = true;
+      return name + ": stopped";
+    }
+    std::string why;
+    if (result.contains("error")) {
+      why = result["error"].get<std::string>();
+    } else if (result.contains("result") && result.at("result").is_object()) {
+      const json& r = result.at("result");
+      if (r.contains("reason") && r.at("reason").is_string())
+        why = r.at("reason").get<std::string>();
+    }
+    return name + ": failed" + (why.empty() ? std::string() : " (" + why + ")");
   }
 
   json start(const std::string& name, std::function<json()> job) {
