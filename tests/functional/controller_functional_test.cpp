@@ -62,8 +62,11 @@ TEST_F(ControllerTest, GroundTruthFollowsATrajectoryAndEndsAtTheGoal) {
 
   const auto t0 = std::chrono::steady_clock::now();
   const std::uint64_t id = client->send_trajectory(t);
-  double worst = 0;
-  std::string where;
+  struct Sample {
+    double t;
+    std::array<double, 3> q;
+  };
+  std::vector<Sample> samples;
   int skipped = 0;
   while (std::chrono::steady_clock::now() - t0 < 2.2s) {
     // The truth's time is known to within the request's round trip: a sample whose round
@@ -73,29 +76,42 @@ TEST_F(ControllerTest, GroundTruthFollowsATrajectoryAndEndsAtTheGoal) {
     const auto after = std::chrono::steady_clock::now();
     if (after - before > 4ms) {
       ++skipped;
-      continue;
-    }
-    const double el = std::chrono::duration<double>(after - t0).count();
-    controller::Setpoint s;
-    // Ground truth lags the plan by the loop's delay; take the closest of a few offsets.
-    for (std::size_t i = 0; i < 3; ++i) {
-      double best = 1e9;
-      for (double lag = 0; lag <= 0.02; lag += 0.0025) {
-        ex->sample(el - lag, s);
-        best = std::min(best, std::abs(s.position[idx[i]] - q[idx[i]]));
-      }
-      if (best > worst) {
-        worst = best;
-        where = config_.joints[idx[i]].name + " at t=" + std::to_string(el) + " s";
-      }
+    } else {
+      samples.push_back(
+          {std::chrono::duration<double>(after - t0).count(), {q[idx[0]], q[idx[1]], q[idx[2]]}});
     }
     std::this_thread::sleep_for(10ms);
   }
-  EXPECT_LT(worst, kFollowTolerance) << "largest gap " << worst << " rad, " << where;
-  EXPECT_LT(skipped, 100) << "too few timely samples";
   const auto r = client->wait_result(id, 3s);
   ASSERT_TRUE(r);
   EXPECT_TRUE(r->succeeded) << r->state << ": " << r->reason;
+  // Ground truth lags the plan by the controller's command latency (the trajectory's
+  // arrival to its first goal on the bus, which the controller reports; a slow host such as
+  // qemu-user makes it tens of milliseconds) and the servo's tracking lag: take the closest
+  // of the offsets up to their sum.
+  const double latency = std::max(0.0, client->next_status(1s).loop().command_latency());
+  const double max_lag = 0.02 + latency;
+  double worst = 0;
+  std::string where;
+  controller::Setpoint s;
+  for (const Sample& m : samples) {
+    for (std::size_t i = 0; i < 3; ++i) {
+      double best = 1e9;
+      for (double lag = 0; lag <= max_lag; lag += 0.0025) {
+        ex->sample(m.t - lag, s);
+        best = std::min(best, std::abs(s.position[idx[i]] - m.q[i]));
+      }
+      if (best > worst) {
+        worst = best;
+        where = config_.joints[idx[i]].name + " at t=" + std::to_string(m.t) + " s";
+      }
+    }
+  }
+  std::printf("follow: largest gap %.4f rad (%s) over %zu samples; command latency %.1f ms\n",
+              worst, where.c_str(), samples.size(), latency * 1e3);
+  EXPECT_LT(worst, kFollowTolerance) << "largest gap " << worst << " rad, " << where
+                                     << "; command latency " << latency * 1e3 << " ms";
+  EXPECT_LT(skipped, 100) << "too few timely samples";
   const auto q = truth();
   for (std::size_t i = 0; i < 3; ++i) {
     EXPECT_NEAR(q[idx[i]], t.points.back().positions[i], 0.005) << config_.joints[idx[i]].name;
