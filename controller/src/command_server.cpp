@@ -10,6 +10,7 @@
 
 #include "armlab/common/auth.hpp"
 #include "armlab/common/error.hpp"
+#include "armlab/common/text.hpp"
 #include "armlab/controller/command_codec.hpp"
 #include "armlab/controller/state_stream.hpp"
 #include "armlab/io/framed_server.hpp"
@@ -87,7 +88,7 @@ struct CommandServer::Impl {
       a->set_sequence(seq);
       a->set_accepted(accepted);
       a->set_code(code);
-      a->set_message(message);
+      a->set_message(valid_utf8(message));  // it may quote what the client sent
       send(m);
     }
   };

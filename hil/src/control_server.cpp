@@ -9,6 +9,7 @@
 
 #include "armlab/common/contests.hpp"
 #include "armlab/common/error.hpp"
+#include "armlab/common/text.hpp"
 #include "armlab/hil/contest_scenes.hpp"
 #include "armlab/io/framed_server.hpp"
 #include "hil.pb.h"
@@ -284,7 +285,7 @@ std::string ControlServer::handle(ServoBus& bus, std::mutex& mutex, std::string_
     if (!resp.has_world()) fill_state(bus, *resp.mutable_state());
   } catch (const Error& e) {
     resp.set_ok(false);
-    resp.set_error(e.what());
+    resp.set_error(valid_utf8(e.what()));
   }
   return resp.SerializeAsString();
 }

@@ -41,8 +41,8 @@ struct Twin {
 void check(const Twin& twin, const pb::HilRequest* request, const std::string& response,
            bool malformed) {
   pb::HilResponse r;
-  ARMLAB_FUZZ_CHECK(r.ParseFromString(response), "%zu-byte response does not parse",
-                    response.size());
+  ARMLAB_FUZZ_CHECK(r.ParseFromString(response), "%zu-byte response does not parse: %s",
+                    response.size(), fuzz::escaped(response).c_str());
   ARMLAB_FUZZ_CHECK(malformed == (request == nullptr), "malformed %d", malformed ? 1 : 0);
   ARMLAB_FUZZ_CHECK(r.ok() || !r.error().empty(), "refused without a reason");
   if (request != nullptr)

@@ -366,6 +366,28 @@ TEST_F(ContestControl, AContestSceneLoadsWithItsOriginAndTimesAndBadOnesAreRefus
   EXPECT_EQ(load("to-the-sky", 1, 4, 10).world().blocks_size(), 10);
 }
 
+// Found by the hil_control fuzz target: yaml-cpp names the byte it stopped at, and a byte of a
+// multi-byte character alone is not UTF-8, so the refusal's text made a response that no
+// client could parse.
+TEST_F(ContestControl, AScenesYamlErrorQuotingHalfACharacterStillMakesAResponseThatParses) {
+  // Given a scene whose double-quoted scalar escapes U+10FFFF (F4 8F BF BF), which YAML has
+  // no escape for
+  v1::HilRequest r;
+  r.set_sequence(7);
+  r.mutable_load_scene()->set_yaml("blocks: \"\\\xF4\x8F\xBF\xBF\"\n");
+  bool malformed = false;
+  const std::string bytes =
+      ControlServer::handle(bus_, mutex_, r.SerializeAsString(), malformed, twin_);
+  // Then the refusal parses, says what was wrong and shows the byte
+  v1::HilResponse resp;
+  ASSERT_TRUE(resp.ParseFromString(bytes)) << bytes.size() << " bytes";
+  EXPECT_FALSE(malformed);
+  EXPECT_FALSE(resp.ok());
+  EXPECT_EQ(resp.sequence(), 7U);
+  EXPECT_NE(resp.error().find("unknown escape character: \\xF4"), std::string::npos)
+      << resp.error();
+}
+
 TEST_F(ContestControl, TheToolsExtremesSinceTheLoadAreInTheTruth) {
   // Given a board loaded at 0.5 s with the arm at rest (sleep pose)
   bus_.advance(0.5);

@@ -19,6 +19,12 @@ constexpr auto kStateWait = std::chrono::milliseconds(250);
 constexpr int kHttpThreads = 24;  // each events stream holds one
 constexpr const char* kCookie = "armlab_station";
 
+// The text of `j` for the page. A string in it that is not UTF-8 (an error quoting a file's
+// bytes) gets U+FFFD for each bad byte, where dump() would throw.
+std::string to_text(const json& j) {
+  return j.dump(-1, ' ', false, json::error_handler_t::replace);
+}
+
 bool same(std::string_view a, std::string_view b) {
   // Constant time for equal lengths.
   if (a.size() != b.size()) return false;
@@ -45,7 +51,7 @@ std::string cookie_value(const httplib::Request& req, const std::string& name) {
 void reply(httplib::Response& res, int status, const json& body) {
   res.status = status;
   res.set_header("Cache-Control", "no-store");
-  res.set_content(body.dump(), "application/json");
+  res.set_content(to_text(body), "application/json");
 }
 
 void refuse(httplib::Response& res, int status, const std::string& why) {
@@ -244,10 +250,10 @@ struct Station::Impl {
                                            (*s)["job"] = jobs->status();
                                            (*s)["camera"] = views->summary();
                                            (*s)["sent_ms"] = wall_ms();
-                                           out += "event: state\ndata: " + s->dump() + "\n\n";
+                                           out += "event: state\ndata: " + to_text(*s) + "\n\n";
                                          }
                                          for (const json& e : log.since(*seq))
-                                           out += "event: log\ndata: " + e.dump() + "\n\n";
+                                           out += "event: log\ndata: " + to_text(e) + "\n\n";
                                          if (out.empty()) out = ": waiting for the controller\n\n";
                                          return sink.write(out.data(), out.size());
                                        });

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "armlab/common/error.hpp"
+#include "armlab/common/text.hpp"
 
 namespace armlab {
 
@@ -174,7 +175,8 @@ inline YAML::Node parse_yaml(const std::string& yaml_text, const std::string& so
   try {
     return YAML::Load(yaml_text);
   } catch (const YAML::Exception& e) {
-    throw ConfigError(source_name + ": not valid YAML: " + e.what());
+    // yaml-cpp may quote the byte it stopped at, which alone need not be UTF-8.
+    throw ConfigError(source_name + ": not valid YAML: " + valid_utf8(e.what()));
   }
 }
 
