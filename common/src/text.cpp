@@ -8,7 +8,7 @@ namespace {
 
 // The length of the valid UTF-8 sequence at the start of `s`, or 0 when there is none
 // (RFC 3629, section 4).
-std::size_t sequence_length(std::string_view s) {
+std::size_t sequence_length(std::string_view s) noexcept {
   const auto byte = [&](std::size_t i) { return static_cast<unsigned char>(s[i]); };
   const unsigned char b0 = byte(0);
   if (b0 < 0x80) return 1;
@@ -54,6 +54,16 @@ std::string valid_utf8(std::string_view text) {
     }
   }
   return out;
+}
+
+std::size_t invalid_utf8_at(std::string_view text) noexcept {
+  std::size_t at = 0;
+  while (at < text.size()) {
+    const std::size_t n = sequence_length(text.substr(at));
+    if (n == 0) return at;
+    at += n;
+  }
+  return std::string_view::npos;
 }
 
 }  // namespace armlab

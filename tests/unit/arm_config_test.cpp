@@ -273,6 +273,13 @@ TEST(ArmConfigErrors, UnknownModel) {
       config_error(replaced("model: XL430-W250", "model: XM999")));
 }
 
+TEST(ArmConfigErrors, NameNotValidUtf8) {
+  // A joint's name goes out in every state message, whose receiver refuses invalid UTF-8.
+  EXPECT_EQ(
+      "rx200.yaml: joints[2].name: 'elb\\xF4w' is not valid UTF-8 (byte 3 of the string)",
+      config_error(replaced("{name: elbow,        lower:", "{name: elb\xF4w,        lower:")));
+}
+
 TEST(ArmConfigErrors, DuplicateServoId) {
   EXPECT_EQ("rx200.yaml: servos[2].id: 2 appears twice",
             config_error(replaced("{id: 3,", "{id: 2,")));

@@ -240,6 +240,53 @@ TEST(Calibration, YamlRoundTrip) {
   EXPECT_THROW((void)load_calibration(dir_path / "missing.yaml"), ConfigError);
 }
 
+// The message of parse_calibration's refusal, or "" when it accepts the text.
+std::string calibration_error(const std::string& text) {
+  try {
+    (void)parse_calibration(text, "cal.yaml");
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Calibration, AFileWhoseNumbersCannotBeACameraIsRefusedNamingTheField) {
+  const std::string head =
+      "calibration:\n  intrinsics: {width: 1280, height: 720, fx: 900, fy: 900, cx: 640, cy: "
+      "360}\n";
+  const std::string pose =
+      "  world_from_camera: [1, 0, 0, 0.1, 0, -1, 0, 0.2, 0, 0, -1, 1, 0, 0, "
+      "0, 1]\n";
+  const std::string tail = "  reprojection_rms_px: 0.4\n  tags_used: [0, 1, 2, 3]\n";
+  EXPECT_EQ(calibration_error(head + pose + tail), "");
+  // A number that is not finite (which the rotation's check alone let through)
+  EXPECT_EQ(calibration_error(head +
+                              "  world_from_camera: [1, 0, 0, .nan, 0, -1, 0, 0.2, 0, 0, -1, 1, "
+                              "0, 0, 0, 1]\n" +
+                              tail),
+            "cal.yaml: calibration.world_from_camera[3]: nan is not a finite number");
+  EXPECT_EQ(calibration_error(head +
+                              "  world_from_camera: [.nan, 0, 0, 0, 0, -1, 0, 0.2, 0, 0, -1, 1, "
+                              "0, 0, 0, 1]\n" +
+                              tail),
+            "cal.yaml: calibration.world_from_camera[0]: nan is not a finite number");
+  // Not a rigid transform
+  EXPECT_EQ(calibration_error(head +
+                              "  world_from_camera: [1, 0, 0, 0.1, 0, -1, 0, 0.2, 0, 0, -1, 1, "
+                              "0, 0, 0.5, 1]\n" +
+                              tail),
+            "cal.yaml: calibration.world_from_camera: the last row is [0, 0, 0.5, 1], a rigid "
+            "transform's is [0, 0, 0, 1]");
+  // An error that cannot be one; a tag id below 0
+  EXPECT_EQ(
+      calibration_error(head + pose + "  reprojection_rms_px: -0.4\n"),
+      "cal.yaml: calibration.reprojection_rms_px: -0.4 px is not a finite error of 0 or more");
+  EXPECT_EQ(calibration_error(head + pose + "  reprojection_rms_px: .inf\n"),
+            "cal.yaml: calibration.reprojection_rms_px: inf px is not a finite error of 0 or more");
+  EXPECT_EQ(calibration_error(head + pose + "  reprojection_rms_px: 0.4\n  tags_used: [0, -2]\n"),
+            "cal.yaml: calibration.tags_used: -2 is not a tag id (0 or more)");
+}
+
 TEST(Calibration, MissingTagsAreNamed) {
   const hil::CameraConfig c = noisy_config();
   hil::Frame frame;

@@ -74,6 +74,13 @@ TEST(ColourModelLoad, ErrorsNameTheFileTheFieldAndTheValue) {
             "vision.yaml: min_saturation: missing field");
   EXPECT_EQ(error_of(replaced(kValid, "yellow: {hue: 54, tolerance: 40}", "yellow: {hue: 54}")),
             "vision.yaml: colours.yellow.tolerance: missing field");
+  // A colour's name that is not a word (a YAML complex key) or not valid UTF-8
+  EXPECT_EQ(error_of(replaced(kValid, "  red: {hue: 356, tolerance: 40}\n",
+                              "  ? [red, blue]\n  : {hue: 356, tolerance: 40}\n")),
+            "vision.yaml: colours: a colour's name must be a word, got [red, blue]");
+  EXPECT_EQ(error_of(replaced(kValid, "violet", "viol\xF4t")),
+            "vision.yaml: colours.viol\\xF4t: unknown colour 'viol\\xF4t' (the colours: red, "
+            "orange, yellow, green, blue, violet)");
   EXPECT_NE(error_of("colours: [").find("vision.yaml: not valid YAML"), std::string::npos)
       << error_of("colours: [");
   try {

@@ -529,16 +529,31 @@ TEST(IntrinsicCalibration, SavesAndLoadsAsYaml) {
   const std::string m = message_of([&] { (void)load_intrinsics(dir_path / "bad.yaml"); });
   EXPECT_NE(m.find("bad.yaml: intrinsics.cy: missing"), std::string::npos) << m;
   // A side beyond any image (and beyond int, which the fuzzer found) or not whole is named
-  for (const char* width : {"333333333333333333640", "1280.5", "0", ".nan"}) {
+  for (const char* width : {"333333333333333333640", "20000", "1280.5", "0", ".nan"}) {
     const std::string wide = message_of([&] {
       (void)parse_intrinsics_file(std::string("intrinsics: {width: ") + width +
                                       ", height: 720, fx: 900, fy: 900, cx: 640, cy: 360}\n",
                                   "wide.yaml");
     });
     EXPECT_NE(wide.find("intrinsics.width: "), std::string::npos) << width << ": " << wide;
-    EXPECT_NE(wide.find("is not a whole number of pixels in 1..65536"), std::string::npos)
+    EXPECT_NE(wide.find("is not a whole number of pixels in 1..16384"), std::string::npos)
         << width << ": " << wide;
   }
+  // A distortion coefficient that is not a finite number is named by its index
+  const std::string nan_k2 = message_of([&] {
+    (void)parse_intrinsics_file(
+        "intrinsics: {width: 1280, height: 720, fx: 900, fy: 900, cx: "
+        "640, cy: 360, distortion: [0.1, .nan, 0, 0, 0]}\n",
+        "nan.yaml");
+  });
+  EXPECT_EQ(nan_k2, "nan.yaml: intrinsics.distortion[1]: nan is not a finite number");
+  // A principal point off the image (the rules of camera::validate)
+  const std::string off = message_of([&] {
+    (void)parse_intrinsics_file(
+        "intrinsics: {width: 1280, height: 720, fx: 900, fy: 900, cx: 1500, cy: 360}\n",
+        "off.yaml");
+  });
+  EXPECT_EQ(off, "off.yaml: intrinsics.cx: 1500 is not inside the image's width");
   std::ofstream(dir_path / "none.yaml") << "camera: {}\n";
   EXPECT_THROW((void)load_intrinsics(dir_path / "none.yaml"), ConfigError);
   EXPECT_THROW((void)load_intrinsics(dir_path / "missing.yaml"), ConfigError);

@@ -35,5 +35,15 @@ TEST(ValidUtf8, EachByteOutsideASequenceIsWrittenInHex) {
   EXPECT_EQ(valid_utf8("\xF4\xE2\x82\xAC"), "\\xF4\xE2\x82\xAC");
 }
 
+TEST(InvalidUtf8At, TheOffsetOfTheFirstBadByteOrNposWhenAllIsValid) {
+  constexpr std::size_t kAllValid = std::string_view::npos;
+  EXPECT_EQ(invalid_utf8_at(""), kAllValid);
+  EXPECT_EQ(invalid_utf8_at("elbow \xE2\x82\xAC \xF0\x9F\xA4\x96"), kAllValid);
+  EXPECT_EQ(invalid_utf8_at("elb\xF4w"), 3u);
+  EXPECT_EQ(invalid_utf8_at("\xE2\x82\xAC\xE2\x82"), 3u);  // a truncated second character
+  EXPECT_EQ(invalid_utf8_at("ok \xED\xA0\x80"), 3u);       // a surrogate
+  EXPECT_EQ(invalid_utf8_at("\xC0\xAF"), 0u);              // overlong
+}
+
 }  // namespace
 }  // namespace armlab

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "armlab/common/error.hpp"
+#include "armlab/common/text.hpp"
 #include "intrinsics_yaml.hpp"
 
 namespace armlab::host::vision {
@@ -245,9 +246,26 @@ Calibration parse_calibration(const std::string& yaml_text, const std::string& s
     if (!m || !m.IsSequence() || m.size() != 16)
       throw ConfigError(where + field + ": expected 16 numbers (4x4 row-major)");
     Eigen::Matrix4d mat;
-    for (int r = 0; r < 4; ++r)
-      for (int col = 0; col < 4; ++col)
-        mat(r, col) = m[static_cast<std::size_t>(r * 4 + col)].as<double>();
+    for (int r = 0; r < 4; ++r) {
+      for (int col = 0; col < 4; ++col) {
+        const auto i = static_cast<std::size_t>(r * 4 + col);
+        field = "world_from_camera[" + std::to_string(i) + "]";
+        mat(r, col) = m[i].as<double>();
+        if (!std::isfinite(mat(r, col))) {
+          std::ostringstream msg;
+          msg << where << field << ": " << mat(r, col) << " is not a finite number";
+          throw ConfigError(msg.str());
+        }
+      }
+    }
+    field = "world_from_camera";
+    // A rigid transform: its last row is 0 0 0 1.
+    if ((mat.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).norm() > 1e-9) {
+      std::ostringstream msg;
+      msg << where << field << ": the last row is [" << mat(3, 0) << ", " << mat(3, 1) << ", "
+          << mat(3, 2) << ", " << mat(3, 3) << "], a rigid transform's is [0, 0, 0, 1]";
+      throw ConfigError(msg.str());
+    }
     const Eigen::Matrix3d rot = mat.topLeftCorner<3, 3>();
     const double ortho = (rot.transpose() * rot - Eigen::Matrix3d::Identity()).norm();
     if (ortho > 1e-6 || rot.determinant() < 0)
@@ -255,15 +273,26 @@ Calibration parse_calibration(const std::string& yaml_text, const std::string& s
                         std::to_string(ortho) + ")");
     out.world_from_camera.matrix() = mat;
     out.reprojection_rms = number(c, "reprojection_rms_px", "");
+    if (!(out.reprojection_rms >= 0) || !std::isfinite(out.reprojection_rms)) {
+      std::ostringstream msg;
+      msg << where << field << ": " << out.reprojection_rms
+          << " px is not a finite error of 0 or more";
+      throw ConfigError(msg.str());
+    }
     field = "tags_used";
     const YAML::Node t = c["tags_used"];
     if (t) {
       if (!t.IsSequence()) throw ConfigError(where + field + ": expected a list of ids");
-      for (const auto& id : t) out.tags_used.push_back(id.as<int>());
+      for (const auto& id : t) {
+        out.tags_used.push_back(id.as<int>());
+        if (out.tags_used.back() < 0)
+          throw ConfigError(where + field + ": " + std::to_string(out.tags_used.back()) +
+                            " is not a tag id (0 or more)");
+      }
     }
     return out;
   } catch (const YAML::Exception& e) {
-    throw ConfigError(where + field + ": " + e.what());
+    throw ConfigError(where + field + ": " + valid_utf8(e.what()));
   }
 }
 

@@ -54,10 +54,14 @@ ColourModel parse_colour_model(const std::string& yaml_text, const std::string& 
     r.fail("colours", "expected a mapping of colour names, got " + r.text(colours));
   std::set<workspace::Colour> seen;
   for (const auto& entry : colours) {
-    const std::string name = entry.first.as<std::string>();
-    const std::string at = "colours." + name;
+    if (!entry.first.IsScalar())
+      r.fail("colours", "a colour's name must be a word, got " + r.text(entry.first));
+    const std::string name = entry.first.Scalar();
+    const std::string at = "colours." + valid_utf8(name);
     const std::optional<workspace::Colour> c = workspace::colour_from_string(name);
-    if (!c) r.fail(at, "unknown colour '" + name + "' (the colours: " + names_of_colours() + ")");
+    if (!c)
+      r.fail(at, "unknown colour " + r.text(entry.first) + " (the colours: " + names_of_colours() +
+                     ")");
     seen.insert(*c);
     ColourClass& k = m[*c];
     k.hue = r.number_in(entry.second, at, "hue", 0, 360);

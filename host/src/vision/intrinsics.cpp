@@ -12,7 +12,9 @@
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
+#include "armlab/common/camera_model.hpp"
 #include "armlab/common/error.hpp"
+#include "armlab/common/text.hpp"
 #include "intrinsics_yaml.hpp"
 
 namespace armlab::host::vision {
@@ -154,7 +156,7 @@ Intrinsics parse_intrinsics(const YAML::Node& node, const std::string& where) {
     };
     // An image side: a whole number of pixels, 1..kMaxSide (checked before the cast: a
     // double beyond int's range does not convert).
-    constexpr double kMaxSide = 65536;
+    constexpr double kMaxSide = 16384;  // camera::validate's bound
     const auto side = [&](const std::string& name) {
       const double v = number(name);
       if (!(v >= 1 && v <= kMaxSide) || v != std::floor(v)) {
@@ -180,11 +182,17 @@ Intrinsics parse_intrinsics(const YAML::Node& node, const std::string& where) {
     if (d) {
       if (!d.IsSequence() || d.size() != 5)
         throw ConfigError(where + ".distortion: expected 5 numbers (k1 k2 p1 p2 k3)");
-      for (std::size_t i = 0; i < 5; ++i) out.distortion[i] = d[i].as<double>();
+      for (std::size_t i = 0; i < 5; ++i) {
+        field = "distortion[" + std::to_string(i) + "]";
+        out.distortion[i] = d[i].as<double>();
+      }
     }
+    // The rules every camera model meets (a principal point inside the image, finite
+    // distortion), as a streamed or recorded frame's intrinsics do.
+    armlab::camera::validate(out, where);
     return out;
   } catch (const YAML::Exception& e) {
-    throw ConfigError(where + "." + field + ": " + e.what());
+    throw ConfigError(where + "." + field + ": " + valid_utf8(e.what()));
   }
 }
 
@@ -422,7 +430,7 @@ Intrinsics parse_intrinsics_file(const std::string& yaml_text, const std::string
   try {
     root = YAML::Load(yaml_text);
   } catch (const YAML::Exception& e) {
-    throw ConfigError(source_name + ": " + e.what());
+    throw ConfigError(source_name + ": " + valid_utf8(e.what()));
   }
   if (root.IsMap() && root["intrinsics"])
     return detail::parse_intrinsics(root["intrinsics"], source_name + ": intrinsics");

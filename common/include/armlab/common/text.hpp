@@ -5,6 +5,7 @@
 // bytes.
 #pragma once
 
+#include <cstddef>
 #include <string>
 #include <string_view>
 
@@ -14,5 +15,9 @@ namespace armlab {
 // overlong forms, no surrogates, nothing above U+10FFFF) written as "\xNN"; valid
 // sequences, ASCII control characters included, are kept as they are.
 [[nodiscard]] std::string valid_utf8(std::string_view text);
+
+// The offset of the first byte of `text` that does not belong to a valid UTF-8 sequence (the
+// same rules), or std::string_view::npos when all of it is valid.
+[[nodiscard]] std::size_t invalid_utf8_at(std::string_view text) noexcept;
 
 }  // namespace armlab

@@ -39,11 +39,12 @@ class YamlReader {
     return path.empty() ? key : path + "." + key;
   }
 
+  // A node quoted for an error message; bytes outside valid UTF-8 written as \xNN.
   std::string text(const YAML::Node& n) const {
-    if (n.IsScalar()) return "'" + n.Scalar() + "'";
+    if (n.IsScalar()) return "'" + valid_utf8(n.Scalar()) + "'";
     std::ostringstream s;
     s << n;
-    return s.str();
+    return valid_utf8(s.str());
   }
 
   double number(const YAML::Node& node, const std::string& path, const std::string& key) const {
@@ -78,6 +79,11 @@ class YamlReader {
                      const std::string& key) const {
     const YAML::Node n = child(node, path, key);
     if (!n.IsScalar() || n.Scalar().empty()) fail(join(path, key), "expected a non-empty string");
+    // Names travel on in protobuf strings and JSON, where only valid UTF-8 parses.
+    if (const std::size_t at = invalid_utf8_at(n.Scalar()); at != std::string_view::npos) {
+      fail(join(path, key),
+           text(n) + " is not valid UTF-8 (byte " + std::to_string(at) + " of the string)");
+    }
     return n.Scalar();
   }
 
