@@ -12,6 +12,7 @@ add_library(armlab_common
   src/parser.cpp
   src/protocol.cpp
   src/text.cpp
+  src/yaml_reader.cpp
 )
 add_library(armlab::common ALIAS armlab_common)
 target_include_directories(armlab_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

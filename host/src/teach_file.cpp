@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "armlab/common/error.hpp"
+#include "armlab/common/yaml_reader.hpp"
 
 namespace armlab::host {
 
@@ -23,11 +24,14 @@ std::string where(const std::string& source, const YAML::Mark& mark) {
 }
 
 YAML::Node load_yaml(const std::string& text, const std::string& source) {
+  YAML::Node root;
   try {
-    return YAML::Load(text);
+    root = YAML::Load(text);
   } catch (const YAML::Exception& ex) {
-    throw ConfigError(where(source, ex.mark) + ex.msg);
+    throw ConfigError(where(source, ex.mark) + valid_utf8(ex.msg));
   }
+  refuse_repeated_keys(root, source);
+  return root;
 }
 
 void check_joints(const YAML::Node& root, const ArmConfig& config, const std::string& source) {

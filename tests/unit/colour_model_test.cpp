@@ -81,6 +81,9 @@ TEST(ColourModelLoad, ErrorsNameTheFileTheFieldAndTheValue) {
   EXPECT_EQ(error_of(replaced(kValid, "violet", "viol\xF4t")),
             "vision.yaml: colours.viol\\xF4t: unknown colour 'viol\\xF4t' (the colours: red, "
             "orange, yellow, green, blue, violet)");
+  // yaml-cpp keeps a repeated key, which would have overwritten the first silently
+  EXPECT_EQ(error_of(replaced(kValid, "violet: {hue: 280", "red: {hue: 280")),
+            "vision.yaml: line 7: 'red' appears twice in one mapping (YAML keys are unique)");
   EXPECT_NE(error_of("colours: [").find("vision.yaml: not valid YAML"), std::string::npos)
       << error_of("colours: [");
   try {

@@ -12,6 +12,7 @@
 
 #include "armlab/common/error.hpp"
 #include "armlab/common/text.hpp"
+#include "armlab/common/yaml_reader.hpp"
 #include "intrinsics_yaml.hpp"
 
 namespace armlab::host::vision {
@@ -230,6 +231,7 @@ Calibration parse_calibration(const std::string& yaml_text, const std::string& s
   std::string field = "calibration";
   try {
     const YAML::Node root = YAML::Load(yaml_text);
+    refuse_repeated_keys(root, source_name);
     const YAML::Node c = root["calibration"];
     if (!c || !c.IsMap()) throw ConfigError(source_name + ": no 'calibration' map");
     Calibration out;

@@ -15,6 +15,7 @@
 #include "armlab/common/camera_model.hpp"
 #include "armlab/common/error.hpp"
 #include "armlab/common/text.hpp"
+#include "armlab/common/yaml_reader.hpp"
 #include "intrinsics_yaml.hpp"
 
 namespace armlab::host::vision {
@@ -432,6 +433,7 @@ Intrinsics parse_intrinsics_file(const std::string& yaml_text, const std::string
   } catch (const YAML::Exception& e) {
     throw ConfigError(source_name + ": " + valid_utf8(e.what()));
   }
+  refuse_repeated_keys(root, source_name);
   if (root.IsMap() && root["intrinsics"])
     return detail::parse_intrinsics(root["intrinsics"], source_name + ": intrinsics");
   if (root.IsMap() && root["calibration"] && root["calibration"].IsMap())

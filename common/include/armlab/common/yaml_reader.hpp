@@ -176,14 +176,23 @@ inline std::string read_config_file(const std::filesystem::path& path, const std
   return text.str();
 }
 
-// The YAML tree of `yaml_text`; ConfigError "SOURCE: not valid YAML: ..." when it does not parse.
+// ConfigError "SOURCE: line N: 'KEY' appears twice in one mapping" for the first key that
+// repeats in any mapping of the tree. YAML forbids it, but yaml-cpp keeps both, and a lookup
+// would take the first one silently.
+void refuse_repeated_keys(const YAML::Node& root, const std::string& source_name);
+
+// The YAML tree of `yaml_text`; ConfigError "SOURCE: not valid YAML: ..." when it does not
+// parse, and refuse_repeated_keys' error when a key repeats.
 inline YAML::Node parse_yaml(const std::string& yaml_text, const std::string& source_name) {
+  YAML::Node root;
   try {
-    return YAML::Load(yaml_text);
+    root = YAML::Load(yaml_text);
   } catch (const YAML::Exception& e) {
     // yaml-cpp may quote the byte it stopped at, which alone need not be UTF-8.
     throw ConfigError(source_name + ": not valid YAML: " + valid_utf8(e.what()));
   }
+  refuse_repeated_keys(root, source_name);
+  return root;
 }
 
 }  // namespace armlab
