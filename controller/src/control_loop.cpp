@@ -45,7 +45,8 @@ bool SimulatedClock::sleep_until(Clock::time_point t, const std::atomic<bool>& s
 }
 
 SimulatedClock::Clock::time_point SimulatedClock::bus_deadline(Clock::time_point) noexcept {
-  return Clock::now() + std::chrono::milliseconds(200);  // room for a few 20 ms read timeouts
+  // Wall time: room for a few of lockstep's 250 ms read timeouts (main.cpp).
+  return Clock::now() + std::chrono::milliseconds(2000);
 }
 
 void SimulatedClock::handed_over(std::size_t n) noexcept {
