@@ -45,8 +45,7 @@ bool SimulatedClock::sleep_until(Clock::time_point t, const std::atomic<bool>& s
 }
 
 SimulatedClock::Clock::time_point SimulatedClock::bus_deadline(Clock::time_point) noexcept {
-  // Wall time: room for a few of lockstep's 250 ms read timeouts (main.cpp).
-  return Clock::now() + std::chrono::milliseconds(2000);
+  return Clock::now() + 8 * kReplyWallTimeout;  // room for a few read timeouts
 }
 
 void SimulatedClock::handed_over(std::size_t n) noexcept {

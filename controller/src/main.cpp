@@ -99,11 +99,10 @@ int main(int argc, char** argv) {
     std::unique_ptr<armlab::io::SimClock> sim;
     if (!lockstep.empty()) {
       sim = armlab::io::SimClock::attach(lockstep);
-      // The emulator answers in no simulated time, but on a loaded machine its process may
-      // wait for a core: a reply is given up only after 250 ms of wall time, so that a missed
-      // read means a servo that is silent, never a busy machine (20 ms was not enough beside
-      // a browser test: 6 read timeouts in one run of two that were otherwise the same).
-      config.controller.read_timeout = std::max(config.controller.read_timeout, 0.250);
+      config.controller.read_timeout = std::max(
+          config.controller.read_timeout,
+          std::chrono::duration<double>(armlab::controller::SimulatedClock::kReplyWallTimeout)
+              .count());
     }
     armlab::controller::SerialPort serial(port_path, config.bus.baud_rate);
     if (sim) {

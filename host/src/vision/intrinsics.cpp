@@ -175,9 +175,6 @@ Intrinsics parse_intrinsics(const YAML::Node& node, const std::string& where) {
     out.fy = number("fy");
     out.cx = number("cx");
     out.cy = number("cy");
-    if (!(out.fx > 0) || !(out.fy > 0) || !std::isfinite(out.fx) || !std::isfinite(out.fy) ||
-        !std::isfinite(out.cx) || !std::isfinite(out.cy))
-      throw ConfigError(where + ": fx and fy must be finite and > 0, cx and cy finite");
     field = "distortion";
     const YAML::Node d = node["distortion"];
     if (d) {
@@ -188,8 +185,8 @@ Intrinsics parse_intrinsics(const YAML::Node& node, const std::string& where) {
         out.distortion[i] = d[i].as<double>();
       }
     }
-    // The rules every camera model meets (a principal point inside the image, finite
-    // distortion), as a streamed or recorded frame's intrinsics do.
+    // The rules every camera model meets (focal lengths > 0, a principal point inside the
+    // image, finite distortion), as a streamed or recorded frame's intrinsics do.
     armlab::camera::validate(out, where);
     return out;
   } catch (const YAML::Exception& e) {

@@ -55,6 +55,10 @@ class MonotonicClock final : public LoopClock {
 class SimulatedClock final : public LoopClock {
  public:
   static constexpr std::chrono::hours kEpoch{1};
+  // The wall time a bus reply is waited for: the emulator answers in no simulated time, but
+  // on a loaded machine its process may wait for a core (20 ms was once not enough beside a
+  // browser test). A missed read then means a silent servo, never a busy machine.
+  static constexpr std::chrono::milliseconds kReplyWallTimeout{250};
   // Joins `clock` as "controller loop"; throws Error when it has no free slot.
   explicit SimulatedClock(io::SimClock& clock);
   ~SimulatedClock() override;
