@@ -21,8 +21,12 @@ void validate(const Intrinsics& k, const std::string& where) {
     s << where << "." << field << ": " << value << " " << rule;
     throw ConfigError(s.str());
   };
-  if (k.width < 1 || k.width > 16384) fail("width", k.width, "is not 1..16384 px");
-  if (k.height < 1 || k.height > 16384) fail("height", k.height, "is not 1..16384 px");
+  const auto side = [&](const std::string& field, int value) {
+    if (value < 1 || value > kMaxImageSide)
+      fail(field, value, "is not 1.." + std::to_string(kMaxImageSide) + " px");
+  };
+  side("width", k.width);
+  side("height", k.height);
   if (!(k.fx > 0) || !std::isfinite(k.fx)) fail("fx", k.fx, "is not a focal length > 0 px");
   if (!(k.fy > 0) || !std::isfinite(k.fy)) fail("fy", k.fy, "is not a focal length > 0 px");
   if (!(k.cx >= 0 && k.cx <= k.width)) fail("cx", k.cx, "is not inside the image's width");

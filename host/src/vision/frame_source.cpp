@@ -1,6 +1,7 @@
 #include "armlab/host/vision/frame_source.hpp"
 
 #include <algorithm>
+#include <cstdint>
 #include <cstring>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -41,7 +42,8 @@ namespace {
 
 bool to_frame(const pb::CameraFrame& f, FrameData& out) {
   const auto& in = f.intrinsics();
-  if (in.width() == 0 || in.height() == 0 || in.width() > 16384 || in.height() > 16384)
+  constexpr auto kMaxSide = static_cast<std::uint32_t>(armlab::camera::kMaxImageSide);
+  if (in.width() == 0 || in.height() == 0 || in.width() > kMaxSide || in.height() > kMaxSide)
     return false;
   if (in.distortion_size() != 0 && in.distortion_size() != 5) return false;
   const int w = static_cast<int>(in.width()), h = static_cast<int>(in.height());
@@ -184,8 +186,10 @@ FrameData parse_recorded_frame(const std::string& json_text, const std::string& 
     const nlohmann::json j = nlohmann::json::parse(json_text);
     const nlohmann::json& k = j.at("intrinsics");
     const std::string at = where + ": intrinsics";
-    out.intrinsics.width = static_cast<int>(whole_number(k, "width", 1, 16384, at));
-    out.intrinsics.height = static_cast<int>(whole_number(k, "height", 1, 16384, at));
+    out.intrinsics.width =
+        static_cast<int>(whole_number(k, "width", 1, armlab::camera::kMaxImageSide, at));
+    out.intrinsics.height =
+        static_cast<int>(whole_number(k, "height", 1, armlab::camera::kMaxImageSide, at));
     out.intrinsics.fx = k.at("fx").get<double>();
     out.intrinsics.fy = k.at("fy").get<double>();
     out.intrinsics.cx = k.at("cx").get<double>();

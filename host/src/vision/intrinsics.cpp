@@ -155,9 +155,9 @@ Intrinsics parse_intrinsics(const YAML::Node& node, const std::string& where) {
       if (!n) throw ConfigError(where + "." + name + ": missing");
       return n.as<double>();
     };
-    // An image side: a whole number of pixels, 1..kMaxSide (checked before the cast: a
-    // double beyond int's range does not convert).
-    constexpr double kMaxSide = 16384;  // camera::validate's bound
+    // An image side: a whole number of pixels, 1..camera::kMaxImageSide (checked before the
+    // cast: a double beyond int's range does not convert).
+    constexpr int kMaxSide = armlab::camera::kMaxImageSide;
     const auto side = [&](const std::string& name) {
       const double v = number(name);
       if (!(v >= 1 && v <= kMaxSide) || v != std::floor(v)) {

@@ -41,7 +41,10 @@ struct Intrinsics {
 // The colour stream's factory intrinsics of the board's RGB-D camera at 1280 x 720.
 [[nodiscard]] Intrinsics factory_intrinsics() noexcept;
 
-// Throws ConfigError naming `where`, the field and the value: sizes 1..16384, focal lengths
+// The largest image side, in pixels, that any frame or camera file may have.
+inline constexpr int kMaxImageSide = 16384;
+
+// Throws ConfigError naming `where`, the field and the value: sizes 1..kMaxImageSide, focal lengths
 // > 0, the principal point inside the image, distortion coefficients finite.
 void validate(const Intrinsics& intrinsics, const std::string& where);
 
