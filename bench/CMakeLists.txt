@@ -8,12 +8,12 @@ target_link_libraries(codec_bench PRIVATE armlab::common armlab::options benchma
 
 # Analytic inverse kinematics against a damped-least-squares baseline (bench/ik_bench.cpp).
 add_executable(ik_bench ik_bench.cpp)
-target_link_libraries(ik_bench PRIVATE armlab::host armlab::kinematics benchmark::benchmark armlab::options)
+target_link_libraries(ik_bench PRIVATE armlab::host_motion armlab::kinematics benchmark::benchmark armlab::options)
 target_compile_definitions(ik_bench PRIVATE ARMLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # Planning time of a full pick-and-place (bench/plan_bench.cpp).
 add_executable(plan_bench plan_bench.cpp)
-target_link_libraries(plan_bench PRIVATE armlab::host armlab::kinematics benchmark::benchmark armlab::options)
+target_link_libraries(plan_bench PRIVATE armlab::host_motion armlab::kinematics benchmark::benchmark armlab::options)
 target_compile_definitions(plan_bench PRIVATE ARMLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_executable(hil_turnaround hil_turnaround.cpp)
@@ -31,7 +31,7 @@ target_compile_definitions(hil_turnaround PRIVATE
 add_dependencies(hil_turnaround armlab-hil)
 
 add_executable(controller_loop controller_loop.cpp)
-target_link_libraries(controller_loop PRIVATE armlab::host armlab::controller armlab::proto armlab::common armlab::options Threads::Threads)
+target_link_libraries(controller_loop PRIVATE armlab::host_clients armlab::controller armlab::proto armlab::common armlab::options Threads::Threads)
 if(TARGET armlab_test_support)
   target_link_libraries(controller_loop PRIVATE armlab_test_support)
 else()

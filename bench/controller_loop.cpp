@@ -17,7 +17,7 @@
 #include "armlab/common/arm_config.hpp"
 #include "armlab/common/error.hpp"
 #include "armlab/controller/bus_master.hpp"
-#include "armlab/host/controller_client.hpp"
+#include "armlab/host/clients/controller_client.hpp"
 #include "controller.pb.h"
 #include "support/process.hpp"
 

@@ -26,7 +26,7 @@
 #include "armlab/common/arm_config.hpp"
 #include "armlab/common/error.hpp"
 #include "armlab/common/kinematics.hpp"
-#include "armlab/host/ik.hpp"
+#include "armlab/host/motion/ik.hpp"
 
 #ifndef ARMLAB_SOURCE_DIR
 #define ARMLAB_SOURCE_DIR "."

@@ -11,9 +11,9 @@
 
 #include "armlab/common/arm_config.hpp"
 #include "armlab/common/error.hpp"
-#include "armlab/host/ik.hpp"
-#include "armlab/host/pick_place.hpp"
-#include "armlab/host/planner.hpp"
+#include "armlab/host/motion/ik.hpp"
+#include "armlab/host/motion/pick_place.hpp"
+#include "armlab/host/motion/planner.hpp"
 
 namespace {
 

@@ -44,6 +44,10 @@ function(_armlab_folder_of target out)
   get_target_property(dir ${target} SOURCE_DIR)
   file(RELATIVE_PATH rel "${PROJECT_SOURCE_DIR}" "${dir}")
   string(REGEX REPLACE "/.*$" "" top "${rel}")
+  # host/ is in rooms (host/clients, host/motion, ...): each room is a folder of the map.
+  if(top STREQUAL "host" AND rel MATCHES "^host/([a-z_]+)")
+    set(top "host/${CMAKE_MATCH_1}")
+  endif()
   if(top STREQUAL "")
     set(top "(top)")
   endif()
@@ -52,6 +56,10 @@ endfunction()
 
 # Records a folder whose targets the map covers (call from each folder's CMakeLists.txt or
 # once per add_subdirectory).
-macro(armlab_layout_folder dir)
+function(armlab_layout_folder dir)
   set_property(GLOBAL APPEND PROPERTY ARMLAB_LAYOUT_DIRS "${dir}")
-endmacro()
+  get_property(_armlab_subdirs DIRECTORY "${dir}" PROPERTY SUBDIRECTORIES)
+  foreach(_armlab_subdir IN LISTS _armlab_subdirs)
+    armlab_layout_folder("${_armlab_subdir}")
+  endforeach()
+endfunction()

@@ -6,79 +6,103 @@ add_library(armlab_test_support support/process.cpp)
 target_include_directories(armlab_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(armlab_test_support PUBLIC armlab::common PRIVATE armlab::options)
 
-# Unit tests of the pure libraries: one binary, every tests/unit/*_test.cpp.
-file(GLOB ARMLAB_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*_test.cpp)
-add_executable(armlab_unit_tests ${ARMLAB_UNIT_TESTS})
-target_link_libraries(armlab_unit_tests PRIVATE armlab::common armlab::hil armlab::controller armlab::kinematics armlab::host armlab_test_support
-                      armlab::options GTest::gtest_main GTest::gmock)
-target_compile_definitions(armlab_unit_tests PRIVATE ARMLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-gtest_discover_tests(armlab_unit_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
-# camera_test detects the rendered AprilTags with libapriltag (target from hil/CMakeLists.txt).
-target_link_libraries(armlab_unit_tests PRIVATE PkgConfig::ARMLAB_APRILTAG)
-target_link_libraries(armlab_unit_tests PRIVATE armlab::host_vision armlab::host_task)
-target_link_libraries(armlab_unit_tests PRIVATE armlab::io armlab::auth)
-# Contest scoring (host/task/score.hpp), and its JSON read back.
+# The tiers, one folder and one ctest label each (scripts/test runs them in this order):
+#   unit/<library>/  no processes; one binary per library, armlab_unit_<library>_tests, so a
+#                    change to one library rebuilds and reruns its own tests only
+#   threads/         in-process tests that start threads (scripts/test-threads: ThreadSanitizer)
+#   functional/      real processes speaking real bytes over a pty and protobuf over TCP
+#   system/          whole systems: the contests end to end, lockstep evaluation at scale
+#   deploy/, browser/ the packages and the aarch64 controller; the station in Chromium
 find_package(nlohmann_json REQUIRED)
-target_link_libraries(armlab_unit_tests PRIVATE armlab::host_task_score nlohmann_json::nlohmann_json)
+set(_armlab_test_targets armlab_test_support)
+# armlab_unit_test(LIBRARY LINKS...): tests/unit/LIBRARY/*_test.cpp (the allocation-counting
+# *_alloc_test.cpp files have binaries of their own) linked with LINKS.
+function(armlab_unit_test library)
+  file(GLOB _sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/${library}/*_test.cpp)
+  list(FILTER _sources EXCLUDE REGEX "_alloc_test\\.cpp$")
+  set(_t armlab_unit_${library}_tests)
+  add_executable(${_t} ${_sources})
+  target_link_libraries(${_t} PRIVATE ${ARGN} armlab_test_support armlab::options GTest::gtest_main GTest::gmock)
+  target_compile_definitions(${_t} PRIVATE ARMLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(${_t} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+  set_property(GLOBAL APPEND PROPERTY ARMLAB_TEST_TARGETS ${_t})
+endfunction()
 
-# Functional tests: real processes speaking real bytes over a pty and protobuf over TCP.
-file(GLOB ARMLAB_FUNCTIONAL_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/functional/*_test.cpp)
-find_package(nlohmann_json REQUIRED)
-add_executable(armlab_functional_tests ${ARMLAB_FUNCTIONAL_TESTS})
-target_link_libraries(armlab_functional_tests PRIVATE armlab::common armlab::controller armlab::hil armlab::host armlab::host_vision armlab::host_task_score armlab::io armlab::kinematics armlab::proto nlohmann_json::nlohmann_json
-                      armlab_test_support armlab::options GTest::gtest_main Threads::Threads)
-target_compile_definitions(armlab_functional_tests PRIVATE
-  ARMLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  ARMLAB_HIL_EXE="$<TARGET_FILE:armlab-hil>"
-  ARMLAB_CONTROLLER_EXE="$<TARGET_FILE:armlab-controller>"
-  ARMLAB_HOST_EXE="$<TARGET_FILE:armlab-host>")
-add_dependencies(armlab_functional_tests armlab-hil armlab-controller armlab-host)
-target_link_libraries(armlab_functional_tests PRIVATE armlab::auth)
-gtest_discover_tests(armlab_functional_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS functional)
+armlab_unit_test(common armlab::common armlab::auth armlab::kinematics armlab::workspace)
+armlab_unit_test(io armlab::io armlab::common)
+armlab_unit_test(controller armlab::controller armlab::hil armlab::common)
+if(ARMLAB_COMPONENTS STREQUAL "all")
+  # camera_test detects the rendered AprilTags with libapriltag (target from hil/CMakeLists.txt).
+  armlab_unit_test(hil armlab::hil armlab::host_clients armlab::common PkgConfig::ARMLAB_APRILTAG)
+  armlab_unit_test(clients armlab::host_clients armlab::common armlab::proto)
+  armlab_unit_test(motion armlab::host_motion armlab::controller armlab::kinematics armlab::common)
+  armlab_unit_test(vision armlab::host_vision armlab::hil armlab::host_clients armlab::common
+                   PkgConfig::ARMLAB_APRILTAG nlohmann_json::nlohmann_json)
+  armlab_unit_test(score armlab::host_score armlab::hil armlab::common nlohmann_json::nlohmann_json)
+  armlab_unit_test(task armlab::host_task armlab::host_score armlab::hil armlab::common)
+  armlab_unit_test(cli armlab::host_cli armlab::common)
+endif()
 
-# The tasks end to end (contests, click to grab / drop): the same kind of test, each a minute
-# or more of paced motion with the camera; run one at a time (RUN_SERIAL), so that a test
-# beside them does not starve their emulated bus.
-file(GLOB ARMLAB_TASK_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tasks/*_test.cpp)
-add_executable(armlab_task_tests ${ARMLAB_TASK_TESTS})
-target_link_libraries(armlab_task_tests PRIVATE armlab::common armlab::controller armlab::hil armlab::host
-                      armlab::host_vision armlab::host_task_score armlab::io armlab::proto
-                      armlab_test_support armlab::options GTest::gtest_main Threads::Threads)
-target_include_directories(armlab_task_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/functional)
-target_compile_definitions(armlab_task_tests PRIVATE
-  ARMLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  ARMLAB_HIL_EXE="$<TARGET_FILE:armlab-hil>"
-  ARMLAB_CONTROLLER_EXE="$<TARGET_FILE:armlab-controller>"
-  ARMLAB_HOST_EXE="$<TARGET_FILE:armlab-host>")
-add_dependencies(armlab_task_tests armlab-hil armlab-controller armlab-host)
-gtest_discover_tests(armlab_task_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS functional RUN_SERIAL TRUE TIMEOUT 900)
+# The control cycle and the command server's state stream under a counting allocator
+# (support/counting_allocator.hpp replaces the global operator new, so each has a binary of
+# its own). Sanitizers bring their own allocator: built without them.
+if(NOT ARMLAB_SANITIZE)
+  add_executable(armlab_alloc_tests unit/controller/control_cycle_alloc_test.cpp)
+  target_link_libraries(armlab_alloc_tests PRIVATE armlab::hil armlab::controller armlab_test_support
+                        armlab::options GTest::gtest_main)
+  target_compile_definitions(armlab_alloc_tests PRIVATE ARMLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(armlab_alloc_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+  add_executable(armlab_stream_alloc_tests unit/controller/state_stream_alloc_test.cpp)
+  target_link_libraries(armlab_stream_alloc_tests PRIVATE armlab::controller armlab::io armlab::proto
+                        armlab_test_support armlab::options GTest::gtest_main)
+  target_compile_definitions(armlab_stream_alloc_tests PRIVATE ARMLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(armlab_stream_alloc_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+endif()
 
 # Every test that starts threads in one process: the controller's lock-free handoffs and its
 # socket and loop threads, armlab::io's server thread and clients, armlab-hil's serial link,
 # control interface and camera threads, and the control station's threads under a page's
 # traffic (scripts/test-threads builds and runs these under ThreadSanitizer).
-file(GLOB ARMLAB_THREAD_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/threads/*_test.cpp)
-add_executable(armlab_thread_tests ${ARMLAB_THREAD_TESTS})
-target_link_libraries(armlab_thread_tests PRIVATE armlab::controller armlab::hil armlab::host armlab::proto
-                      armlab::io armlab::host_station PkgConfig::ARMLAB_HTTPLIB armlab_test_support
-                      armlab::options GTest::gtest_main Threads::Threads)
-target_compile_definitions(armlab_thread_tests PRIVATE ARMLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-gtest_discover_tests(armlab_thread_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+if(ARMLAB_COMPONENTS STREQUAL "all")
+  file(GLOB ARMLAB_THREAD_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/threads/*_test.cpp)
+  add_executable(armlab_thread_tests ${ARMLAB_THREAD_TESTS})
+  target_link_libraries(armlab_thread_tests PRIVATE armlab::controller armlab::hil armlab::host_clients
+                        armlab::host_vision armlab::proto armlab::io armlab::host_station
+                        PkgConfig::ARMLAB_HTTPLIB armlab_test_support armlab::options GTest::gtest_main
+                        Threads::Threads)
+  target_compile_definitions(armlab_thread_tests PRIVATE ARMLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(armlab_thread_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS threads)
+endif()
 
-# The control cycle under a counting allocator (replaces the global operator new, so it
-# has a binary of its own). Sanitizers bring their own allocator: built without them.
-if(NOT ARMLAB_SANITIZE)
-  add_executable(armlab_alloc_tests alloc/control_cycle_alloc_test.cpp)
-  target_link_libraries(armlab_alloc_tests PRIVATE armlab::hil armlab::controller armlab_test_support
-                        armlab::options GTest::gtest_main)
-  target_compile_definitions(armlab_alloc_tests PRIVATE ARMLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  gtest_discover_tests(armlab_alloc_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
-  # The command server's state stream (encoding and framed writes) under the same allocator.
-  add_executable(armlab_stream_alloc_tests alloc/state_stream_alloc_test.cpp)
-  target_link_libraries(armlab_stream_alloc_tests PRIVATE armlab::controller armlab::io armlab::proto
-                        armlab::options GTest::gtest_main)
-  target_compile_definitions(armlab_stream_alloc_tests PRIVATE ARMLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  gtest_discover_tests(armlab_stream_alloc_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+# armlab_process_tests(NAME FOLDER LABEL [PROPERTIES...]): FOLDER/*_test.cpp against the real
+# programs, whose paths the tests are given.
+function(armlab_process_tests name folder label)
+  file(GLOB _sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*_test.cpp)
+  add_executable(${name} ${_sources})
+  target_link_libraries(${name} PRIVATE armlab::common armlab::controller armlab::hil armlab::host_clients
+                        armlab::host_vision armlab::host_score armlab::io armlab::kinematics armlab::proto
+                        armlab::auth nlohmann_json::nlohmann_json armlab_test_support armlab::options
+                        GTest::gtest_main Threads::Threads)
+  target_compile_definitions(${name} PRIVATE
+    ARMLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    ARMLAB_HIL_EXE="$<TARGET_FILE:armlab-hil>"
+    ARMLAB_CONTROLLER_EXE="$<TARGET_FILE:armlab-controller>"
+    ARMLAB_HOST_EXE="$<TARGET_FILE:armlab-host>")
+  add_dependencies(${name} armlab-hil armlab-controller armlab-host)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${label} ${ARGN})
+  set_property(GLOBAL APPEND PROPERTY ARMLAB_TEST_TARGETS ${name})
+endfunction()
+
+if(ARMLAB_COMPONENTS STREQUAL "all")
+  armlab_process_tests(armlab_functional_tests functional functional)
+  # The contests end to end (and click to grab / drop): each a minute or more of paced motion
+  # with the camera; one at a time (RUN_SERIAL), so that a test beside them does not starve
+  # their emulated bus.
+  armlab_process_tests(armlab_system_tests system system RUN_SERIAL TRUE TIMEOUT 900)
+  # Evaluation at scale: lockstep runs are reproducible; scripts/evaluate's batch and report.
+  if(NOT ARMLAB_SANITIZE)
+    include(system/eval.cmake)
+  endif()
 endif()
 
 # The architecture's folder rules (host/ never uses hil/, ...) on includes and target links.
@@ -91,13 +115,9 @@ if(NOT ARMLAB_SANITIZE)
   add_subdirectory(deploy)
 endif()
 
-# Evaluation: whole systems in lockstep simulated time (scripts/eval-run, scripts/evaluate).
-if(NOT ARMLAB_SANITIZE AND ARMLAB_COMPONENTS STREQUAL "all")
-  add_subdirectory(eval)
-endif()
 
 # The control station in a real browser (label browser): Debian's Chromium driven by
-# playwright-core (host/web/node_modules, scripts/setup) against a whole emulated cell. Not in
+# playwright-core (host/station/web/node_modules, scripts/setup) against a whole emulated cell. Not in
 # sanitizer builds: the page's timing (frames, the emergency stop) is what it checks.
 find_program(ARMLAB_NODE node)
 find_program(ARMLAB_CHROMIUM chromium)
@@ -110,7 +130,8 @@ if(NOT ARMLAB_SANITIZE AND ARMLAB_NODE AND ARMLAB_CHROMIUM AND ARMLAB_COMPONENTS
 endif()
 
 # The tests' own code: -O0 under the sanitizers (the top CMakeLists.txt says why).
-foreach(_t armlab_test_support armlab_unit_tests armlab_functional_tests armlab_task_tests armlab_thread_tests)
+get_property(_armlab_tests GLOBAL PROPERTY ARMLAB_TEST_TARGETS)
+foreach(_t armlab_test_support armlab_thread_tests ${_armlab_tests})
   if(TARGET ${_t})
     set_target_properties(${_t} PROPERTIES ARMLAB_TEST_CODE ON)
   endif()

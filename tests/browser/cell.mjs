@@ -72,7 +72,7 @@ export async function startCell({ fps = 15, contest = 'pick-n-sort', level = 1, 
 
 // Headless Chromium with the flags a closed network needs.
 export async function launchBrowser() {
-  const { chromium } = await import(path.join(source, 'host/web/node_modules/playwright-core/index.mjs'));
+  const { chromium } = await import(path.join(source, 'host/station/web/node_modules/playwright-core/index.mjs'));
   return chromium.launch({
     executablePath: chromiumPath,
     args: ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run', '--disable-background-networking',

@@ -28,7 +28,7 @@ for exe in armlab-controller armlab-dxl; do
   [ -x "$dir/controller/$exe" ] || bad "$exe was not built"
 done
 # Nothing of the host's or the twin's was configured.
-for t in armlab-host armlab-hil armlab_unit_tests; do
+for t in armlab-host armlab-hil armlab_unit_vision_tests; do
   grep -q "build $t\b\|/$t:" "$dir/build.ninja" && bad "target $t is in the controller-only build"
 done
 # Not found: no cache entry of OpenCV, apriltag, nlohmann_json or Eigen names a location.

@@ -8,7 +8,7 @@
 
 #include "armlab/common/auth.hpp"
 #include "armlab/io/framed_client.hpp"
-#include "controller_fixture.hpp"
+#include "support/controller_fixture.hpp"
 
 namespace armlab::test {
 namespace {

@@ -13,7 +13,7 @@
 
 #include "armlab/controller/bus_master.hpp"
 #include "armlab/controller/trajectory.hpp"
-#include "controller_fixture.hpp"
+#include "support/controller_fixture.hpp"
 
 namespace armlab::test {
 namespace {

@@ -16,7 +16,7 @@
 
 #include "armlab/common/framing.hpp"
 #include "armlab/io/framed_client.hpp"
-#include "controller_fixture.hpp"
+#include "support/controller_fixture.hpp"
 
 namespace armlab::test {
 namespace {

@@ -8,7 +8,7 @@
 #include "armlab/common/error.hpp"
 #include "armlab/dxl/control_table.hpp"
 #include "hil.pb.h"
-#include "hil_fixture.hpp"
+#include "support/hil_fixture.hpp"
 
 namespace armlab::test {
 namespace {

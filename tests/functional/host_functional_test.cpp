@@ -7,7 +7,7 @@
 #include <thread>
 
 #include "armlab/common/kinematics.hpp"
-#include "controller_fixture.hpp"
+#include "support/controller_fixture.hpp"
 
 namespace armlab::test {
 namespace {

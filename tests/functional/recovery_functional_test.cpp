@@ -8,7 +8,7 @@
 #include <thread>
 
 #include "armlab/dxl/protocol.hpp"
-#include "controller_fixture.hpp"
+#include "support/controller_fixture.hpp"
 
 namespace armlab::test {
 namespace {

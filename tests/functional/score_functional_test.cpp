@@ -7,7 +7,7 @@
 #include <sstream>
 
 #include "hil.pb.h"
-#include "hil_fixture.hpp"
+#include "support/hil_fixture.hpp"
 
 namespace armlab::test {
 namespace {

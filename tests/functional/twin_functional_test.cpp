@@ -17,7 +17,7 @@
 #include "armlab/hil/camera.hpp"
 #include "armlab/hil/recorder.hpp"
 #include "camera.pb.h"
-#include "controller_fixture.hpp"
+#include "support/controller_fixture.hpp"
 
 namespace armlab::test {
 namespace {

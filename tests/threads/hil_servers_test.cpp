@@ -20,7 +20,7 @@
 #include "armlab/hil/control_server.hpp"
 #include "armlab/hil/scene_tracker.hpp"
 #include "armlab/hil/serial_link.hpp"
-#include "armlab/host/hil_client.hpp"
+#include "armlab/host/clients/hil_client.hpp"
 #include "armlab/io/framed_client.hpp"
 #include "camera.pb.h"
 #include "hil.pb.h"

@@ -13,8 +13,8 @@
 
 #include "armlab/controller/command_server.hpp"
 #include "armlab/controller/control_loop.hpp"
-#include "armlab/host/controller_client.hpp"
-#include "armlab/host/host_clock.hpp"
+#include "armlab/host/clients/controller_client.hpp"
+#include "armlab/host/clients/host_clock.hpp"
 #include "armlab/io/sim_clock.hpp"
 #include "controller.pb.h"
 #include "support/core_fixture.hpp"

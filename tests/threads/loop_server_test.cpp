@@ -12,7 +12,7 @@
 
 #include "armlab/controller/command_server.hpp"
 #include "armlab/controller/control_loop.hpp"
-#include "armlab/host/controller_client.hpp"
+#include "armlab/host/clients/controller_client.hpp"
 #include "controller.pb.h"
 #include "support/core_fixture.hpp"
 

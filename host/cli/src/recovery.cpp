@@ -1,0 +1,101 @@
+// Recovering from a fault: clear-fault and reboot JOINT|ID. Each prints the controller's
+// answer and then what the controller reports once the command has taken effect: the
+// lifecycle, and for a reboot the servo's health line. Exit 0 when the controller accepted,
+// 2 when it refused (the answer says why).
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+
+#include "arm_session.hpp"
+#include "armlab/host/clients/servo_health.hpp"
+#include "armlab/host/clients/servo_select.hpp"
+#include "controller.pb.h"
+#include "health_output.hpp"
+#include "registry.hpp"
+
+namespace armlab::host::cli {
+
+namespace {
+
+namespace pb = armlab::controller::v1;
+using json = nlohmann::json;
+
+// Runs `command` on the client; the controller's refusal, if it refused.
+template <typename F>
+std::optional<std::string> refusal_of(F&& command) {
+  try {
+    command();
+    return std::nullopt;
+  } catch (const CommandRejected& e) {
+    return std::string(e.what());
+  }
+}
+
+int run_clear_fault(const GlobalOptions& g) {
+  ArmSession s(g, "armlab-host clear-fault");
+  const auto refused = refusal_of([&] { s.client.clear_fault(); });
+  const pb::ControllerStatus st = settled_status(s.client);
+  if (g.json) {
+    std::cout << json{{"clear_fault", refused ? "refused" : "accepted"},
+                      {"message", refused.value_or("")},
+                      {"lifecycle", pb::ControllerStatus::Lifecycle_Name(st.lifecycle())},
+                      {"fault_reason", st.fault_reason()}}
+                     .dump()
+              << "\n";
+  } else {
+    std::cout << "clear-fault: " << (refused ? "refused: " + *refused : "accepted")
+              << "\ncontroller " << lifecycle_text(st) << "\n";
+  }
+  return refused ? 2 : 0;
+}
+
+int run_reboot(const GlobalOptions& g, const std::string& which) {
+  // Named before connecting: a wrong name is refused even with no controller to ask.
+  const std::uint8_t id = select_servo(load_config(g), which, "reboot");
+  ArmSession s(g, "armlab-host reboot");
+  const std::string label = servo_label(s.config, id);
+  std::cout << (g.json ? "" : "reboot: " + label + " ...\n") << std::flush;
+  const auto refused = refusal_of([&] { s.client.reboot_servo(id); });
+  const pb::JointState js = settled_state(s.client);
+  const pb::ControllerStatus st = s.client.status();
+  const ServoHealthReport health = health_of(s.config, js, id);
+  if (g.json) {
+    std::cout << json{{"reboot", id},
+                      {"servo", label},
+                      {"accepted", !refused},
+                      {"message", refused.value_or("")},
+                      {"lifecycle", pb::ControllerStatus::Lifecycle_Name(st.lifecycle())},
+                      {"fault_reason", st.fault_reason()},
+                      {"health", servo_json(health)}}
+                     .dump()
+              << "\n";
+  } else {
+    std::cout << "reboot: " << label << (refused ? ": refused: " + *refused : ": done") << "\n"
+              << "  " << describe(health) << "\ncontroller " << lifecycle_text(st) << "\n";
+  }
+  return refused ? 2 : 0;
+}
+
+}  // namespace
+
+void register_recovery_commands(Registry& r) {
+  const GlobalOptions& g = r.globals();
+  r.add("clear-fault",
+        "Leave FAULT once the servos answer again (ClearFault); prints the lifecycle after",
+        [&g] { return run_clear_fault(g); });
+  auto which = std::make_shared<std::string>();
+  auto* reboot = r.add(
+      "reboot",
+      "Reboot a servo to clear its hardware error (overload, overheating, ...): the controller "
+      "turns its torque off, reboots it, restores its settings and its torque as before",
+      [which, &g] { return run_reboot(g, *which); });
+  reboot
+      ->add_option("JOINT|ID", *which,
+                   "A joint (elbow, gripper: the servo that drives it), a servo's name "
+                   "(shoulder_shadow) or a servo ID")
+      ->required();
+}
+
+}  // namespace armlab::host::cli
