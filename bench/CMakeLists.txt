@@ -44,6 +44,13 @@ target_compile_definitions(controller_loop PRIVATE
   ARMLAB_CONTROLLER_EXE="$<TARGET_FILE:armlab-controller>")
 add_dependencies(controller_loop armlab-hil armlab-controller)
 
+# Nanoseconds per ControlCore::cycle() against the emulated servos in-process, the emulator's
+# own time taken out (bench/control_cycle_bench.cpp).
+add_executable(control_cycle_bench control_cycle_bench.cpp)
+target_link_libraries(control_cycle_bench PRIVATE armlab::controller armlab::hil armlab::common benchmark::benchmark armlab::options)
+target_include_directories(control_cycle_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_compile_definitions(control_cycle_bench PRIVATE ARMLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 # Milliseconds per 1280x720 colour + depth frame of the twin's camera renderer (hil/camera.hpp).
 add_executable(render_bench render_bench.cpp)
 target_link_libraries(render_bench PRIVATE armlab::hil armlab::kinematics benchmark::benchmark armlab::options)
