@@ -1,4 +1,4 @@
-# Writes a C++ source defining armlab::host::station::assets() (host/src/station/assets.hpp)
+# Writes a C++ source defining armlab::host::station::assets() (host/station/src/assets.hpp)
 # from files given as OUTPUT and ASSETS ("url-path=file|..."): each file's bytes as a
 # string literal in hex escapes, with its content type from its extension.
 # cmake -DOUTPUT=... -DASSETS=... -P embed_assets.cmake

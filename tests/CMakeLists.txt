@@ -24,7 +24,8 @@ function(armlab_unit_test library)
   add_executable(${_t} ${_sources})
   target_link_libraries(${_t} PRIVATE ${ARGN} armlab_test_support armlab::options GTest::gtest_main GTest::gmock)
   target_compile_definitions(${_t} PRIVATE ARMLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  gtest_discover_tests(${_t} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+  # Named LIBRARY.Suite.Test in ctest: `ctest -R '^vision\.'` runs one library's tests.
+  gtest_discover_tests(${_t} DISCOVERY_TIMEOUT 60 TEST_PREFIX "${library}." PROPERTIES LABELS unit)
   set_property(GLOBAL APPEND PROPERTY ARMLAB_TEST_TARGETS ${_t})
 endfunction()
 
@@ -109,6 +110,10 @@ endif()
 add_test(NAME folder_rules
          COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-layout ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/layout-links.txt)
 set_tests_properties(folder_rules PROPERTIES LABELS unit)
+# The size rules: no source file over 500 lines, no function over 60 (docs/design.md).
+find_package(Python3 COMPONENTS Interpreter REQUIRED)
+add_test(NAME size_rules COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check-size ${PROJECT_SOURCE_DIR})
+set_tests_properties(size_rules PROPERTIES LABELS unit)
 
 # Deployment: the controller-only build, the Debian packages, the aarch64 controller under qemu.
 if(NOT ARMLAB_SANITIZE)

@@ -1,4 +1,4 @@
-// The camera client's message handling (TwinFrameSource, host/src/vision/frame_source.cpp):
+// The camera client's message handling (TwinFrameSource, host/vision/src/frame_source.cpp):
 // a stream framed as the client reads it, each frame decoded as a CameraFrame. A frame that
 // decodes has images of the size its intrinsics give.
 #include <fuzzer/FuzzedDataProvider.h>

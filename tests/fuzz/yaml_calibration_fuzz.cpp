@@ -1,4 +1,4 @@
-// The extrinsic calibration's loader (host/src/vision/calibration.cpp). What it accepts is a
+// The extrinsic calibration's loader (host/vision/src/calibration.cpp). What it accepts is a
 // camera: finite numbers, a rigid world_from_camera, an error of 0 px or more.
 #include <cmath>
 

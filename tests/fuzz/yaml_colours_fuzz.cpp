@@ -1,4 +1,4 @@
-// The colour model's loader (host/src/vision/colour_model.cpp, config/vision.yaml).
+// The colour model's loader (host/vision/src/colour_model.cpp, config/vision.yaml).
 #include "armlab/host/vision/colour_model.hpp"
 #include "yaml_loader.hpp"
 

@@ -1,4 +1,4 @@
-// The intrinsic calibration's loader (host/src/vision/intrinsics.cpp).
+// The intrinsic calibration's loader (host/vision/src/intrinsics.cpp).
 #include "armlab/host/vision/intrinsics.hpp"
 #include "yaml_loader.hpp"
 

@@ -1,6 +1,6 @@
 // The truth as the scoring reads it: each object (cube or shape) with its pose and support,
 // the stacks they form, and the straight lines a set of centres makes. Private to
-// host/src/task/score*.cpp.
+// host/score/src/score*.cpp.
 #pragma once
 
 #include <Eigen/Geometry>

@@ -1,5 +1,5 @@
 // One function per contest's rules over the pieces (docs/contests.md). Private to
-// host/src/task/score*.cpp.
+// host/score/src/score*.cpp.
 #pragma once
 
 #include <string>
