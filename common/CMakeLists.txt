@@ -38,9 +38,14 @@ add_library(armlab::kinematics ALIAS armlab_kinematics)
 target_link_libraries(armlab_kinematics PUBLIC armlab::common Eigen3::Eigen PRIVATE armlab::options)
 
 # armlab::workspace: what the twin and the lab PC share about the world: the board and the
-# objects' vocabulary (workspace.hpp), the camera model (camera_model.hpp) and the arm's
-# link solids (arm_solids.hpp). Eigen, no I/O beyond reading the board's YAML.
+# objects' vocabulary (workspace.hpp), the camera model (camera_model.hpp), the arm's link
+# solids (arm_solids.hpp) and the recorded camera folder's format (recording.hpp: the file
+# names and the frame JSON that armlab-hil --record writes and the host reads; the PNGs are
+# encoded where OpenCV is). Eigen and, privately, nlohmann-json (the controller links neither);
+# no I/O beyond reading the board's YAML and a recorded frame's JSON.
+find_package(nlohmann_json REQUIRED)
 add_library(armlab_workspace src/workspace.cpp src/camera_model.cpp src/arm_solids.cpp
-            src/contest_geometry.cpp)
+            src/contest_geometry.cpp src/recording.cpp src/recording_read.cpp)
 add_library(armlab::workspace ALIAS armlab_workspace)
-target_link_libraries(armlab_workspace PUBLIC armlab::kinematics PRIVATE armlab::options)
+target_link_libraries(armlab_workspace PUBLIC armlab::kinematics
+                      PRIVATE armlab::options nlohmann_json::nlohmann_json)

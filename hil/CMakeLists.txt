@@ -34,12 +34,11 @@ target_link_libraries(armlab_hil PRIVATE armlab::io spdlog::spdlog)
 # image_u8_destroy lives in libapriltag-utils; both found in the top-level CMakeLists.txt).
 target_link_libraries(armlab_hil PRIVATE PkgConfig::ARMLAB_APRILTAG ${ARMLAB_APRILTAG_UTILS})
 
-# Recorded frames (hil/src/recorder.cpp, the one translation unit with OpenCV): PNG files
-# and the ground truth as JSON.
+# Recorded frames (hil/src/recorder.cpp, the one translation unit with OpenCV): PNG files;
+# the ground truth's JSON is written by armlab::workspace (armlab/common/recording.hpp).
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
-find_package(nlohmann_json REQUIRED)
 target_include_directories(armlab_hil SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(armlab_hil PRIVATE ${OpenCV_LIBS} nlohmann_json::nlohmann_json)
+target_link_libraries(armlab_hil PRIVATE ${OpenCV_LIBS})
 
 add_executable(armlab-hil src/main.cpp)
 target_link_libraries(armlab-hil PRIVATE armlab::hil armlab::io armlab::options CLI11::CLI11 spdlog::spdlog)

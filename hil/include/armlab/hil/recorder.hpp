@@ -1,22 +1,7 @@
-// Recorded camera frames, the folder format that `armlab-hil --record DIR` writes and the
-// host's recorded-folder source reads:
-//   DIR/frame_NNNNNN_colour.png   8-bit BGR (3 channels)
-//   DIR/frame_NNNNNN_depth.png    16-bit single channel, millimetres, 0 = no data
-//   DIR/frame_NNNNNN.json         ground truth: index, stamp_s, intrinsics {width, height,
-//                                 fx, fy, cx, cy, distortion[5]}, world_from_camera (4x4
-//                                 row-major), blocks [{id, shape, colour, size, centre [m],
-//                                 top_centre [m], yaw, rotation (3x3 row-major), level,
-//                                 held, off_board, support}], tool (4x4), finger_offset [m]
-//                                 (each finger from the tool's centre, to the finger, not its
-//                                 pad), events, joints [5] (the arm joints in chain order [rad],
-//                                 when the arm is in the world), gripper [rad] (the gripper
-//                                 joint, when known), and in a checkerboard view
-//                                 (record_checkerboard_views):
-//                                 checkerboard {inner_cols, inner_rows, square_m, margin_m,
-//                                 thickness_m, world_from_board (4x4), camera_from_board (4x4),
-//                                 corners_px [[u, v], ...] (inner corners in OpenCV's order,
-//                                 OpenCV's pixel convention)}
-// The only translation unit of the emulator that includes OpenCV.
+// Recorded camera frames: `armlab-hil --record DIR` and --render-checkerboards write each
+// frame's colour and depth PNGs and its ground truth as JSON in the recorded folder format of
+// armlab/common/recording.hpp (the file names, the JSON's fields and their units are there).
+// This is the only translation unit of the emulator that includes OpenCV (the PNGs).
 #pragma once
 
 #include <cstdint>
@@ -25,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "armlab/common/recording.hpp"
 #include "armlab/hil/camera.hpp"
 #include "armlab/hil/world.hpp"
 
@@ -41,8 +27,13 @@ struct FrameTruth {
   std::optional<Checkerboard> checkerboard;  // the calibration target in view, if any
 };
 
-[[nodiscard]] std::string frame_basename(std::uint64_t index);  // "frame_000042"
-// The ground truth as JSON text (the .json file's content).
+using recording::frame_basename;  // "frame_000042"
+// The frame's metadata and ground truth as the format has them: the camera's intrinsics and
+// pose, the blocks (top centre and yaw from each pose), the arm, the events, and the
+// checkerboard with its pose in the camera's frame and its inner corners' pixels.
+[[nodiscard]] recording::FrameRecord frame_record(const CameraConfig& camera, std::uint64_t index,
+                                                  const FrameTruth& truth);
+// The ground truth as JSON text (the .json file's content): recording::to_json(frame_record()).
 [[nodiscard]] std::string truth_json(const CameraConfig& camera, std::uint64_t index,
                                      const FrameTruth& truth);
 // Writes the three files; throws IoError naming the file that could not be written.
