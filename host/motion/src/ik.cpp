@@ -73,6 +73,40 @@ double weighted_distance(const kin::JointAngles& q, const kin::JointAngles& curr
   return std::sqrt(cost);
 }
 
+// The wrist_angle axis in the waist plane, relative to the shoulder, for the forward branch:
+// the tool point's radial distance r and azimuth alpha (the current waist's on the axis),
+// and the axis's offsets dx, dz and distance d from the shoulder. The flipped branch (waist
+// alpha + pi, planar pitch pi - pitch) mirrors dx and keeps dz, so the reach is shared.
+struct WaistPlane {
+  double r, alpha;   // [m], [rad]
+  double dx, dz, d;  // [m]
+};
+WaistPlane waist_plane(const IkTarget& target, double current_waist, double shoulder_height,
+                       double tool) {
+  const Eigen::Vector3d& p = target.position;
+  const double r = std::hypot(p.x(), p.y());
+  const double alpha = r > 0 ? std::atan2(p.y(), p.x()) : wrap(current_waist);
+  const double cp = std::cos(target.pitch), sp = std::sin(target.pitch);
+  const double dx = r - tool * cp;
+  const double dz = p.z() - shoulder_height + tool * sp;
+  return {r, alpha, dx, dz, std::hypot(dx, dz)};
+}
+
+// Waist, shoulder, elbow and wrist_angle of one branch (wrist_rotate left 0): `direction`
+// the shoulder-to-wrist line's elevation, `phi` = q1 + q2 + q3, c and sg the cosine and
+// signed sine of gamma (the upper arm's elevation minus the forearm's, bend at home).
+kin::JointAngles planar_joints(double waist, double phi, double direction, double c, double sg,
+                               double upper, double forearm, double bend) {
+  const double gamma = std::atan2(sg, c);
+  const double e1 = direction + std::atan2(forearm * sg, upper + forearm * c);
+  kin::JointAngles q{};
+  q[0] = waist;
+  q[1] = wrap(bend - e1);
+  q[2] = wrap(gamma - bend);
+  q[3] = wrap(phi - q[1] - q[2]);
+  return q;
+}
+
 }  // namespace
 
 struct InverseKinematics::Failure {
@@ -155,60 +189,46 @@ bool InverseKinematics::try_solve(const IkTarget& target, const kin::JointAngles
     return false;
   }
 
-  // The waist plane: radial distance r along the azimuth alpha, height z.
-  const double r = std::hypot(p.x(), p.y());
-  const double alpha = r > 0 ? std::atan2(p.y(), p.x()) : wrap(current[0]);
-  // Wrist_angle axis relative to the shoulder, forward branch; the flipped branch (waist
-  // alpha + pi, planar pitch pi - pitch) mirrors dx and keeps dz, so the reach is shared.
-  const double cp = std::cos(target.pitch), sp = std::sin(target.pitch);
-  const double dx = r - tool_ * cp;
-  const double dz = p.z() - shoulder_height_ + tool_ * sp;
-  const double d = std::hypot(dx, dz);
+  const WaistPlane w = waist_plane(target, current[0], shoulder_height_, tool_);
   const double far = upper_ + forearm_, near = std::abs(upper_ - forearm_);
-  if (d > far + kReachTolerance) {
-    why = {Failure::Kind::kBeyondReach, d, far, 0, false, false, false, this};
+  if (w.d > far + kReachTolerance) {
+    why = {Failure::Kind::kBeyondReach, w.d, far, 0, false, false, false, this};
     return false;
   }
-  if (d < near - kReachTolerance) {
-    why = {Failure::Kind::kTooClose, d, near, 0, false, false, false, this};
+  if (w.d < near - kReachTolerance) {
+    why = {Failure::Kind::kTooClose, w.d, near, 0, false, false, false, this};
     return false;
   }
   // Law of cosines for gamma, the upper arm's elevation minus the forearm's (bend_ at home).
   const double c = std::clamp(
-      (d * d - upper_ * upper_ - forearm_ * forearm_) / (2.0 * upper_ * forearm_), -1.0, 1.0);
+      (w.d * w.d - upper_ * upper_ - forearm_ * forearm_) / (2.0 * upper_ * forearm_), -1.0, 1.0);
   const double s = std::sqrt(std::max(0.0, 1.0 - c * c));
 
   // Flipped first so that the forward, elbow-up candidate (the usual pose) is tried last and
   // names the limit when nothing fits.
   for (const bool flipped : {true, false}) {
-    const double waist = flipped ? wrap(alpha + kPi) : alpha;
+    const double waist = flipped ? wrap(w.alpha + kPi) : w.alpha;
     const double phi = flipped ? kPi - target.pitch : target.pitch;  // q1 + q2 + q3
-    const double wx = flipped ? -dx : dx;
-    const double direction = std::atan2(dz, wx);
+    const double wx = flipped ? -w.dx : w.dx;
+    const double direction = std::atan2(w.dz, wx);
     for (const bool up : {false, true}) {
-      const double sg = up ? s : -s;
-      const double gamma = std::atan2(sg, c);
-      const double e1 = direction + std::atan2(forearm_ * sg, upper_ + forearm_ * c);
-      kin::JointAngles q{};
-      q[0] = waist;
-      q[1] = wrap(bend_ - e1);
-      q[2] = wrap(gamma - bend_);
-      q[3] = wrap(phi - q[1] - q[2]);
-      const WristRoll w = wrist_roll(target, waist, current[4], lower_[4], upper_limit_[4]);
-      q[4] = w.q4;
+      kin::JointAngles q =
+          planar_joints(waist, phi, direction, c, up ? s : -s, upper_, forearm_, bend_);
+      const WristRoll wr = wrist_roll(target, waist, current[4], lower_[4], upper_limit_[4]);
+      q[4] = wr.q4;
       if (const std::optional<std::size_t> j = outside_limits(q, lower_, upper_limit_)) {
         why = Failure::limit(*this, q, *j, flipped, up);
         continue;
       }
       for (std::size_t j = 0; j < kin::kArmJoints; ++j)
         q[j] = std::clamp(q[j], lower_[j], upper_limit_[j]);
-      result.solutions.push_back({q, up, flipped, weighted_distance(q, current), w.roll});
+      result.solutions.push_back({q, up, flipped, weighted_distance(q, current), wr.roll});
     }
   }
   if (result.solutions.empty()) return false;
   std::sort(result.solutions.begin(), result.solutions.end(),
             [](const IkSolution& a, const IkSolution& b) { return a.cost < b.cost; });
-  if (r == 0) result.note = "tool point on the waist axis: azimuth taken from the current waist";
+  if (w.r == 0) result.note = "tool point on the waist axis: azimuth taken from the current waist";
   return true;
 }
 

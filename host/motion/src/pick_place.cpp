@@ -200,30 +200,32 @@ void PickPlacePlanner::vertical_visit(kin::JointAngles& q, const Eigen::Vector3d
                                       const IkTarget& shape, PlanStep::Kind action,
                                       const char* down, const char* up, const Sweep& sweep,
                                       PickPlacePlan& plan) const {
-  const double back_out = sweep.back_out;
+  Approach way;
+  way.grasp = grasp_world;
   // Level, toward the arm's axis from the grasp point.
-  Eigen::Vector3d inward = fk_.world_from_base().translation() - grasp_world;
-  inward.z() = 0;
-  inward.normalize();
+  way.inward = fk_.world_from_base().translation() - grasp_world;
+  way.inward.z() = 0;
+  way.inward.normalize();
   // The point above must be reachable at the same pitch as the grasp point, for the line
   // between them. Far out it may not be: then tilt further toward horizontal (within
   // max_pitch_change of straight down), and failing that, approach from approach_height
   // only, under the safe height.
-  const Eigen::Isometry3d base_from_world = fk_.world_from_base().inverse();
+  way.base_from_world = fk_.world_from_base().inverse();
   const double full_rise =
       std::max(options_.approach_height, options_.safe_height - grasp_world.z());
   std::optional<std::string> first_error;
   for (const double rise : {full_rise, options_.approach_height}) {
     for (double pitch = shape.pitch; kPi / 2 - pitch <= options_.max_pitch_change + 1e-9;
          pitch -= 0.02) {
-      IkTarget above = shape, at = shape;
-      above.pitch = at.pitch = pitch;
-      above.position = base_from_world * (grasp_world + Eigen::Vector3d(0, 0, rise));
-      at.position = base_from_world * grasp_world;
+      way.rise = rise;
+      way.above = way.at = shape;
+      way.above.pitch = way.at.pitch = pitch;
+      way.above.position = way.base_from_world * (grasp_world + Eigen::Vector3d(0, 0, rise));
+      way.at.position = way.base_from_world * grasp_world;
       IkResult ra;
       try {
-        (void)ik_.solve(at, q);
-        ra = ik_.solve(above, q);
+        (void)ik_.solve(way.at, q);
+        ra = ik_.solve(way.above, q);
       } catch (const Error& e) {
         if (!first_error) {
           first_error =
@@ -245,45 +247,7 @@ void PickPlacePlanner::vertical_visit(kin::JointAngles& q, const Eigen::Vector3d
         }
         try {
           tried.pitch = pitch;
-          if (back_out > 0) {
-            // The way the retreat goes, reversed: to back_out inward of the point above, then
-            // level out over it.
-            IkTarget in = above;
-            in.position =
-                base_from_world * (grasp_world + Eigen::Vector3d(0, 0, rise) + inward * back_out);
-            // On the branch of this solution above: the level line out keeps it.
-            const IkResult ri = ik_.solve(in, q);
-            const auto same =
-                std::find_if(ri.solutions.begin(), ri.solutions.end(), [&](const IkSolution& c) {
-                  return c.elbow_up == start.elbow_up && c.waist_flipped == start.waist_flipped;
-                });
-            if (same == ri.solutions.end()) throw Error("no solution inward on its branch");
-            const kin::JointAngles in_q = same->q;
-            for (const kin::JointAngles& leg : clear_legs(qt, in_q, sweep))
-              append_move(qt, leg, "approach", tried);
-            append_line(qt, above, "approach", tried);
-          } else {
-            for (const kin::JointAngles& leg : clear_legs(qt, start.q, sweep))
-              append_move(qt, leg, "approach", tried);
-          }
-          append_line(qt, at, down, tried);
-          PlanStep g;
-          g.kind = action;
-          g.label = action == PlanStep::Kind::kClose ? "close" : "open";
-          g.end = qt;
-          // A place's open: the block is free once the pads clear it by 4 mm a side.
-          if (action == PlanStep::Kind::kOpen && sweep.held > 0)
-            g.release_opening = sweep.held + 2 * kReleaseRoom;
-          tried.steps.push_back(g);
-          if (back_out > 0) {
-            // Level, straight toward the arm's axis: the open pads slide past the block's sides
-            // and the fingers come off it before anything turns.
-            IkTarget out = at;
-            out.position = base_from_world * (grasp_world + inward * back_out);
-            append_line(qt, out, up, tried);
-          } else {
-            append_line(qt, above, up, tried);
-          }
+          visit_from(qt, way, start, action, down, up, sweep, tried);
         } catch (const Error& e) {
           if (!first_error) first_error = std::string(down) + ": " + e.what();
           continue;
@@ -295,6 +259,50 @@ void PickPlacePlanner::vertical_visit(kin::JointAngles& q, const Eigen::Vector3d
     }
   }
   throw Error(*first_error);
+}
+
+void PickPlacePlanner::visit_from(kin::JointAngles& q, const Approach& way, const IkSolution& start,
+                                  PlanStep::Kind action, const char* down, const char* up,
+                                  const Sweep& sweep, PickPlacePlan& plan) const {
+  const Eigen::Vector3d above_world = way.grasp + Eigen::Vector3d(0, 0, way.rise);
+  if (sweep.back_out > 0) {
+    // The way the retreat goes, reversed: to back_out inward of the point above, then
+    // level out over it.
+    IkTarget in = way.above;
+    in.position = way.base_from_world * (above_world + way.inward * sweep.back_out);
+    // On the branch of this solution above: the level line out keeps it.
+    const IkResult ri = ik_.solve(in, q);
+    const auto same =
+        std::find_if(ri.solutions.begin(), ri.solutions.end(), [&](const IkSolution& c) {
+          return c.elbow_up == start.elbow_up && c.waist_flipped == start.waist_flipped;
+        });
+    if (same == ri.solutions.end()) throw Error("no solution inward on its branch");
+    const kin::JointAngles in_q = same->q;
+    for (const kin::JointAngles& leg : clear_legs(q, in_q, sweep))
+      append_move(q, leg, "approach", plan);
+    append_line(q, way.above, "approach", plan);
+  } else {
+    for (const kin::JointAngles& leg : clear_legs(q, start.q, sweep))
+      append_move(q, leg, "approach", plan);
+  }
+  append_line(q, way.at, down, plan);
+  PlanStep g;
+  g.kind = action;
+  g.label = action == PlanStep::Kind::kClose ? "close" : "open";
+  g.end = q;
+  // A place's open: the block is free once the pads clear it by 4 mm a side.
+  if (action == PlanStep::Kind::kOpen && sweep.held > 0)
+    g.release_opening = sweep.held + 2 * kReleaseRoom;
+  plan.steps.push_back(g);
+  if (sweep.back_out > 0) {
+    // Level, straight toward the arm's axis: the open pads slide past the block's sides
+    // and the fingers come off it before anything turns.
+    IkTarget out = way.at;
+    out.position = way.base_from_world * (way.grasp + way.inward * sweep.back_out);
+    append_line(q, out, up, plan);
+  } else {
+    append_line(q, way.above, up, plan);
+  }
 }
 
 void PickPlacePlanner::visit(kin::JointAngles& q, const Eigen::Vector3d& point, double yaw,
@@ -390,32 +398,77 @@ PickPlacePlan PickPlacePlanner::go_to(const kin::JointAngles& current, const kin
   return plan;
 }
 
+namespace {
+
+// The gripper joint's angle in a state (0 when the arm has no gripper joint).
+double gripper_angle(const pb::JointState& s, int gripper) {
+  return gripper >= 0 && gripper < s.joints_size() ? s.joints(gripper).position() : 0.0;
+}
+
+// A move step: its trajectory awaited to its result (the goal within 3 mrad); throws
+// MoveAborted when it does not succeed.
+void run_move(ControllerClient& client, const PlanStep& step, int gripper, StepReport& report) {
+  JointTrajectory t = step.move.trajectory;
+  t.goal_tolerance = 0.003;
+  const auto r = client.execute(
+      t, std::chrono::milliseconds(static_cast<long>(step.move.duration * 1000) + 5000));
+  if (!r.succeeded) {
+    throw MoveAborted(step.label + ": " + r.state +
+                      (r.reason.empty() ? "" : " (" + r.reason + ")"));
+  }
+  report.state = r.state;
+  report.gripper = gripper_angle(client.next_state(std::chrono::milliseconds(1000)), gripper);
+}
+
+// A gripper step, once commanded: waits until the fingers stop ("done"), a release's pads
+// clear the block ("released"), or `timeout` [s] passes ("timeout").
+void await_gripper(ControllerClient& client, const ArmConfig& config, const PlanStep& step,
+                   int gripper, double timeout, StepReport& report) {
+  // The fingers have stopped (on a block, or at their end) once the gripper joint has
+  // been still for 150 ms, after at least 200 ms of travel time.
+  // [s] on the host's clock (simulated in lockstep).
+  const double start = clock::now();
+  double still_since = start;
+  double last = 0;
+  bool first = true;
+  report.state = "timeout";
+  while (clock::now() - start < timeout) {
+    const pb::JointState s = client.next_state(std::chrono::milliseconds(500));
+    const double a = gripper_angle(s, gripper);
+    const double now = clock::now();
+    if (first || std::abs(a - last) > 0.002) still_since = now;
+    first = false;
+    last = a;
+    if (now - start > 0.200 && now - still_since > 0.150) {
+      report.state = "done";
+      break;
+    }
+    // Releasing: done once the pads clear the block (they open on through the retreat).
+    if (step.release_opening > 0 &&
+        2 * (config.finger_offset(a) - config.gripper.pad_thickness) >= step.release_opening) {
+      report.state = "released";
+      break;
+    }
+  }
+  report.gripper = last;
+}
+
+}  // namespace
+
 void execute_plan(ControllerClient& client, const ArmConfig& config, const PickPlacePlan& plan,
                   const std::function<void(const StepReport&)>& progress,
                   std::chrono::milliseconds gripper_timeout) {
   const int gripper = config.joint_index(config.gripper.joint);
-  const auto gripper_angle = [&](const pb::JointState& s) {
-    return gripper >= 0 && gripper < s.joints_size() ? s.joints(gripper).position() : 0.0;
-  };
   for (const PlanStep& step : plan.steps) {
     StepReport report;
     report.step = &step;
     if (step.kind == PlanStep::Kind::kMove) {
       if (step.move.trajectory.points.empty()) continue;
-      JointTrajectory t = step.move.trajectory;
-      t.goal_tolerance = 0.003;
-      const auto r = client.execute(
-          t, std::chrono::milliseconds(static_cast<long>(step.move.duration * 1000) + 5000));
-      if (!r.succeeded) {
-        throw MoveAborted(step.label + ": " + r.state +
-                          (r.reason.empty() ? "" : " (" + r.reason + ")"));
-      }
-      report.state = r.state;
-      report.gripper = gripper_angle(client.next_state(std::chrono::milliseconds(1000)));
+      run_move(client, step, gripper, report);
     } else {
       // Already open (an open before a pick, after a place opened it): nothing to wait for.
       if (step.kind == PlanStep::Kind::kOpen && gripper >= 0) {
-        const double now_at = gripper_angle(client.state());
+        const double now_at = gripper_angle(client.state(), gripper);
         if (now_at >= config.joints[static_cast<std::size_t>(gripper)].upper - 0.05) {
           report.state = "done";
           report.gripper = now_at;
@@ -427,34 +480,8 @@ void execute_plan(ControllerClient& client, const ArmConfig& config, const PickP
         client.gripper_close();
       else
         client.gripper_open();
-      // The fingers have stopped (on a block, or at their end) once the gripper joint has
-      // been still for 150 ms, after at least 200 ms of travel time.
-      // [s] on the host's clock (simulated in lockstep).
-      const double start = clock::now();
-      const double timeout = std::chrono::duration<double>(gripper_timeout).count();
-      double still_since = start;
-      double last = 0;
-      bool first = true;
-      report.state = "timeout";
-      while (clock::now() - start < timeout) {
-        const pb::JointState s = client.next_state(std::chrono::milliseconds(500));
-        const double a = gripper_angle(s);
-        const double now = clock::now();
-        if (first || std::abs(a - last) > 0.002) still_since = now;
-        first = false;
-        last = a;
-        if (now - start > 0.200 && now - still_since > 0.150) {
-          report.state = "done";
-          break;
-        }
-        // Releasing: done once the pads clear the block (they open on through the retreat).
-        if (step.release_opening > 0 &&
-            2 * (config.finger_offset(a) - config.gripper.pad_thickness) >= step.release_opening) {
-          report.state = "released";
-          break;
-        }
-      }
-      report.gripper = last;
+      await_gripper(client, config, step, gripper,
+                    std::chrono::duration<double>(gripper_timeout).count(), report);
     }
     if (progress) progress(report);
   }

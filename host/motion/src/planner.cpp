@@ -275,6 +275,67 @@ CartesianPlanner::CartesianPlanner(const ArmConfig& config, double limit_scale)
   }
 }
 
+namespace {
+
+// Joint positions along the straight line from `from` to target.position in `steps` equal
+// steps (base frame), starting at q0, each IK solution nearest the previous one; throws when
+// IK fails or a joint would jump more than kMaxStepJump.
+std::vector<kin::JointAngles> line_path(const InverseKinematics& ik, const ArmConfig& config,
+                                        const kin::JointAngles& q0, const Eigen::Vector3d& from,
+                                        const IkTarget& target, int steps) {
+  const std::size_t n = config.arm_joint_count();
+  const Eigen::Vector3d to = target.position;
+  std::vector<kin::JointAngles> path{q0};
+  for (int k = 1; k <= steps; ++k) {
+    IkTarget t = target;
+    t.position = from + (to - from) * (static_cast<double>(k) / steps);
+    IkResult r;
+    try {
+      r = ik.solve(t, path.back());
+    } catch (const Error& e) {
+      throw Error("line: step " + std::to_string(k) + " of " + std::to_string(steps) + ": " +
+                  e.what());
+    }
+    const kin::JointAngles& q = r.solutions.front().q;
+    for (std::size_t j = 0; j < n; ++j) {
+      if (std::abs(q[j] - path.back()[j]) > CartesianPlanner::kMaxStepJump) {
+        throw Error("line: " + config.joints[j].name + " would jump " + fmt(q[j] - path.back()[j]) +
+                    " rad at step " + std::to_string(k) + " of " + std::to_string(steps) +
+                    " (a branch change or a singularity on the way; the start pose must have the "
+                    "target's pitch and roll)");
+      }
+    }
+    path.push_back(q);
+  }
+  return path;
+}
+
+// The waypoint at time t (profile sample p) of a line's IK path: its joints interpolated at
+// p.s by the cubic Hermite piece over the 1 mm step there (with the steps' slopes d.d1), its
+// velocities that piece's slope times ds/dt (zero from `duration` on).
+TrajectoryPoint path_waypoint(const std::vector<kin::JointAngles>& path, const PathDerivatives& d,
+                              std::size_t n, double t, const ProfileSample& p, double duration) {
+  const auto steps = static_cast<int>(path.size() - 1);
+  const double at = std::clamp(p.s, 0.0, 1.0) * steps;
+  const std::size_t i0 = std::min(static_cast<std::size_t>(at), path.size() - 2);
+  const double f = at - static_cast<double>(i0), h = 1.0 / steps;
+  const double h00 = (2 * f - 3) * f * f + 1, h10 = ((f - 2) * f + 1) * f,
+               h01 = (3 - 2 * f) * f * f, h11 = (f - 1) * f * f;
+  const double g00 = 6 * f * (f - 1), g10 = (3 * f - 4) * f + 1, g11 = (3 * f - 2) * f;
+  TrajectoryPoint w;
+  w.time_from_start = t;
+  for (std::size_t j = 0; j < n; ++j) {
+    const double p0 = path[i0][j], p1 = path[i0 + 1][j];
+    const double m0 = d.d1[i0][j] * h, m1 = d.d1[i0 + 1][j] * h;
+    w.positions.push_back(h00 * p0 + h10 * m0 + h01 * p1 + h11 * m1);
+    const double slope = (g00 * (p0 - p1) + g10 * m0 + g11 * m1) / h;
+    w.velocities.push_back(t >= duration ? 0.0 : slope * p.ds);
+  }
+  return w;
+}
+
+}  // namespace
+
 TimedMove CartesianPlanner::line(const std::vector<double>& start, const IkTarget& target) const {
   const std::size_t n = vmax_.size();
   if (start.size() != n)
@@ -282,37 +343,13 @@ TimedMove CartesianPlanner::line(const std::vector<double>& start, const IkTarge
   kin::JointAngles q0{};
   for (std::size_t j = 0; j < n; ++j) q0[j] = start[j];
   const Eigen::Vector3d from = fk_.fk(q0).translation();
-  const Eigen::Vector3d to = target.position;
-  const double length = (to - from).norm();
+  const double length = (target.position - from).norm();
   TimedMove out;
   out.trajectory.joint_names.clear();
   for (std::size_t j = 0; j < n; ++j) out.trajectory.joint_names.push_back(config_.joints[j].name);
   if (length < 1e-6) return out;
   const int steps = std::clamp(static_cast<int>(std::ceil(length / 1e-3)), 1, 500);
-  // Joint positions along the line, each IK solution nearest the previous one.
-  std::vector<kin::JointAngles> path{q0};
-  for (int k = 1; k <= steps; ++k) {
-    IkTarget t = target;
-    t.position = from + (to - from) * (static_cast<double>(k) / steps);
-    IkResult r;
-    try {
-      r = ik_.solve(t, path.back());
-    } catch (const Error& e) {
-      throw Error("line: step " + std::to_string(k) + " of " + std::to_string(steps) + ": " +
-                  e.what());
-    }
-    const kin::JointAngles& q = r.solutions.front().q;
-    for (std::size_t j = 0; j < n; ++j) {
-      if (std::abs(q[j] - path.back()[j]) > kMaxStepJump) {
-        throw Error("line: " + config_.joints[j].name + " would jump " +
-                    fmt(q[j] - path.back()[j]) + " rad at step " + std::to_string(k) + " of " +
-                    std::to_string(steps) +
-                    " (a branch change or a singularity on the way; the start pose must have the "
-                    "target's pitch and roll)");
-      }
-    }
-    path.push_back(q);
-  }
+  const std::vector<kin::JointAngles> path = line_path(ik_, config_, q0, from, target, steps);
   const PathDerivatives d = derivatives_along(path, n);
   const LineProfile fit = fit_line(d, vmax_, amax_, jmax_, scale_);
   if (fit.duration < 0) return out;  // no joint moves
@@ -327,25 +364,8 @@ TimedMove CartesianPlanner::line(const std::vector<double>& start, const IkTarge
   // velocities of one smooth curve, which the controller's segments between waypoints
   // follow (a slope taken apart from the positions puts a step in acceleration there).
   const double period = std::max(kLinePeriod, out.duration / 400.0);
-  for (const double t : sample_times(profile, period)) {
-    const ProfileSample p = profile.at(t);
-    const double at = std::clamp(p.s, 0.0, 1.0) * steps;
-    const std::size_t i0 = std::min(static_cast<std::size_t>(at), path.size() - 2);
-    const double f = at - static_cast<double>(i0), h = 1.0 / steps;
-    const double h00 = (2 * f - 3) * f * f + 1, h10 = ((f - 2) * f + 1) * f,
-                 h01 = (3 - 2 * f) * f * f, h11 = (f - 1) * f * f;
-    const double g00 = 6 * f * (f - 1), g10 = (3 * f - 4) * f + 1, g11 = (3 * f - 2) * f;
-    TrajectoryPoint w;
-    w.time_from_start = t;
-    for (std::size_t j = 0; j < n; ++j) {
-      const double p0 = path[i0][j], p1 = path[i0 + 1][j];
-      const double m0 = d.d1[i0][j] * h, m1 = d.d1[i0 + 1][j] * h;
-      w.positions.push_back(h00 * p0 + h10 * m0 + h01 * p1 + h11 * m1);
-      const double slope = (g00 * (p0 - p1) + g10 * m0 + g11 * m1) / h;
-      w.velocities.push_back(t >= out.duration ? 0.0 : slope * p.ds);
-    }
-    out.trajectory.points.push_back(std::move(w));
-  }
+  for (const double t : sample_times(profile, period))
+    out.trajectory.points.push_back(path_waypoint(path, d, n, t, profile.at(t), out.duration));
   // Exactly at rest at the line's end.
   TrajectoryPoint& last = out.trajectory.points.back();
   for (std::size_t j = 0; j < n; ++j) last.positions[j] = path.back()[j];

@@ -134,6 +134,21 @@ class PickPlacePlanner {
   void vertical_visit(kin::JointAngles& q, const Eigen::Vector3d& grasp, const IkTarget& shape,
                       PlanStep::Kind action, const char* down, const char* up, const Sweep& sweep,
                       PickPlacePlan& plan) const;
+  // One way down to a grasp point that vertical_visit tries: the point, how far above it
+  // the approach starts, and the IK targets there and at the point.
+  struct Approach {
+    Eigen::Vector3d grasp = Eigen::Vector3d::Zero();   // [m] world
+    Eigen::Vector3d inward = Eigen::Vector3d::Zero();  // level unit vector toward the arm's axis
+    Eigen::Isometry3d base_from_world = Eigen::Isometry3d::Identity();
+    double rise = 0;     // [m] the point above, over the grasp point
+    IkTarget above, at;  // base frame, at the pitch being tried
+  };
+  // vertical_visit's steps from the IK solution `start` above the grasp point: the approach
+  // (or, with sweep.back_out, to inward of the point above and level out over it), down, the
+  // gripper action, and up (or level back inward); throws armlab::Error when one fails.
+  void visit_from(kin::JointAngles& q, const Approach& way, const IkSolution& start,
+                  PlanStep::Kind action, const char* down, const char* up, const Sweep& sweep,
+                  PickPlacePlan& plan) const;
   // Whether the straight joint path a -> b sweeps the arm (fingers at `held` / 2, and the
   // held cube) through the column.
   // The joint moves from `from` to `to` that keep clear of sweep.keep_out: the direct one,
