@@ -130,93 +130,87 @@ bool Sequencer::recover(const std::exception& e) {
   return true;
 }
 
-bool Sequencer::attempt(Move m) {
-  const TrackedBlock* b = model_.find(m.block);
-  if (b == nullptr) return false;
+bool Sequencer::give_up(int block, const std::string& why) {
+  skip_.insert(block);
+  ++report_.given_up;
+  say("give-up", why);
+  return false;
+}
+
+bool Sequencer::ready_to_take(Move& m, const TrackedBlock& b) {
   // Room for the open pads beside the block: the pair of faces with it.
   const FingerShape fingers = finger_shape(cell_.config());
-  const double grasp_z = b->top_centre.z() - 0.5 * b->edge;
-  if (b->stackable_shape()) {
+  const double grasp_z = b.top_centre.z() - 0.5 * b.edge;
+  if (b.stackable_shape()) {
     // Held across its length only (pick_of): that pair has room or it is crowded.
-    if (finger_collisions(model_, fingers, b->xy(), m.pick.yaw, grasp_z, b->id) > 0)
+    if (finger_collisions(model_, fingers, b.xy(), m.pick.yaw, grasp_z, b.id) > 0)
       say("crowded", "no room for the open pads at its ends; taking it as it stands");
-  } else if (!choose_pair(model_, fingers, b->xy(), grasp_z, b->id, m.pick.yaw,
-                          m.pick.either_pair)) {
+  } else if (!choose_pair(model_, fingers, b.xy(), grasp_z, b.id, m.pick.yaw, m.pick.either_pair)) {
     // Missed like this before: the pads came down on a neighbour and pushed both.
-    if (!clearing_ && attempts_[m.block] > 0 && clear_beside(*b)) return false;
+    if (!clearing_ && attempts_[m.block] > 0 && clear_beside(b)) return false;
     say("crowded", "no pair of faces has room for the open pads; taking the given one");
   }
-  if ((b->top_centre - (m.place.surface + Eigen::Vector3d(0, 0, b->edge))).norm() < 0.01) {
+  if ((b.top_centre - (m.place.surface + Eigen::Vector3d(0, 0, b.edge))).norm() < 0.01) {
     // The plan wants it where it already is: its goal and its judgement disagree.
-    skip_.insert(m.block);
-    ++report_.given_up;
-    say("give-up", name_of(*b) + ": already where the plan puts it, yet not counted done");
-    return false;
+    return give_up(m.block, name_of(b) + ": already where the plan puts it, yet not counted done");
   }
   // A place the arm cannot reach is found before the block is taken, not with it held.
   try {
     (void)cell_.planner().place(cell_.joints(), m.place, m.pick.size);
   } catch (const Error& e) {
-    skip_.insert(m.block);
-    ++report_.given_up;
-    say("give-up", name_of(*b) + ": its place cannot be reached: " + e.what());
-    return false;
+    return give_up(m.block, name_of(b) + ": its place cannot be reached: " + e.what());
   }
-  const int n = ++attempts_[m.block];
-  say("move", m.what + (n > 1 ? " (attempt " + std::to_string(n) + ")" : ""));
+  return true;
+}
+
+std::optional<Grasp> Sequencer::take(const Move& m, const TrackedBlock& b, int n) {
   Grasp g;
   try {
     g = cell_.pick(m.pick);
   } catch (const CommandRejected& e) {
     if (!recover(e)) throw;
     cell_.open_gripper();
-    return false;
+    return std::nullopt;
   } catch (const MoveAborted& e) {
     if (!recover(e)) throw;
     cell_.open_gripper();
-    return false;
+    return std::nullopt;
   } catch (const Error& e) {
     if (recover(e)) {
       cell_.open_gripper();
-      return false;
+      return std::nullopt;
     }
-    skip_.insert(m.block);
-    ++report_.given_up;
-    say("give-up", name_of(*b) + ": " + e.what());
+    give_up(m.block, name_of(b) + ": " + e.what());
     cell_.go_to_look_pose();
-    return false;
+    return std::nullopt;
   }
   if (!g.held) {
     ++report_.misses;
     say("miss",
         "the pads closed to " + mm(g.opening) + " on a " + mm(g.expected) + " block: nothing held");
     cell_.open_gripper();
-    if (n >= options_.max_attempts) {
-      skip_.insert(m.block);
-      ++report_.given_up;
-      say("give-up", name_of(*b) + ": missed " + std::to_string(n) + " times");
-    }
-    return false;
+    if (n >= options_.max_attempts)
+      give_up(m.block, name_of(b) + ": missed " + std::to_string(n) + " times");
+    return std::nullopt;
   }
-  say("grasp", "holding it, pads " + mm(g.opening) + " apart");
-  const std::string name = name_of(*b);
-  model_.forget(m.block);  // `b` is gone with it
+  return g;
+}
+
+bool Sequencer::put(const Move& m, const std::string& name) {
   // An interrupted place is planned again from where the arm stopped, block in hand, for
   // as long as the run's interruptions last (recover() counts them).
   for (;;) {
     try {
       cell_.place(m.place, m.pick.size);
-      break;
+      return true;
     } catch (const std::exception& e) {
       if (recover(e)) continue;
       const auto* planning = dynamic_cast<const Error*>(&e);
       if (planning == nullptr || dynamic_cast<const MoveAborted*>(&e) != nullptr) throw;
       // No plan from where the pick ended (the check before the pick planned it from the
       // look pose): the block goes back where it was taken, and is given up.
-      skip_.insert(m.block);
-      ++report_.given_up;
-      say("give-up", name + ": its place cannot be planned with it in hand (" + e.what() +
-                         "); putting it back where it was");
+      give_up(m.block, name + ": its place cannot be planned with it in hand (" + e.what() +
+                           "); putting it back where it was");
       PlaceTarget back;
       back.surface = m.pick.top_centre - Eigen::Vector3d(0, 0, m.pick.size);
       back.yaw = m.pick.yaw;
@@ -225,6 +219,19 @@ bool Sequencer::attempt(Move m) {
       return false;
     }
   }
+}
+
+bool Sequencer::attempt(Move m) {
+  const TrackedBlock* b = model_.find(m.block);
+  if (b == nullptr || !ready_to_take(m, *b)) return false;
+  const int n = ++attempts_[m.block];
+  say("move", m.what + (n > 1 ? " (attempt " + std::to_string(n) + ")" : ""));
+  const std::optional<Grasp> g = take(m, *b, n);
+  if (!g) return false;
+  say("grasp", "holding it, pads " + mm(g->opening) + " apart");
+  const std::string name = name_of(*b);
+  model_.forget(m.block);  // `b` is gone with it
+  if (!put(m, name)) return false;
   ++report_.moves;
   placed_ = m;
   return true;

@@ -81,6 +81,19 @@ class Sequencer {
   void look();
   // One move: true when the block was placed.
   bool attempt(Move move);
+  // attempt()'s steps. Before the pick: chooses the pair of faces with room for the pads
+  // (written into move.pick); false when the move is not to be made now (a neighbour was
+  // moved aside instead, or the block was given up: already where the plan puts it, or its
+  // place out of reach).
+  bool ready_to_take(Move& move, const TrackedBlock& b);
+  // The pick of attempt number `n` and its recovery: the grasp when it holds the block, none
+  // when it does not (the gripper opened again, or the block given up).
+  std::optional<Grasp> take(const Move& move, const TrackedBlock& b, int n);
+  // The place, the block in hand and named `name`, with its recovery: true when placed,
+  // false when it was put back where it was taken and given up.
+  bool put(const Move& move, const std::string& name);
+  // Skips `block` for the rest of the run and says why; false, for attempt()'s return.
+  bool give_up(int block, const std::string& why);
   // Moves aside a neighbour in the way of the open pads over `b` (either pair); true when one
   // was taken (placed or not: the board is to be looked at again).
   bool clear_beside(const TrackedBlock& b);
