@@ -4,7 +4,8 @@
 #   add the service's system user to dialout, make its token and enable the service
 #   without starting it;
 # - armlab-host (the full build only): armlab-host, armlab-hil and the configuration files
-#   under share/armlab/config (the programs find them there: common/config_dir.hpp).
+#   under share/armlab/config (the programs find them there: common/config_dir.hpp);
+# - python3-armlab (the full build only): the Python package python/armlab.
 # Binaries are stripped; dependencies come from dpkg-shlibdeps (for a cross build, against
 # the target architecture's libraries: scripts/package).
 include(GNUInstallDirs)
@@ -26,6 +27,23 @@ if(ARMLAB_COMPONENTS STREQUAL "all")
           COMPONENT host PATTERN deploy EXCLUDE)
   set(ARMLAB_PACKAGE_COMPONENTS host)
   list(APPEND _installed host)
+  # python3-armlab: the Python package (python/armlab and its generated message modules,
+  # python/CMakeLists.txt) in Debian's path for every Python 3, and scripts/realsense-stream
+  # as armlab-realsense-stream. Architecture all: no compiled code.
+  set(_python_dir lib/python3/dist-packages/armlab)
+  install(DIRECTORY ${PROJECT_SOURCE_DIR}/python/armlab/ DESTINATION ${_python_dir} COMPONENT python
+          FILES_MATCHING PATTERN "*.py" PATTERN "py.typed" PATTERN "__pycache__" EXCLUDE)
+  install(FILES ${ARMLAB_PYTHON_GENERATED} DESTINATION ${_python_dir}/_proto COMPONENT python)
+  install(PROGRAMS ${PROJECT_SOURCE_DIR}/scripts/realsense-stream DESTINATION ${CMAKE_INSTALL_BINDIR}
+          RENAME armlab-realsense-stream COMPONENT python)
+  list(APPEND ARMLAB_PACKAGE_COMPONENTS python)
+  set(_python_changelog ${CMAKE_BINARY_DIR}/deb/python3-armlab/changelog.Debian)
+  set(ARMLAB_DEB_PACKAGE python3-armlab)
+  configure_file(${_deploy}/debian/changelog.in ${_python_changelog} @ONLY)
+  execute_process(COMMAND gzip -9nc ${_python_changelog} OUTPUT_FILE ${_python_changelog}.gz
+                  COMMAND_ERROR_IS_FATAL ANY)
+  install(FILES ${_deploy}/debian/copyright ${_python_changelog}.gz
+          DESTINATION ${CMAKE_INSTALL_DATAROOTDIR}/doc/python3-armlab COMPONENT python)
 endif()
 # Each package's documentation: the copyright file, the README and a Debian changelog
 # (config/deploy/debian/changelog.in, gzipped at configure time as Debian wants it).
@@ -74,4 +92,16 @@ armlab-host drives armlab-controller from the lab PC: kinematics,
 planning, vision (AprilTag calibration, block detection), pick and place
 and the contests. armlab-hil emulates the arm's servo bus and its
 workspace with an RGB-D camera.")
+set(CPACK_DEBIAN_PYTHON_PACKAGE_NAME python3-armlab)
+set(CPACK_DEBIAN_PYTHON_PACKAGE_ARCHITECTURE all)
+set(CPACK_DEBIAN_PYTHON_PACKAGE_SHLIBDEPS OFF)
+set(CPACK_DEBIAN_PYTHON_PACKAGE_SECTION python)
+set(CPACK_DEBIAN_PYTHON_PACKAGE_DEPENDS "python3 (>= 3.9), python3-protobuf, python3-numpy")
+set(CPACK_COMPONENT_PYTHON_DESCRIPTION
+    "RX200 arm lab Python clients
+The armlab package for Python 3: clients of armlab-controller (joint
+trajectories, gripper, state as numpy arrays), of armlab-hil's twin (its
+ground truth, scenes and faults) and of the camera stream (RGB-D frames as
+numpy arrays), and armlab-realsense-stream, which serves a RealSense
+camera as that stream (it needs pyrealsense2, installed by the user).")
 include(CPack)

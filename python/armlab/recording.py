@@ -33,9 +33,10 @@ def read_frame(folder: str | Path, index: int) -> Frame:
     base = Path(folder) / frame_basename(index)
     meta = read_truth(folder, index)
     k = meta["intrinsics"]
+    distortion = tuple(float(d) for d in k.get("distortion", ()))
     intrinsics = Intrinsics(
         int(k["width"]), int(k["height"]), float(k["fx"]), float(k["fy"]), float(k["cx"]),
-        float(k["cy"]), tuple(float(d) for d in k.get("distortion", ())),
+        float(k["cy"]), distortion if any(distortion) else (),  # zeros: none, as the stream says
     )
     rgb = read_png(f"{base}_colour.png")
     depth = read_png(f"{base}_depth.png")

@@ -60,3 +60,26 @@ def scene_file(tmp_path: Path) -> Path:
     p = tmp_path / "scene.yaml"
     p.write_text(TWO_BLOCKS)
     return p
+
+
+# Three cubes away from the arm (the demo's scene) for the recorded frames.
+DEMO_SCENE = Path(__file__).resolve().parents[2] / "config" / "scenes" / "demo.yaml"
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory: pytest.TempPathFactory):
+    """A folder the twin recorded (every frame, 4 fps, the demo's scene) and two of its frames
+    as the camera stream gave them."""
+    from armlab import Camera
+
+    work = tmp_path_factory.mktemp("recorded")
+    folder = work / "frames"
+    hil = Hil(work, ["--scene", str(DEMO_SCENE), "--camera", "127.0.0.1:0", "--fps", "4",
+                     "--record", str(folder), "--record-every", "1"])
+    try:
+        with Camera.connect(hil.camera) as camera:
+            streamed = [camera.next(), camera.next()]
+    finally:
+        code = hil.process.stop()  # stopping finishes the last frame's files
+    assert code == 0, hil.process.output()
+    return folder, streamed

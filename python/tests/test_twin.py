@@ -7,7 +7,7 @@ import time
 import numpy as np
 import pytest
 
-from armlab import Controller, Twin, TwinError, Waypoint
+from armlab import Controller, Twin, TwinError
 
 
 def test_the_world_truth_is_the_scene_loaded(start_hil, scene_file):
