@@ -105,10 +105,11 @@ std::optional<double> sample_depth(const cv::Mat& depth_mm, const cv::Point2d& p
 
 // ---- calibration ----------------------------------------------------------------------------
 
-Calibration calibrate_extrinsics(const std::vector<TagDetection>& detections,
-                                 const workspace::Board& board, const Intrinsics& intrinsics,
-                                 const CalibrationOptions& options) {
-  // The best detection of each board tag.
+namespace {
+
+// The best detection (largest decision margin) of each board tag.
+std::map<int, const TagDetection*> best_board_detections(
+    const std::vector<TagDetection>& detections, const workspace::Board& board) {
   std::map<int, const TagDetection*> seen;
   for (const TagDetection& d : detections) {
     const bool on_board = std::any_of(board.tags.begin(), board.tags.end(),
@@ -117,6 +118,13 @@ Calibration calibrate_extrinsics(const std::vector<TagDetection>& detections,
     auto [it, inserted] = seen.emplace(d.id, &d);
     if (!inserted && d.decision_margin > it->second->decision_margin) it->second = &d;
   }
+  return seen;
+}
+
+// Throws unless the required tags (all of the board's when none are named) and at least
+// min_tags were seen, naming the tags missing.
+void require_tags(const std::map<int, const TagDetection*>& seen, const workspace::Board& board,
+                  const CalibrationOptions& options) {
   std::vector<int> missing, required;
   if (options.required_tags.empty()) {
     for (const workspace::BoardTag& t : board.tags) required.push_back(t.id);
@@ -137,23 +145,14 @@ Calibration calibrate_extrinsics(const std::vector<TagDetection>& detections,
                                                : std::string("tags ") + id_list(required)) +
                 "; missing tag ids: " + id_list(all_missing));
   }
-  std::vector<cv::Point3d> object;
-  std::vector<cv::Point2d> image;
-  Calibration out;
-  out.intrinsics = intrinsics;
-  for (const workspace::BoardTag& t : board.tags) {
-    const auto it = seen.find(t.id);
-    if (it == seen.end()) continue;
-    const auto world = workspace::tag_corners(board, t);
-    for (std::size_t k = 0; k < 4; ++k) {
-      object.emplace_back(world[k].x(), world[k].y(), world[k].z());
-      image.push_back(it->second->corners[k]);
-    }
-    out.tags_used.push_back(t.id);
-  }
-  std::sort(out.tags_used.begin(), out.tags_used.end());
-  const cv::Mat k(camera_matrix(intrinsics));
-  const cv::Mat dist = distortion_mat(intrinsics);
+}
+
+// The camera's pose from the corners' world points and pixels (IPPE, refined by
+// Levenberg-Marquardt) into out.world_from_camera, and the corners' reprojection RMS.
+void solve_pose(const std::vector<cv::Point3d>& object, const std::vector<cv::Point2d>& image,
+                Calibration& out) {
+  const cv::Mat k(camera_matrix(out.intrinsics));
+  const cv::Mat dist = distortion_mat(out.intrinsics);
   cv::Mat rvec, tvec;
   if (!cv::solvePnP(object, image, k, dist, rvec, tvec, false, cv::SOLVEPNP_IPPE))
     throw Error("calibration: solvePnP (IPPE) found no pose from " + std::to_string(object.size()) +
@@ -177,6 +176,31 @@ Calibration calibrate_extrinsics(const std::vector<TagDetection>& detections,
     camera_from_world.translation()(i) = tvec.at<double>(i);
   }
   out.world_from_camera = camera_from_world.inverse();
+}
+
+}  // namespace
+
+Calibration calibrate_extrinsics(const std::vector<TagDetection>& detections,
+                                 const workspace::Board& board, const Intrinsics& intrinsics,
+                                 const CalibrationOptions& options) {
+  const std::map<int, const TagDetection*> seen = best_board_detections(detections, board);
+  require_tags(seen, board, options);
+  std::vector<cv::Point3d> object;
+  std::vector<cv::Point2d> image;
+  Calibration out;
+  out.intrinsics = intrinsics;
+  for (const workspace::BoardTag& t : board.tags) {
+    const auto it = seen.find(t.id);
+    if (it == seen.end()) continue;
+    const auto world = workspace::tag_corners(board, t);
+    for (std::size_t k = 0; k < 4; ++k) {
+      object.emplace_back(world[k].x(), world[k].y(), world[k].z());
+      image.push_back(it->second->corners[k]);
+    }
+    out.tags_used.push_back(t.id);
+  }
+  std::sort(out.tags_used.begin(), out.tags_used.end());
+  solve_pose(object, image, out);
   return out;
 }
 
@@ -226,6 +250,60 @@ Calibration load_calibration(const std::filesystem::path& path) {
   return parse_calibration(text.str(), path.string());
 }
 
+namespace {
+
+// world_from_camera: 16 finite numbers, row-major, a rigid transform. `field` names the
+// element being read, for the caller's message when YAML throws.
+Eigen::Matrix4d parse_world_from_camera(const YAML::Node& m, const std::string& where,
+                                        std::string& field) {
+  field = "world_from_camera";
+  if (!m || !m.IsSequence() || m.size() != 16)
+    throw ConfigError(where + field + ": expected 16 numbers (4x4 row-major)");
+  Eigen::Matrix4d mat;
+  for (int r = 0; r < 4; ++r) {
+    for (int col = 0; col < 4; ++col) {
+      const auto i = static_cast<std::size_t>(r * 4 + col);
+      field = "world_from_camera[" + std::to_string(i) + "]";
+      mat(r, col) = m[i].as<double>();
+      if (!std::isfinite(mat(r, col))) {
+        std::ostringstream msg;
+        msg << where << field << ": " << mat(r, col) << " is not a finite number";
+        throw ConfigError(msg.str());
+      }
+    }
+  }
+  field = "world_from_camera";
+  // A rigid transform: its last row is 0 0 0 1.
+  if ((mat.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).norm() > 1e-9) {
+    std::ostringstream msg;
+    msg << where << field << ": the last row is [" << mat(3, 0) << ", " << mat(3, 1) << ", "
+        << mat(3, 2) << ", " << mat(3, 3) << "], a rigid transform's is [0, 0, 0, 1]";
+    throw ConfigError(msg.str());
+  }
+  const Eigen::Matrix3d rot = mat.topLeftCorner<3, 3>();
+  const double ortho = (rot.transpose() * rot - Eigen::Matrix3d::Identity()).norm();
+  if (ortho > 1e-6 || rot.determinant() < 0)
+    throw ConfigError(where + field + ": rotation is not orthonormal (|R^T R - I| = " +
+                      std::to_string(ortho) + ")");
+  return mat;
+}
+
+// tags_used (optional): a list of tag ids, each 0 or more, appended to `ids`.
+void parse_tags_used(const YAML::Node& t, const std::string& where, std::string& field,
+                     std::vector<int>& ids) {
+  field = "tags_used";
+  if (!t) return;
+  if (!t.IsSequence()) throw ConfigError(where + field + ": expected a list of ids");
+  for (const auto& id : t) {
+    ids.push_back(id.as<int>());
+    if (ids.back() < 0)
+      throw ConfigError(where + field + ": " + std::to_string(ids.back()) +
+                        " is not a tag id (0 or more)");
+  }
+}
+
+}  // namespace
+
 Calibration parse_calibration(const std::string& yaml_text, const std::string& source_name) {
   const std::string where = source_name + ": calibration.";
   std::string field = "calibration";
@@ -235,63 +313,19 @@ Calibration parse_calibration(const std::string& yaml_text, const std::string& s
     const YAML::Node c = root["calibration"];
     if (!c || !c.IsMap()) throw ConfigError(source_name + ": no 'calibration' map");
     Calibration out;
-    const auto number = [&](const YAML::Node& parent, const std::string& name,
-                            const std::string& prefix) {
-      field = prefix + name;
-      const YAML::Node n = parent[name];
-      if (!n) throw ConfigError(where + field + ": missing");
-      return n.as<double>();
-    };
     out.intrinsics = detail::parse_intrinsics(c["intrinsics"], where + "intrinsics");
-    field = "world_from_camera";
-    const YAML::Node m = c["world_from_camera"];
-    if (!m || !m.IsSequence() || m.size() != 16)
-      throw ConfigError(where + field + ": expected 16 numbers (4x4 row-major)");
-    Eigen::Matrix4d mat;
-    for (int r = 0; r < 4; ++r) {
-      for (int col = 0; col < 4; ++col) {
-        const auto i = static_cast<std::size_t>(r * 4 + col);
-        field = "world_from_camera[" + std::to_string(i) + "]";
-        mat(r, col) = m[i].as<double>();
-        if (!std::isfinite(mat(r, col))) {
-          std::ostringstream msg;
-          msg << where << field << ": " << mat(r, col) << " is not a finite number";
-          throw ConfigError(msg.str());
-        }
-      }
-    }
-    field = "world_from_camera";
-    // A rigid transform: its last row is 0 0 0 1.
-    if ((mat.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).norm() > 1e-9) {
-      std::ostringstream msg;
-      msg << where << field << ": the last row is [" << mat(3, 0) << ", " << mat(3, 1) << ", "
-          << mat(3, 2) << ", " << mat(3, 3) << "], a rigid transform's is [0, 0, 0, 1]";
-      throw ConfigError(msg.str());
-    }
-    const Eigen::Matrix3d rot = mat.topLeftCorner<3, 3>();
-    const double ortho = (rot.transpose() * rot - Eigen::Matrix3d::Identity()).norm();
-    if (ortho > 1e-6 || rot.determinant() < 0)
-      throw ConfigError(where + field + ": rotation is not orthonormal (|R^T R - I| = " +
-                        std::to_string(ortho) + ")");
-    out.world_from_camera.matrix() = mat;
-    out.reprojection_rms = number(c, "reprojection_rms_px", "");
+    out.world_from_camera.matrix() = parse_world_from_camera(c["world_from_camera"], where, field);
+    field = "reprojection_rms_px";
+    const YAML::Node rms = c["reprojection_rms_px"];
+    if (!rms) throw ConfigError(where + field + ": missing");
+    out.reprojection_rms = rms.as<double>();
     if (!(out.reprojection_rms >= 0) || !std::isfinite(out.reprojection_rms)) {
       std::ostringstream msg;
       msg << where << field << ": " << out.reprojection_rms
           << " px is not a finite error of 0 or more";
       throw ConfigError(msg.str());
     }
-    field = "tags_used";
-    const YAML::Node t = c["tags_used"];
-    if (t) {
-      if (!t.IsSequence()) throw ConfigError(where + field + ": expected a list of ids");
-      for (const auto& id : t) {
-        out.tags_used.push_back(id.as<int>());
-        if (out.tags_used.back() < 0)
-          throw ConfigError(where + field + ": " + std::to_string(out.tags_used.back()) +
-                            " is not a tag id (0 or more)");
-      }
-    }
+    parse_tags_used(c["tags_used"], where, field, out.tags_used);
     return out;
   } catch (const YAML::Exception& e) {
     throw ConfigError(where + field + ": " + valid_utf8(e.what()));
