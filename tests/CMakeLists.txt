@@ -42,6 +42,10 @@ if(ARMLAB_COMPONENTS STREQUAL "all")
   armlab_unit_test(score armlab::host_score armlab::hil armlab::common nlohmann_json::nlohmann_json)
   armlab_unit_test(task armlab::host_task armlab::host_score armlab::hil armlab::common)
   armlab_unit_test(cli armlab::host_cli armlab::common)
+  # The physics twin (MuJoCo; hil/physics), once its library is there.
+  if(TARGET armlab::hil_physics)
+    armlab_unit_test(physics armlab::hil_physics armlab::hil armlab::common)
+  endif()
 endif()
 
 # The control cycle and the command server's state stream under a counting allocator
