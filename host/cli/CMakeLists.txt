@@ -10,10 +10,10 @@ add_library(armlab::host_cli ALIAS armlab_host_cli)
 target_include_directories(armlab_host_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                            PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_include_directories(armlab_host_cli SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(armlab_host_cli PUBLIC armlab::host_station armlab::host_task armlab::host_score
+target_link_libraries(armlab_host_cli PUBLIC armlab::host_station armlab::host_ops armlab::host_task armlab::host_score
                               armlab::host_vision armlab::host_motion armlab::host_clients armlab::common
                               CLI11::CLI11
-                      PRIVATE armlab::kinematics armlab::proto armlab::auth armlab::options ${OpenCV_LIBS}
+                      PRIVATE armlab::kinematics armlab::workspace armlab::proto armlab::auth armlab::options ${OpenCV_LIBS}
                               nlohmann_json::nlohmann_json yaml-cpp spdlog::spdlog)
 add_executable(armlab-host src/main.cpp)
 target_include_directories(armlab-host PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

@@ -24,7 +24,7 @@ armlab_fuzz_target(controller_commands armlab::controller armlab::hil armlab::pr
 armlab_fuzz_target(hil_control armlab::hil armlab::proto)
 armlab_fuzz_target(trajectory armlab::controller)
 armlab_fuzz_target(camera_client armlab::host_vision)
-armlab_fuzz_target(recorded_json armlab::host_vision)
+armlab_fuzz_target(recorded_json armlab::workspace)
 armlab_fuzz_target(yaml_arm)
 armlab_fuzz_target(yaml_board armlab::workspace)
 armlab_fuzz_target(yaml_scene armlab::hil)

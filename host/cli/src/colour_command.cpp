@@ -2,13 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <iomanip>
 #include <iostream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 
 #include "armlab/common/error.hpp"
+#include "armlab/common/recording.hpp"
 #include "armlab/common/workspace.hpp"
 #include "armlab/host/vision/calibration.hpp"
 #include "armlab/host/vision/colour_model.hpp"
@@ -18,47 +17,28 @@
 namespace armlab::host {
 namespace {
 
-std::string frame_json_name(std::uint64_t index) {
-  std::ostringstream s;
-  s << "frame_" << std::setw(6) << std::setfill('0') << index << ".json";
-  return s.str();
-}
-
 // The cubes of a recorded frame's truth that the camera sees from above: on the board or on
 // a stack, not held, with no block on them.
-std::vector<vision::KnownBlock> visible_cubes(const std::filesystem::path& json_path) {
-  std::ifstream in(json_path);
-  if (!in) throw IoError("calibrate-colours: cannot read " + json_path.string());
+std::vector<vision::KnownBlock> visible_cubes(const std::filesystem::path& folder,
+                                              std::uint64_t index) {
+  const std::filesystem::path json_path = recording::frame_files(folder, index).json;
+  const recording::FrameRecord record = recording::read_frame_json(json_path, index);
+  if (!record.blocks)
+    throw ConfigError(json_path.string() +
+                      ": no blocks (record the frame with armlab-hil --record)");
+  std::vector<int> supports;
+  for (const recording::BlockRecord& b : *record.blocks) supports.push_back(b.support);
   std::vector<vision::KnownBlock> out;
-  try {
-    const nlohmann::json j = nlohmann::json::parse(in);
-    if (!j.contains("blocks"))
-      throw ConfigError(json_path.string() +
-                        ": no blocks (record the frame with armlab-hil --record)");
-    std::vector<int> supports;
-    for (const auto& b : j.at("blocks")) supports.push_back(b.value("support", -1));
-    for (const auto& b : j.at("blocks")) {
-      const int id = b.at("id").get<int>();
-      if (b.value("shape", "cube") != "cube" || b.value("held", false) ||
-          b.value("off_board", false) || b.value("level", 0) < 0 ||
-          std::find(supports.begin(), supports.end(), id) != supports.end())
-        continue;
-      const std::string name = b.at("colour").get<std::string>();
-      const auto colour = workspace::colour_from_string(name);
-      if (!colour)
-        throw ConfigError(json_path.string() + ": block " + std::to_string(id) +
-                          ": unknown colour '" + name + "'");
-      const auto& top = b.at("top_centre");
-      vision::KnownBlock k;
-      k.colour = *colour;
-      k.size = b.at("size").get<double>();
-      k.top_centre = Eigen::Vector3d(top.at(0).get<double>(), top.at(1).get<double>(),
-                                     top.at(2).get<double>());
-      k.yaw = b.at("yaw").get<double>();
-      out.push_back(k);
-    }
-  } catch (const nlohmann::json::exception& e) {
-    throw ConfigError(json_path.string() + ": " + e.what());
+  for (const recording::BlockRecord& b : *record.blocks) {
+    if (b.shape != workspace::Shape::kCube || b.held || b.off_board || b.level < 0 ||
+        std::find(supports.begin(), supports.end(), b.id) != supports.end())
+      continue;
+    vision::KnownBlock k;
+    k.colour = b.colour;
+    k.size = b.size;
+    k.top_centre = b.top_centre;
+    k.yaw = b.yaw;
+    out.push_back(k);
   }
   return out;
 }
@@ -102,7 +82,7 @@ Sampled sample_frame(const ColourArgs& a, const vision::ColourModel& base) {
   const cv::Mat balanced = vision::white_balanced(s.frame.colour, s.frame.depth, cal,
                                                   vision::detector_options(base, board));
   if (index && !a.no_truth) {
-    const auto cubes = visible_cubes(std::filesystem::path(a.folder) / frame_json_name(*index));
+    const auto cubes = visible_cubes(a.folder, *index);
     s.truth_blocks = cubes.size();
     s.samples = vision::top_face_samples(balanced, s.frame.depth, cal, cubes);
   }

@@ -1,14 +1,11 @@
 #include "armlab/host/vision/frame_source.hpp"
 
-#include <algorithm>
 #include <cstdint>
 #include <cstring>
-#include <fstream>
-#include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
-#include <sstream>
 
 #include "armlab/common/error.hpp"
+#include "armlab/common/recording.hpp"
 #include "armlab/io/framed_client.hpp"
 #include "camera.pb.h"
 
@@ -147,101 +144,30 @@ std::optional<FrameData> TwinFrameSource::next() {
 }
 
 // ---- FolderFrameSource ----------------------------------------------------------------------
+// The folder's layout and the JSON are armlab/common/recording.hpp's; the PNGs are read here.
 
 namespace {
 
-std::string basename(std::uint64_t index) {
-  std::ostringstream s;
-  s << "frame_";
-  s.width(6);
-  s.fill('0');
-  s << index;
-  return s.str();
-}
-
-}  // namespace
-
-namespace {
-
-// A field that must be a whole number within lo..hi: a JSON number with a fraction or out of
-// range (1e300 as a width) is refused, never cast.
-std::int64_t whole_number(const nlohmann::json& parent, const char* name, std::int64_t lo,
-                          std::int64_t hi, const std::string& where) {
-  const nlohmann::json& v = parent.at(name);
-  const bool fits = v.is_number_unsigned()
-                        ? v.get<std::uint64_t>() <= static_cast<std::uint64_t>(hi)
-                        : v.is_number_integer();
-  if (!fits || v.get<std::int64_t>() < lo || v.get<std::int64_t>() > hi)
-    throw ConfigError(where + "." + name + ": " + v.dump() + " is not a whole number in " +
-                      std::to_string(lo) + ".." + std::to_string(hi));
-  return v.get<std::int64_t>();
+FrameData camera_part(const recording::FrameRecord& r) {
+  FrameData out;
+  out.intrinsics = r.intrinsics;
+  out.index = r.index;
+  out.stamp = r.stamp;
+  out.joints = r.joints;
+  out.gripper = r.gripper;
+  out.finger_offset = r.finger_offset;
+  return out;
 }
 
 }  // namespace
 
 FrameData parse_recorded_frame(const std::string& json_text, const std::string& where,
                                std::uint64_t index) {
-  FrameData out;
-  try {
-    const nlohmann::json j = nlohmann::json::parse(json_text);
-    const nlohmann::json& k = j.at("intrinsics");
-    const std::string at = where + ": intrinsics";
-    out.intrinsics.width =
-        static_cast<int>(whole_number(k, "width", 1, armlab::camera::kMaxImageSide, at));
-    out.intrinsics.height =
-        static_cast<int>(whole_number(k, "height", 1, armlab::camera::kMaxImageSide, at));
-    out.intrinsics.fx = k.at("fx").get<double>();
-    out.intrinsics.fy = k.at("fy").get<double>();
-    out.intrinsics.cx = k.at("cx").get<double>();
-    out.intrinsics.cy = k.at("cy").get<double>();
-    if (k.contains("distortion")) {
-      const auto& d = k.at("distortion");
-      if (!d.is_array() || d.size() != 5)
-        throw ConfigError(where + ": intrinsics.distortion: expected 5 numbers");
-      for (std::size_t i = 0; i < 5; ++i) out.intrinsics.distortion[i] = d[i].get<double>();
-    }
-    camera::validate(out.intrinsics, at);
-    if (j.contains("index") && !j.at("index").is_number_unsigned())
-      throw ConfigError(where + ": index: " + j.at("index").dump() + " is not a frame number");
-    out.index = j.contains("index") ? j.at("index").get<std::uint64_t>() : index;
-    out.stamp = j.contains("stamp_s") ? j.at("stamp_s").get<double>() : 0.0;
-    if (j.contains("joints")) {
-      const auto& q = j.at("joints");
-      if (!q.is_array() || q.size() != kin::kArmJoints)
-        throw ConfigError(where + ": joints: expected " + std::to_string(kin::kArmJoints) +
-                          " angles [rad], got " + q.dump());
-      kin::JointAngles angles{};
-      for (std::size_t i = 0; i < angles.size(); ++i) angles[i] = q[i].get<double>();
-      out.joints = angles;
-    }
-    if (j.contains("gripper")) out.gripper = j.at("gripper").get<double>();
-    if (j.contains("finger_offset")) out.finger_offset = j.at("finger_offset").get<double>();
-  } catch (const nlohmann::json::exception& e) {
-    throw ConfigError(where + ": " + e.what());
-  }
-  return out;
+  return camera_part(recording::parse_frame_json(json_text, where, index));
 }
 
-FolderFrameSource::FolderFrameSource(std::filesystem::path dir) : dir_(std::move(dir)) {
-  std::error_code ec;
-  if (!std::filesystem::is_directory(dir_, ec))
-    throw ConfigError("recorded folder " + dir_.string() + ": not a directory");
-  for (const auto& entry : std::filesystem::directory_iterator(dir_, ec)) {
-    const std::string name = entry.path().filename().string();
-    // frame_NNNNNN.json
-    if (name.size() < 12 || name.rfind("frame_", 0) != 0 || entry.path().extension() != ".json")
-      continue;
-    const std::string digits = name.substr(6, name.size() - 11);
-    if (digits.empty() ||
-        !std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; }))
-      continue;
-    indices_.push_back(std::stoull(digits));
-  }
-  if (ec) throw IoError("recorded folder " + dir_.string() + ": " + ec.message());
-  if (indices_.empty())
-    throw ConfigError("recorded folder " + dir_.string() + ": no frame_NNNNNN.json files");
-  std::sort(indices_.begin(), indices_.end());
-}
+FolderFrameSource::FolderFrameSource(std::filesystem::path dir)
+    : dir_(std::move(dir)), indices_(recording::list_frames(dir_)) {}
 
 std::optional<FrameData> FolderFrameSource::next() {
   if (position_ >= indices_.size()) return std::nullopt;
@@ -249,30 +175,25 @@ std::optional<FrameData> FolderFrameSource::next() {
 }
 
 FrameData FolderFrameSource::read(std::uint64_t index) const {
-  const std::string base = basename(index);
-  const std::filesystem::path json_path = dir_ / (base + ".json");
-  const std::filesystem::path colour_path = dir_ / (base + "_colour.png");
-  const std::filesystem::path depth_path = dir_ / (base + "_depth.png");
-  std::ifstream in(json_path);
-  if (!in && !std::filesystem::exists(json_path))
+  const recording::FrameFiles files = recording::frame_files(dir_, index);
+  const std::string base = recording::frame_basename(index);
+  if (!std::filesystem::exists(files.json))
     throw IoError("recorded folder " + dir_.string() + ": no frame " + std::to_string(index) +
                   " (" + base + ".json; " + std::to_string(indices_.size()) +
                   " frames listed, indices " + std::to_string(indices_.front()) + ".." +
                   std::to_string(indices_.back()) + ")");
-  if (!in) throw IoError("recorded frame: cannot read " + json_path.string());
-  std::stringstream text;
-  text << in.rdbuf();
-  FrameData out = parse_recorded_frame(text.str(), json_path.string(), index);
-  if (!std::filesystem::exists(colour_path))
-    throw IoError("recorded frame: missing " + colour_path.string());
-  if (!std::filesystem::exists(depth_path))
-    throw IoError("recorded frame: missing " + depth_path.string());
-  out.colour = cv::imread(colour_path.string(), cv::IMREAD_UNCHANGED);
+  FrameData out = camera_part(recording::read_frame_json(files.json, index));
+  if (!std::filesystem::exists(files.colour))
+    throw IoError("recorded frame: missing " + files.colour.string());
+  if (!std::filesystem::exists(files.depth))
+    throw IoError("recorded frame: missing " + files.depth.string());
+  out.colour = cv::imread(files.colour.string(), cv::IMREAD_UNCHANGED);
   if (out.colour.empty() || out.colour.type() != CV_8UC3)
-    throw ConfigError("recorded frame: " + colour_path.string() + " is not an 8-bit 3-channel PNG");
-  out.depth = cv::imread(depth_path.string(), cv::IMREAD_UNCHANGED);
+    throw ConfigError("recorded frame: " + files.colour.string() +
+                      " is not an 8-bit 3-channel PNG");
+  out.depth = cv::imread(files.depth.string(), cv::IMREAD_UNCHANGED);
   if (out.depth.empty() || out.depth.type() != CV_16UC1)
-    throw ConfigError("recorded frame: " + depth_path.string() +
+    throw ConfigError("recorded frame: " + files.depth.string() +
                       " is not a 16-bit single-channel PNG");
   if (out.colour.cols != out.intrinsics.width || out.colour.rows != out.intrinsics.height ||
       out.depth.size() != out.colour.size())

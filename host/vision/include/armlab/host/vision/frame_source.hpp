@@ -1,8 +1,8 @@
 // Camera frame sources for the lab PC: one interface, two backends.
 //   - TwinFrameSource: the workspace twin's RGB-D stream (armlab-hil --camera HOST:PORT,
 //     proto/camera.proto), over TCP.
-//   - FolderFrameSource: a folder written by armlab-hil --record DIR
-//     (hil/include/armlab/hil/recorder.hpp), frames in index order.
+//   - FolderFrameSource: a folder written by armlab-hil --record DIR (the format:
+//     armlab/common/recording.hpp), frames in index order.
 //
 // Conventions
 //   - colour: cv::Mat CV_8UC3, BGR; depth: cv::Mat CV_16UC1, z-depth along the optical axis in
@@ -87,10 +87,11 @@ class TwinFrameSource final : public FrameSource {
 // `out` unspecified, when they do not parse or the image sizes disagree with the intrinsics.
 [[nodiscard]] bool decode_camera_frame(std::string_view message, FrameData& out);
 
-// A recorded frame's JSON (DIR/frame_NNNNNN.json): the intrinsics, index, stamp and arm fields
-// of FrameData, without the images. `index` is the frame's number from its file name (the
-// JSON's own, when it has one, wins); `where` names the file in errors. Throws ConfigError
-// naming the file and the field.
+// A recorded frame's JSON (DIR/frame_NNNNNN.json, read by recording::parse_frame_json of
+// armlab/common/recording.hpp): the intrinsics, index, stamp and arm fields of FrameData,
+// without the images. `index` is the frame's number from its file name (the JSON's own, when
+// it has one, wins); `where` names the file in errors. Throws ConfigError naming the file,
+// the field and the rule.
 [[nodiscard]] FrameData parse_recorded_frame(const std::string& json_text, const std::string& where,
                                              std::uint64_t index);
 
