@@ -5,9 +5,11 @@
 #   vision   frame sources, calibration, block detection                        (none)
 #   score    contest scoring from the twin's truth                               (none)
 #   task     world model, contest plans, the cell, the sequencer, click          (clients motion vision score)
-#   station  the control station: HTTP API, views, jobs, the page               (the rooms above)
+#   ops      the operations the CLI and the station share, each once: the arm session, move,
+#            teach, repeat, pick, place, click, contest                         (task and below)
+#   station  the control station: HTTP API, views, jobs, the page               (ops and below)
 #   cli      the armlab-host command line and its output                        (every room)
 find_package(nlohmann_json REQUIRED)
-foreach(_room clients motion vision score task station cli)
+foreach(_room clients motion vision score task ops station cli)
   add_subdirectory(${_room})
 endforeach()

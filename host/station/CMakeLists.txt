@@ -24,11 +24,12 @@ add_custom_command(OUTPUT ${_assets_cpp}
                            -P ${PROJECT_SOURCE_DIR}/cmake/embed_assets.cmake
                    DEPENDS ${_asset_files} ${PROJECT_SOURCE_DIR}/cmake/embed_assets.cmake
                    COMMENT "Building the station's page into the binary" VERBATIM)
-add_library(armlab_host_station src/station.cpp src/views.cpp src/jobs.cpp src/http.cpp ${_assets_cpp})
+add_library(armlab_host_station src/station.cpp src/views.cpp src/jobs.cpp src/commands.cpp src/worker.cpp
+            src/http.cpp ${_assets_cpp})
 add_library(armlab::host_station ALIAS armlab_host_station)
 target_include_directories(armlab_host_station PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                            PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(armlab_host_station PUBLIC armlab::host_clients armlab::common
+target_link_libraries(armlab_host_station PUBLIC armlab::host_ops armlab::host_clients armlab::common
                       PRIVATE armlab::host_task armlab::host_score armlab::host_vision armlab::host_motion
                               armlab::kinematics armlab::proto armlab::options PkgConfig::ARMLAB_HTTPLIB
                               nlohmann_json::nlohmann_json spdlog::spdlog Threads::Threads)

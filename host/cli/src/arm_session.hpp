@@ -1,5 +1,5 @@
-// What the arm's subcommands share: the arm description, a connection to armlab-controller
-// and a time-optimal joint move with its report.
+// What the arm's subcommands share: the arm description, a session with armlab-controller
+// (ops/session.hpp) made from the global options, and the output of a move.
 #pragma once
 
 #include <string>
@@ -8,6 +8,8 @@
 #include "armlab/common/arm_config.hpp"
 #include "armlab/common/kinematics.hpp"
 #include "armlab/host/clients/controller_client.hpp"
+#include "armlab/host/ops/move.hpp"
+#include "armlab/host/ops/session.hpp"
 #include "controller.pb.h"
 #include "registry.hpp"
 
@@ -26,18 +28,16 @@ struct ArmSession {
   explicit ArmSession(const GlobalOptions& g, const std::string& client_name = "armlab-host",
                       bool command = true);
 
-  const ArmConfig config;
-  ControllerClient client;
+  ops::ArmSession session;
+  const ArmConfig& config;
+  ControllerClient& client;
 };
 
-// The controller's status and state once a command just acknowledged has taken effect: the
-// first message streamed after an Ack may carry a snapshot from before the cycle that ran
-// the command, so these wait for two more loop cycles (status) or bus reads (state).
-[[nodiscard]] armlab::controller::v1::ControllerStatus settled_status(ControllerClient& c);
-[[nodiscard]] armlab::controller::v1::JointState settled_state(ControllerClient& c);
+using ops::settled_state;
+using ops::settled_status;
 
-// Moves the arm to `goal` [rad] in the shortest time the limits allow and prints the result
-// ("WHAT: SUCCEEDED in ..." or JSON); returns 0 when it succeeded, else 3.
-int move_to(ArmSession& s, const std::vector<double>& goal, bool as_json, const std::string& what);
+// Prints a move's result ("WHAT: SUCCEEDED in ..." or JSON); returns 0 when it succeeded,
+// else 3.
+int print_move(const ops::MoveResult& r, bool as_json);
 
 }  // namespace armlab::host::cli

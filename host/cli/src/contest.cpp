@@ -11,16 +11,8 @@
 
 #include "arm_session.hpp"
 #include "armlab/common/contests.hpp"
-#include "armlab/common/endpoint.hpp"
-#include "armlab/host/clients/hil_client.hpp"
-#include "armlab/host/task/cell.hpp"
-#include "armlab/host/task/click.hpp"
-#include "armlab/host/task/reach.hpp"
-#include "armlab/host/score/score.hpp"
-#include "armlab/host/task/sequencer.hpp"
-#include "armlab/host/task/tower.hpp"
-#include "armlab/host/vision/frame_source.hpp"
-#include "hil.pb.h"
+#include "armlab/host/ops/cell_ops.hpp"
+#include "armlab/host/vision/calibration.hpp"
 #include "registry.hpp"
 
 namespace armlab::host::cli {
@@ -42,17 +34,6 @@ struct ContestArgs {
   std::string hil;  // armlab-hil's control HOST:PORT: score from the twin's truth at the end
 };
 
-// The calibration from the file, or from a frame taken with the arm at the look pose.
-vision::Calibration calibration_for(const ContestArgs& a, task::Cell& cell,
-                                    const workspace::Board& board) {
-  if (!a.calibration.empty()) return vision::load_calibration(a.calibration);
-  cell.go_to_look_pose();
-  vision::TwinFrameSource source(a.camera);
-  const auto frame = source.next();
-  if (!frame) throw IoError("camera " + a.camera + ": no frame to calibrate from");
-  return vision::calibrate_extrinsics(frame->colour, board, frame->intrinsics);
-}
-
 void print_event(const task::Event& e, bool as_json) {
   if (as_json) {
     std::cout << json{{"t", e.time}, {"event", e.kind}, {"text", e.text}}.dump() << std::endl;
@@ -65,80 +46,45 @@ void print_event(const task::Event& e, bool as_json) {
 // The cell's options from the command line, the calibration included (from the file, or
 // from the tags with the arm at the look pose).
 task::CellOptions cell_options(ArmSession& s, const ContestArgs& a) {
-  if (a.camera.empty()) throw Error("give --camera HOST:PORT (armlab-hil --camera)");
-  task::CellOptions o;
-  o.camera = a.camera;
-  o.motion.approach_height = 0.04;
-  o.board = workspace::load_board(a.board);
-  o.colours = vision::load_colour_model(a.colours.empty() ? vision::default_colour_model_path()
-                                                          : std::filesystem::path(a.colours));
-  task::Cell uncalibrated(s.client, s.config, o);
-  o.calibration = calibration_for(a, uncalibrated, o.board);
+  task::CellOptions o = ops::cell_options({a.camera, a.board, a.colours});
+  o.calibration = a.calibration.empty() ? ops::calibrate_at_look_pose(s.client, s.config, o)
+                                        : vision::load_calibration(a.calibration);
   return o;
 }
 
-// The points from the twin's ground truth, the run's own time used for the on-time bonus.
-void print_score(contest::Contest c, const ContestArgs& a, const task::RunReport& r, bool as_json) {
-  const Endpoint ep = parse_endpoint(a.hil, "--hil", false);
-  HilClient hil(ep.host, ep.port);
-  const task::ScoreReport score =
-      task::score(c, a.level, hil.world(), r.elapsed, workspace::load_board(a.board));
-  if (as_json)
-    std::cout << task::to_json(score) << std::endl;
-  else
-    std::cout << task::to_text(score) << std::flush;
-}
-
-// To the sky: the tower's site and bound (task/tower.hpp), said before the run.
-void plan_tower(const ArmConfig& config, const ContestArgs& a, bool as_json, task::CellOptions& o,
-                task::PlanOptions& po) {
-  const task::StackBound bound = task::plan_tower(config, a.blocks, o, po);
-  if (!as_json)
-    std::cout << "to-the-sky: the arm can build " << bound.blocks << " cubes of 25 mm (top "
-              << bound.top * 1e3 << " mm, " << bound.distance * 1e3
-              << " mm from the base, the last at pitch " << bound.pitch * 180 / kPi
-              << " deg); stacking " << po.blocks << std::endl;
-  if (!as_json && !po.tower_pitches.empty()) {
-    std::cout << "to-the-sky: each place's pitch [deg], from the first:";
-    for (double p : po.tower_pitches) std::cout << " " << std::lround(p * 180 / kPi);
-    std::cout << std::endl;
-  }
-}
-
 int run_contest(const GlobalOptions& g, const ContestArgs& a) {
-  const contest::Contest c = contest::parse_contest(a.name);
-  contest::check_level(c, a.level);
+  ops::ContestRequest req;
+  req.contest = contest::parse_contest(a.name);
+  req.level = a.level;
+  req.budget = a.budget;
+  req.blocks = a.blocks;
+  req.hil = a.hil;
+  contest::check_level(req.contest, req.level);
   const bool as_json = g.json || a.json;
   ArmSession s(g, "armlab-host contest");
   torque_on_if_off(s.client);
   task::CellOptions o = cell_options(s, a);
-  task::PlanOptions po;
-  po.fingers = task::finger_shape(s.config);
-  po.blocks = a.blocks;
-  if (c == contest::Contest::kToTheSky) plan_tower(s.config, a, as_json, o, po);
-  const vision::Calibration& cal = o.calibration;
-  task::Cell calibrated(s.client, s.config, o);
-  task::WorldModel model(o.board);
-  const auto plan = task::make_plan(c, a.level, o.board, po);
-  task::RunOptions ro;
-  ro.time_budget = a.budget > 0 ? a.budget : contest::time_limit(c);
-  if (!as_json)
-    std::cout << contest::to_string(c) << " level " << a.level << ": time budget " << ro.time_budget
-              << " s; camera at " << std::setprecision(3) << cal.reprojection_rms
-              << " px RMS from the tags" << std::endl;
-  task::Sequencer seq(calibrated, model, *plan, ro,
-                      [&](const task::Event& e) { print_event(e, as_json); });
-  const task::RunReport r = seq.run();
-  if (as_json) {
-    std::cout << task::to_json(c, a.level, r) << std::endl;
-  } else {
-    std::cout << contest::to_string(c) << " level " << a.level << ": "
-              << (r.goal_met ? "goal met" : "goal not met") << " in " << std::setprecision(1)
-              << r.elapsed << " s; " << r.moves << " places, " << r.misses << " missed grasps, "
-              << r.off_target << " off target, " << r.given_up << " given up" << std::endl;
+  const ops::ContestPlanned planned = ops::plan_contest(s.config, o, req);
+  if (!as_json) {
+    for (const std::string& line : ops::tower_text(planned)) std::cout << line << std::endl;
+    std::cout << contest::to_string(req.contest) << " level " << a.level << ": time budget "
+              << planned.time_budget << " s; camera at " << std::setprecision(3)
+              << o.calibration.reprojection_rms << " px RMS from the tags" << std::endl;
   }
-  if (!a.hil.empty()) print_score(c, a, r, as_json);
-  return r.goal_met ? 0 : 3;
+  const ops::ContestResult r =
+      ops::run_contest(s.client, s.config, o, req, planned, {},
+                       [&](const task::Event& e) { print_event(e, as_json); });
+  if (as_json)
+    std::cout << task::to_json(req.contest, a.level, r.report) << std::endl;
+  else
+    std::cout << ops::to_text(req, r.report) << std::endl;
+  if (r.score) {
+    if (as_json)
+      std::cout << task::to_json(*r.score) << std::endl;
+    else
+      std::cout << task::to_text(*r.score) << std::flush;
+  }
+  return r.report.goal_met ? 0 : 3;
 }
 
 struct ClickArgs {
@@ -153,29 +99,17 @@ int run_click(const GlobalOptions& g, const ClickArgs& a) {
   const bool as_json = g.json || a.cell.json;
   ArmSession s(g, "armlab-host click");
   torque_on_if_off(s.client);
-  task::Cell cell(s.client, s.config, cell_options(s, a.cell));
-  std::optional<cv::Point2d> drop;
-  if (a.pixels.size() == 4) drop = cv::Point2d(a.pixels[2], a.pixels[3]);
-  const task::ClickResult r =
-      task::click_grab_drop(cell, cv::Point2d(a.pixels[0], a.pixels[1]), drop);
+  ops::ClickRequest req{cv::Point2d(a.pixels[0], a.pixels[1]), std::nullopt};
+  if (a.pixels.size() == 4) req.drop = cv::Point2d(a.pixels[2], a.pixels[3]);
+  const task::ClickResult r = ops::click(s.client, s.config, cell_options(s, a.cell), req);
   if (as_json) {
-    json j{{"block", r.block},
-           {"from_mm", {r.from.x() * 1e3, r.from.y() * 1e3, r.from.z() * 1e3}},
-           {"picked", r.picked},
-           {"placed", r.placed},
-           {"opening_mm", r.opening * 1e3},
-           {"why", r.why}};
-    if (r.placed)
-      j["to_mm"] = {r.to.surface.x() * 1e3, r.to.surface.y() * 1e3, r.to.surface.z() * 1e3};
+    json j = ops::to_json(r, req);
+    j.erase("ok");  // the command line's output as it was: the exit code says it
     std::cout << j.dump() << std::endl;
   } else {
-    std::cout << "click: " << (r.picked ? "picked" : "missed") << " the " << r.block << " at "
-              << task::mm_xyz(r.from);
-    if (r.placed) std::cout << "; placed it on " << task::mm_xyz(r.to.surface);
-    if (!r.why.empty()) std::cout << " (" << r.why << ")";
-    std::cout << std::endl;
+    std::cout << ops::to_text(r) << std::endl;
   }
-  return r.picked && (r.placed || !drop) ? 0 : 3;
+  return ops::succeeded(r, req) ? 0 : 3;
 }
 
 void add_cell_options(CLI::App* c, ContestArgs& a) {

@@ -10,8 +10,8 @@
 #include "armlab/common/endpoint.hpp"
 #include "armlab/common/error.hpp"
 #include "armlab/host/motion/ik.hpp"
-#include "armlab/host/motion/pick_place.hpp"
 #include "armlab/host/motion/planner.hpp"
+#include "armlab/host/ops/move.hpp"
 #include "controller.pb.h"
 #include "health_output.hpp"
 #include "registry.hpp"
@@ -51,23 +51,15 @@ void print_pose(const json& p) {
             << " deg\n";
 }
 
-// A tool target given in the world frame in millimetres and degrees (the command line's
-// units), as the IK's base-frame target in metres and radians.
-IkTarget world_target(const kin::ArmKinematics& k, const std::vector<double>& pose) {
-  IkTarget t = world_to_base_target(k, Eigen::Vector3d(pose[0], pose[1], pose[2]) * 1e-3,
-                                    pose[3] * kPi / 180.0, pose[4] * kPi / 180.0);
-  t.fold_cube_symmetry = true;
+// A tool pose given in the world frame in millimetres and degrees (the command line's
+// units), in metres and radians.
+ops::PoseTarget pose_target(const std::vector<double>& pose, double pitch_range_deg) {
+  ops::PoseTarget t;
+  t.position = Eigen::Vector3d(pose[0], pose[1], pose[2]) * 1e-3;
+  t.pitch = pose[3] * kPi / 180.0;
+  t.roll = pose[4] * kPi / 180.0;
+  t.pitch_range = pitch_range_deg * kPi / 180.0;
   return t;
-}
-
-IkResult solve_pose(const ArmConfig& config, const std::vector<double>& pose,
-                    const std::vector<double>& current, double pitch_range_deg) {
-  const kin::ArmKinematics k(config);
-  const InverseKinematics ik(config);
-  const IkTarget t = world_target(k, pose);
-  return pitch_range_deg > 0 ? ik.solve_nearest_pitch(t, kin::to_joint_angles(current),
-                                                      pitch_range_deg * kPi / 180.0)
-                             : ik.solve(t, kin::to_joint_angles(current));
 }
 
 void add_fk(Registry& r) {
@@ -191,59 +183,27 @@ struct MoveArgs {
   double pitch_range = 0;  // [deg]
 };
 
-// move --pose --line: the tool point along the straight line from where it is.
-int move_line(ArmSession& s, const MoveArgs& a, const std::vector<double>& current, bool as_json) {
-  const kin::ArmKinematics k(s.config);
-  IkTarget t = world_target(k, a.pose);
-  // Keep the roll the arm has (the cube fold picked it when it got there).
-  const IkResult here = InverseKinematics(s.config).solve(
-      {k.fk(kin::to_joint_angles(current)).translation(), t.pitch, t.roll, true},
-      kin::to_joint_angles(current));
-  t.roll = here.solutions.front().roll;
-  t.fold_cube_symmetry = false;
-  const CartesianPlanner planner(s.config);
-  TimedMove m = planner.line(current, t);
-  if (m.trajectory.points.empty()) return 0;
-  m.trajectory.goal_tolerance = 0.003;
-  spdlog::debug("line: {} trajectory points over {:.3f} s", m.trajectory.points.size(), m.duration);
-  const auto res = s.client.execute(
-      m.trajectory, std::chrono::milliseconds(static_cast<long>(m.duration * 1000) + 5000));
-  if (as_json) {
-    std::cout << json{{"move", "line"},
-                      {"state", res.state},
-                      {"reason", res.reason},
-                      {"duration_s", m.duration}}
-                     .dump()
-              << "\n";
-  } else {
-    std::cout << "line: " << res.state << (res.reason.empty() ? "" : " (" + res.reason + ")")
-              << " in " << std::setprecision(3) << m.duration << " s\n";
-  }
-  return res.succeeded ? 0 : 3;
-}
-
 int run_move(const GlobalOptions& g, const MoveArgs& a) {
   ArmSession s(g);
   if (a.pose.empty() && a.joints.empty()) throw Error("move: give --joints or --pose");
-  if (a.pose.empty()) return move_to(s, a.joints, g.json, "move");
-  torque_on_if_off(s.client);
-  const std::vector<double> current = present_joints(s.client, s.config.arm_joint_count(), true);
-  if (a.line) return move_line(s, a, current, g.json);
-  const IkResult r = solve_pose(s.config, a.pose, current, a.pitch_range);
+  if (a.pose.empty())
+    return print_move(ops::move_joints(s.client, s.config, a.joints, "move"), g.json);
+  const ops::PoseTarget t = pose_target(a.pose, a.pitch_range);
+  const ops::MoveResult r = a.line ? ops::move_line(s.client, s.config, t)
+                                   : ops::move_pose(s.client, s.config, t, "move");
   if (!r.note.empty() && !g.json) std::cout << r.note << "\n";
-  const auto& q = r.solutions.front().q;
-  return move_to(s, std::vector<double>(q.begin(), q.end()), g.json, "move");
+  return print_move(r, g.json);
 }
 
 void add_home_sleep_move(Registry& r) {
   const GlobalOptions& g = r.globals();
   r.add("home", "Move to the home pose (all joints 0)", [&g] {
     ArmSession s(g);
-    return move_to(s, s.config.home, g.json, "home");
+    return print_move(ops::move_joints(s.client, s.config, s.config.home, "home"), g.json);
   });
   r.add("sleep", "Move to the sleep pose", [&g] {
     ArmSession s(g);
-    return move_to(s, s.config.sleep, g.json, "sleep");
+    return print_move(ops::move_joints(s.client, s.config, s.config.sleep, "sleep"), g.json);
   });
   auto a = std::make_shared<MoveArgs>();
   auto* move =
@@ -274,7 +234,7 @@ void add_home_sleep_move(Registry& r) {
 
 int run_ik(const GlobalOptions& g, const std::vector<double>& pose, double pitch_range) {
   const ArmConfig config = load_config(g);
-  const IkResult r = solve_pose(config, pose, config.home, pitch_range);
+  const IkResult r = ops::solve_pose(config, pose_target(pose, pitch_range), config.home);
   if (g.json) {
     json j;
     j["pitch_used_deg"] = deg(r.pitch_used);

@@ -1,9 +1,6 @@
 // Pick and place of a cube through straight-line approaches: pick, place.
-#include "armlab/host/motion/pick_place.hpp"
+#include "armlab/host/ops/pick_place.hpp"
 
-#include <spdlog/spdlog.h>
-
-#include <iomanip>
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -23,64 +20,21 @@ struct PickPlaceArgs {
   double size = 25;        // [mm]
 };
 
-PickPlacePlan plan_for(const PickPlacePlanner& planner, const kin::JointAngles& current, bool pick,
-                       const PickPlaceArgs& a) {
-  const double yaw = a.yaw * kPi / 180.0;
-  const double size = a.size * 1e-3;
-  if (pick) {
-    PickTarget t;
-    t.top_centre = Eigen::Vector3d(a.at[0], a.at[1], a.at[2]) * 1e-3;
-    t.yaw = yaw;
-    t.size = size;
-    return planner.pick(current, t);
-  }
-  PlaceTarget t;
-  t.surface = Eigen::Vector3d(a.at[0], a.at[1], a.at[2]) * 1e-3;
-  t.yaw = yaw;
-  return planner.place(current, t, size);
-}
-
 int run_pick_place(const GlobalOptions& g, bool pick, const PickPlaceArgs& a) {
   ArmSession s(g);
-  const ArmConfig& config = s.config;
-  torque_on_if_off(s.client);
-  const PickPlacePlanner planner(config);
-  const kin::JointAngles current =
-      kin::to_joint_angles(present_joints(s.client, config.arm_joint_count(), true));
-  const PickPlacePlan plan = plan_for(planner, current, pick, a);
+  ops::PickPlaceRequest req;
+  req.pick = pick;
+  req.at = Eigen::Vector3d(a.at[0], a.at[1], a.at[2]) * 1e-3;
+  req.yaw = a.yaw * kPi / 180.0;
+  req.size = a.size * 1e-3;
   const char* what = pick ? "pick" : "place";
-  spdlog::debug("{}: {} steps, {:.3f} s of motion at pitch {:.1f} deg", what, plan.steps.size(),
-                plan.motion_time, deg(plan.pitch));
-  if (!plan.note.empty() && !g.json) std::cout << what << ": " << plan.note << "\n";
-  json steps = json::array();
-  execute_plan(s.client, config, plan, [&](const StepReport& r) {
-    const double opening = 2 * (config.finger_offset(r.gripper) - config.gripper.pad_thickness);
-    const bool gripper_step = r.step->kind != PlanStep::Kind::kMove;
-    if (g.json) {
-      json j{{"step", r.step->label}, {"state", r.state}};
-      if (gripper_step)
-        j["opening_mm"] = opening * 1e3;
-      else
-        j["duration_s"] = r.step->move.duration;
-      steps.push_back(j);
-    } else {
-      std::cout << what << ": " << r.step->label << " " << r.state << std::setprecision(3);
-      if (gripper_step)
-        std::cout << " (pads " << opening * 1e3 << " mm apart)";
-      else
-        std::cout << " in " << r.step->move.duration << " s";
-      std::cout << std::endl;
-    }
-  });
-  if (g.json) {
-    std::cout << json{{what, "SUCCEEDED"},
-                      {"pitch_deg", deg(plan.pitch)},
-                      {"note", plan.note},
-                      {"motion_time_s", plan.motion_time},
-                      {"steps", steps}}
-                     .dump()
-              << "\n";
-  }
+  ops::Hooks hooks;
+  if (!g.json)
+    hooks.progress = [what](const std::string& line) {
+      std::cout << what << ": " << line << std::endl;
+    };
+  const ops::PickPlaceResult r = ops::pick_place(s.client, s.config, req, hooks);
+  if (g.json) std::cout << ops::to_json(r).dump() << "\n";
   return 0;
 }
 

@@ -1,19 +1,25 @@
 // Teach and repeat, and the joint recordings: record, plot, teach, repeat.
+#include "armlab/host/ops/teach.hpp"
+
 #include <spdlog/spdlog.h>
 
-#include <algorithm>
 #include <atomic>
+#include <condition_variable>
 #include <csignal>
+#include <deque>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
 #include <memory>
+#include <mutex>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <thread>
 
 #include "arm_session.hpp"
 #include "armlab/common/error.hpp"
 #include "armlab/host/cli/plot.hpp"
+#include "armlab/host/clients/host_clock.hpp"
 #include "armlab/host/motion/teach_file.hpp"
 #include "controller.pb.h"
 #include "registry.hpp"
@@ -103,39 +109,84 @@ void add_record_plot(Registry& r) {
   plot->add_option("png", files->second, "PNG to write")->required();
 }
 
+// Standard input's lines, read on a thread of their own and waited for on the host clock:
+// in lockstep the simulated time goes on while a person (or a test) takes its time to type,
+// so that the twin's arm can be moved by hand meanwhile.
+class StdinLines {
+ public:
+  StdinLines() : shared_(std::make_shared<Shared>()) {
+    // Detached: a getline that never returns (standard input left open) must not hold the
+    // process at its end. The thread only kicks the clock, it never waits on it.
+    std::thread([s = shared_] {
+      std::string line;
+      while (std::getline(std::cin, line)) s->push(std::move(line), false);
+      s->push({}, true);
+    }).detach();
+  }
+  // The next line; nullopt at the end of the input.
+  std::optional<std::string> next() {
+    std::unique_lock lock(shared_->mutex);
+    while (shared_->lines.empty() && !shared_->eof)
+      (void)clock::wait_for(lock, shared_->cv, shared_->waiters, std::chrono::seconds(60),
+                            [&] { return !shared_->lines.empty() || shared_->eof; });
+    if (shared_->lines.empty()) return std::nullopt;
+    std::string line = std::move(shared_->lines.front());
+    shared_->lines.pop_front();
+    return line;
+  }
+
+ private:
+  struct Shared {
+    std::mutex mutex;
+    std::condition_variable cv;
+    std::vector<int> waiters;
+    std::deque<std::string> lines;
+    bool eof = false;
+    void push(std::string line, bool end) {
+      const std::lock_guard lock(mutex);
+      if (end)
+        eof = true;
+      else
+        lines.push_back(std::move(line));
+      cv.notify_all();
+      clock::kick(waiters);
+    }
+  };
+  std::shared_ptr<Shared> shared_;
+};
+
 // Teach mode: torque off, and standard input's commands record the arm's pose by hand.
 int run_teach(const GlobalOptions& g, const std::string& path) {
   ArmSession s(g);
-  s.client.set_torque(false);
-  std::vector<TeachStep> steps;
+  ops::TeachRecorder teach(s.client, s.config);
+  teach.start();
   std::cout << "teach: torque off; move the arm by hand. 'w' = waypoint, 'open' / 'close' = "
                "gripper, 'q' = save"
             << std::endl;
-  std::string line;
-  while (std::getline(std::cin, line)) {
-    if (line == "q" || line == "quit" || line == "save") break;
-    if (line == "w" || line == "waypoint") {
-      TeachStep step{TeachStep::Kind::kWaypoint,
-                     present_joints(s.client, s.config.arm_joint_count())};
-      const auto index = std::count_if(steps.begin(), steps.end(), [](const TeachStep& t) {
-        return t.kind == TeachStep::Kind::kWaypoint;
-      });
+  StdinLines input;
+  while (const auto line = input.next()) {
+    if (*line == "q" || *line == "quit" || *line == "save") break;
+    if (*line == "w" || *line == "waypoint") {
+      const std::size_t index = teach.waypoints();
+      const TeachStep& step = teach.waypoint();
       std::cout << "teach: waypoint " << index << ":";
       for (const double v : step.waypoint)
         std::cout << " " << std::fixed << std::setprecision(4) << v;
       std::cout << std::endl;
-      steps.push_back(std::move(step));
-    } else if (line == "open" || line == "close") {
-      steps.push_back({line == "open" ? TeachStep::Kind::kOpen : TeachStep::Kind::kClose, {}});
-      std::cout << "teach: gripper " << line << std::endl;
-    } else if (!line.empty()) {
-      std::cout << "teach: '" << line << "' is not a command (w, open, close, q)" << std::endl;
+    } else if (*line == "open" || *line == "close") {
+      teach.gripper(*line == "open" ? TeachStep::Kind::kOpen : TeachStep::Kind::kClose);
+      std::cout << "teach: gripper " << *line << std::endl;
+    } else if (!line->empty()) {
+      std::cout << "teach: '" << *line << "' is not a command (w, open, close, q)" << std::endl;
     }
   }
-  if (steps.empty()) throw Error("teach: nothing recorded; " + path + " not written");
-  save_teach(path, s.config, steps);
-  std::cout << (g.json ? json{{"teach", path}, {"steps", steps.size()}}.dump()
-                       : "teach: saved " + std::to_string(steps.size()) + " steps to " + path)
+  teach.save(path);
+  const std::size_t n = teach.steps().size();
+  std::cout << (g.json ? json{{"teach", path},
+                              {"steps", n},
+                              {"recorded", ops::steps_json(teach.steps())}}
+                             .dump()
+                       : "teach: saved " + std::to_string(n) + " steps to " + path)
             << std::endl;
   return 0;
 }
@@ -143,25 +194,13 @@ int run_teach(const GlobalOptions& g, const std::string& path) {
 int run_repeat(const GlobalOptions& g, const std::string& path, int cycles) {
   ArmSession s(g);
   const std::vector<TeachStep> steps = load_teach(path, s.config);
-  torque_on_if_off(s.client);
-  for (int k = 1; k <= cycles; ++k) {
-    std::cout << "repeat: cycle " << k << " of " << cycles << std::endl;
-    for (std::size_t i = 0; i < steps.size(); ++i) {
-      const TeachStep& step = steps[i];
-      if (step.kind == TeachStep::Kind::kWaypoint) {
-        const int rc = move_to(s, step.waypoint, g.json, "waypoint " + std::to_string(i));
-        if (rc != 0) return rc;
-        continue;
-      }
-      if (step.kind == TeachStep::Kind::kOpen)
-        s.client.gripper_open();
-      else
-        s.client.gripper_close();
-      std::cout << "repeat: gripper " << to_string(step.kind) << std::endl;
-      std::this_thread::sleep_for(std::chrono::milliseconds(600));  // the fingers' travel
-    }
-  }
-  return 0;
+  ops::Hooks hooks;
+  if (!g.json)
+    hooks.progress = [](const std::string& line) { std::cout << "repeat: " << line << std::endl; };
+  const ops::RepeatResult r = ops::repeat(s.client, s.config, steps, cycles, hooks);
+  if (g.json) std::cout << ops::to_json(r).dump() << std::endl;
+  if (!r.succeeded && !g.json) std::cout << "repeat: " << r.reason << std::endl;
+  return r.succeeded ? 0 : 3;
 }
 
 void add_teach_repeat(Registry& r) {

@@ -67,6 +67,8 @@ class CalibrationStore {
   std::shared_ptr<const vision::Calibration> calibration_;
 };
 
+class Feed;
+
 enum class View { kColour, kDepth, kBirdseye };
 [[nodiscard]] std::optional<View> parse_view(std::string_view name) noexcept;
 
@@ -74,7 +76,7 @@ enum class View { kColour, kDepth, kBirdseye };
 // views as JPEG, the detector's blocks and tags a few times a second, and the pixel queries.
 class Views {
  public:
-  Views(const StationOptions& options, ControllerClient& observer, EventLog& log,
+  Views(const StationOptions& options, const Feed& feed, EventLog& log,
         CalibrationStore& calibration);
   ~Views();
   Views(const Views&) = delete;
@@ -114,9 +116,12 @@ class Views {
   std::unique_ptr<Impl> impl_;
 };
 
-// The jobs: moves (jog, home, sleep), reboot, teach and repeat, calibrate, click to
-// grab/drop, contests. One at a time on a thread of its own; each start returns at once
-// and the job's end is a "job" log entry with its result.
+// The jobs: moves (jog, home, sleep), reboot, teach and repeat, calibrate, pick, place,
+// click to grab/drop, contests (the operations of host/ops). One at a time on a thread of
+// its own; each start returns at once and the job's end is a "job" log entry with its
+// result. The commands that answer at once run on a second thread, one after another. Both
+// threads wait on the host clock, so the station runs in lockstep; the HTTP threads that
+// hand them their work never do.
 class Jobs {
  public:
   Jobs(const StationOptions& options, ControllerClient& commander, EventLog& log,
@@ -136,6 +141,9 @@ class Jobs {
   // The job in progress ends at its next step, not resuming an interrupted move (the
   // emergency stop's part here).
   void interrupt();
+  // Runs `task` on the commands' thread and returns its answer (or throws its exception):
+  // what another part of the station sends the controller (the emergency stop).
+  [[nodiscard]] json run_now(std::function<json()> task);
   void stop();
 
   struct Impl;
@@ -161,6 +169,8 @@ class Feed {
   [[nodiscard]] std::optional<json> next(std::int64_t& after, std::chrono::milliseconds wait);
   // The recording as CSV: t [s], then each joint [rad].
   [[nodiscard]] std::string csv() const;
+  // The latest state's joint angles [rad], every joint; empty before the first state.
+  [[nodiscard]] std::vector<double> positions() const;
   void stop();
 
   struct Impl;

@@ -6,6 +6,7 @@
 #include <algorithm>
 
 #include "armlab/common/endpoint.hpp"
+#include "armlab/host/clients/host_clock.hpp"
 #include "assets.hpp"
 #include "core.hpp"
 
@@ -68,7 +69,7 @@ struct Station::Impl {
         commander(connect(true)) {
     observer->set_stream_rate(options.stream_rate);
     feed = std::make_unique<Feed>(options, *observer);
-    views = std::make_unique<Views>(options, *observer, log, calibration);
+    views = std::make_unique<Views>(options, *feed, log, calibration);
     jobs = std::make_unique<Jobs>(options, *commander, log, calibration, *views);
     if (!options.calibration.empty()) {
       views->load_calibration(options.calibration);
@@ -157,6 +158,15 @@ struct Station::Impl {
       refuse(res, 401, "this station needs its access token (Authorization: Bearer, or ?token=)");
       return httplib::Server::HandlerResponse::Handled;
     });
+    page_routes();
+    query_routes();
+    frame_route();
+    events_route();
+    command_route();
+  }
+
+  // The page's files, built into the binary.
+  void page_routes() {
     for (const Asset& a : assets()) {
       const std::string path = a.path == "/index.html" ? "/" : std::string(a.path);
       server.Get(path, [a](const httplib::Request&, httplib::Response& res) {
@@ -166,6 +176,10 @@ struct Station::Impl {
     }
     server.Get("/favicon.ico",
                [](const httplib::Request&, httplib::Response& res) { res.status = 204; });
+  }
+
+  // What the page asks about: the arm, the overlay, the job, the recording, a pixel.
+  void query_routes() {
     server.Get("/api/info", [this](const httplib::Request&, httplib::Response& res) {
       reply(res, 200, info());
     });
@@ -195,6 +209,31 @@ struct Station::Impl {
         refuse(res, 400, e.what());
       }
     });
+  }
+
+  // ?width=: as wide as the page shows it (0 or none: full size), in steps of 16 px so that
+  // a page that resizes shares the encodings; nullopt (and the refusal sent) when it is not
+  // a width.
+  static std::optional<int> frame_width(const httplib::Request& req, httplib::Response& res) {
+    if (!req.has_param("width")) return 0;
+    const std::string w = req.get_param_value("width");
+    std::size_t used = 0;
+    int width = 0;
+    try {
+      width = std::stoi(w, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != w.size() || width < 0 || width > kMaxFrameWidth) {
+      refuse(res, 400,
+             "width: '" + w + "' is not a width in pixels (0.." + std::to_string(kMaxFrameWidth) +
+                 ")");
+      return std::nullopt;
+    }
+    return (width + 15) / 16 * 16;
+  }
+
+  void frame_route() {
     server.Get(
         R"(/api/frame/(\w+)\.jpg)", [this](const httplib::Request& req, httplib::Response& res) {
           const auto view = parse_view(req.matches[1].str());
@@ -206,25 +245,9 @@ struct Station::Impl {
             return refuse(res, 400,
                           "after: '" + req.get_param_value("after") + "' is not a frame index");
           }
-          // As wide as the page shows it (0 or none: full size); the encoding and the page's
-          // decoding then cost what the view needs.
-          int width = 0;
-          if (req.has_param("width")) {
-            const std::string w = req.get_param_value("width");
-            std::size_t used = 0;
-            try {
-              width = std::stoi(w, &used);
-            } catch (const std::exception&) {
-              used = 0;
-            }
-            if (used != w.size() || width < 0 || width > kMaxFrameWidth)
-              return refuse(res, 400,
-                            "width: '" + w + "' is not a width in pixels (0.." +
-                                std::to_string(kMaxFrameWidth) + ")");
-            // Widths in steps of 16 px: a page that resizes shares the encodings.
-            width = (width + 15) / 16 * 16;
-          }
-          const auto jpeg = views->jpeg(*view, after, kFrameWait, width);
+          const auto width = frame_width(req, res);
+          if (!width) return;
+          const auto jpeg = views->jpeg(*view, after, kFrameWait, *width);
           if (!jpeg) {
             if (*view == View::kBirdseye && !views->summary()["calibrated"].get<bool>())
               return refuse(res, 409, "the bird's-eye view needs a calibration (press Calibrate)");
@@ -237,6 +260,10 @@ struct Station::Impl {
           res.set_header("X-Frame-Scale", std::to_string(jpeg->scale));
           res.set_content(jpeg->bytes, "image/jpeg");
         });
+  }
+
+  // Server-Sent Events: the state at the stream rate, the log's new lines.
+  void events_route() {
     server.Get("/api/events", [this](const httplib::Request&, httplib::Response& res) {
       res.set_header("Cache-Control", "no-store");
       const std::uint64_t last = log.last();
@@ -258,6 +285,20 @@ struct Station::Impl {
                                          return sink.write(out.data(), out.size());
                                        });
     });
+  }
+
+  json emergency_stop() {
+    jobs->interrupt();
+    // On the commands' thread: in lockstep only the station's own threads wait on the clock.
+    (void)jobs->run_now([this] {
+      observer->emergency_stop();
+      return json{{"stopped", true}};
+    });
+    log.add("emergency-stop", "emergency stop");
+    return json{{"stopped", true}};
+  }
+
+  void command_route() {
     server.Post(R"(/api/command/([a-z-]+))",
                 [this](const httplib::Request& req, httplib::Response& res) {
                   const std::string name = req.matches[1].str();
@@ -268,12 +309,7 @@ struct Station::Impl {
                       return refuse(res, 400, name + ": the body is not a JSON object");
                   }
                   try {
-                    if (name == "emergency-stop") {
-                      jobs->interrupt();
-                      observer->emergency_stop();
-                      log.add("emergency-stop", "emergency stop");
-                      return reply(res, 200, json{{"stopped", true}});
-                    }
+                    if (name == "emergency-stop") return reply(res, 200, emergency_stop());
                     if (!jobs->handles(name))
                       return refuse(res, 404, "command '" + name + "' is not known");
                     reply(res, 200, jobs->command(name, body));
@@ -314,7 +350,21 @@ std::uint16_t Station::port() const noexcept {
 
 void Station::run() {
   std::thread calibrate([this] { impl_->calibrate_at_start(); });
-  impl_->server.listen_after_bind();
+  if (clock::simulated() == nullptr) {
+    impl_->server.listen_after_bind();
+  } else {
+    // Lockstep: this thread is the host's driver on the simulated clock, which moves only
+    // while it waits there; the HTTP server listens on a thread that never touches it.
+    std::thread listen([this] { impl_->server.listen_after_bind(); });
+    try {
+      while (!impl_->stopping)
+        (void)clock::sleep_for(std::chrono::milliseconds(100), &impl_->stopping);
+    } catch (const IoError& e) {
+      spdlog::warn("station: {}", e.what());
+      impl_->server.stop();
+    }
+    listen.join();
+  }
   calibrate.join();
 }
 

@@ -79,6 +79,11 @@ struct Feed::Impl {
   std::deque<double> offsets_ms;
   double offset_ms = 0;
   std::vector<std::string> names;
+  // The latest state and status as they came: what the page's events and the views read,
+  // without waiting on the host clock themselves (in lockstep only this thread does).
+  pb::JointState latest;
+  pb::ControllerStatus latest_status;
+  std::condition_variable arrived;
   std::atomic<bool> stopping{false};
   std::thread thread;
 
@@ -86,10 +91,14 @@ struct Feed::Impl {
     while (!stopping) {
       try {
         const pb::JointState s = observer.next_state(std::chrono::milliseconds(200));
+        const pb::ControllerStatus st = observer.status();
         const double arrived_ms = wall_ms();
         Sample x{s.stamp_ns(), {}};
         for (const auto& j : s.joints()) x.q.push_back(j.position());
         const std::lock_guard lock(mutex);
+        latest = s;
+        latest_status = st;
+        arrived.notify_all();
         if (names.empty())
           for (const auto& j : s.joints()) names.push_back(j.name());
         if (!samples.empty() && samples.back().stamp == x.stamp) continue;
@@ -107,7 +116,7 @@ struct Feed::Impl {
     }
   }
 
-  json state_json(const pb::JointState& s) {
+  json state_json(const pb::JointState& s, const pb::ControllerStatus& st) {
     json joints = json::array();
     kin::JointAngles q{};
     for (int i = 0; i < s.joints_size(); ++i) {
@@ -133,7 +142,6 @@ struct Feed::Impl {
                             {"error_text", h.hardware_error_text()},
                             {"responding", h.responding()}});
     }
-    const pb::ControllerStatus st = observer.status();
     const auto& loop = st.loop();
     json status{{"lifecycle", pb::ControllerStatus::Lifecycle_Name(st.lifecycle())},
                 {"fault", st.fault_reason()},
@@ -179,27 +187,34 @@ Feed::~Feed() {
 
 void Feed::stop() {
   if (impl_->stopping.exchange(true)) return;
+  {
+    const std::lock_guard lock(impl_->mutex);
+    impl_->arrived.notify_all();
+  }
   if (impl_->thread.joinable()) impl_->thread.join();
 }
 
 std::optional<json> Feed::next(std::int64_t& after, std::chrono::milliseconds wait) {
-  const auto until = Clock::now() + wait;
-  while (Clock::now() < until && !impl_->stopping) {
-    pb::JointState s;
-    try {
-      s = impl_->observer.state();
-      if (s.stamp_ns() <= after)
-        s = impl_->observer.next_state(std::chrono::duration_cast<std::chrono::milliseconds>(
-            until - Clock::now() + std::chrono::milliseconds(1)));
-    } catch (const std::exception&) {
+  pb::JointState s;
+  pb::ControllerStatus st;
+  {
+    std::unique_lock lock(impl_->mutex);
+    if (!impl_->arrived.wait_for(
+            lock, wait, [&] { return impl_->stopping || impl_->latest.stamp_ns() > after; }) ||
+        impl_->stopping)
       return std::nullopt;
-    }
-    if (s.stamp_ns() > after) {
-      after = s.stamp_ns();
-      return impl_->state_json(s);
-    }
+    s = impl_->latest;
+    st = impl_->latest_status;
   }
-  return std::nullopt;
+  after = s.stamp_ns();
+  return impl_->state_json(s, st);
+}
+
+std::vector<double> Feed::positions() const {
+  const std::lock_guard lock(impl_->mutex);
+  std::vector<double> q;
+  for (const auto& j : impl_->latest.joints()) q.push_back(j.position());
+  return q;
 }
 
 std::string Feed::csv() const {

@@ -77,9 +77,9 @@ std::optional<View> parse_view(std::string_view name) noexcept {
 }
 
 struct Views::Impl {
-  Impl(const StationOptions& o, ControllerClient& obs, EventLog& l, CalibrationStore& c)
+  Impl(const StationOptions& o, const Feed& f, EventLog& l, CalibrationStore& c)
       : options(o),
-        observer(obs),
+        feed(f),
         log(l),
         calibration(c),
         board(workspace::load_board(o.board)),
@@ -90,7 +90,7 @@ struct Views::Impl {
             board)) {}
 
   const StationOptions& options;
-  ControllerClient& observer;
+  const Feed& feed;  // the arm's angles, for the mask (read without waiting on the host clock)
   EventLog& log;
   CalibrationStore& calibration;
   workspace::Board board;
@@ -199,11 +199,11 @@ struct Views::Impl {
         }
         vision::ArmMask mask;
         mask.kinematics = &kinematics;
-        const auto s = observer.state();
-        for (std::size_t j = 0; j < mask.q.size() && static_cast<int>(j) < s.joints_size(); ++j)
-          mask.q[j] = s.joints(static_cast<int>(j)).position();
+        const std::vector<double> p = feed.positions();
+        for (std::size_t j = 0; j < mask.q.size() && j < p.size(); ++j) mask.q[j] = p[j];
         const int g = options.config.joint_index(options.config.gripper.joint);
-        const double angle = g >= 0 && g < s.joints_size() ? s.joints(g).position() : 0.0;
+        const double angle =
+            g >= 0 && static_cast<std::size_t>(g) < p.size() ? p[static_cast<std::size_t>(g)] : 0.0;
         mask.finger_offset =
             options.config.finger_offset(angle) - options.config.gripper.pad_thickness;
         const auto blocks = detector.detect(*f, *cal, mask);
@@ -271,9 +271,9 @@ struct Views::Impl {
   }
 };
 
-Views::Views(const StationOptions& options, ControllerClient& observer, EventLog& log,
+Views::Views(const StationOptions& options, const Feed& feed, EventLog& log,
              CalibrationStore& calibration)
-    : impl_(std::make_unique<Impl>(options, observer, log, calibration)) {
+    : impl_(std::make_unique<Impl>(options, feed, log, calibration)) {
   impl_->camera_thread = std::thread([this] { impl_->camera_loop(); });
   impl_->detect_thread = std::thread([this] { impl_->detect_loop(); });
 }
