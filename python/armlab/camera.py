@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from google.protobuf.message import DecodeError
 
 from ._proto import camera_pb2 as pb
 from .errors import ProtocolError
@@ -139,7 +140,10 @@ class Camera:
         if self._delivered > 0:
             self._link.send(self._subscribe)  # a camera on request renders one per subscription
         m = pb.CameraFrame()
-        m.ParseFromString(self._link.read_frame(self.timeout))
+        try:
+            m.ParseFromString(self._link.read_frame(self.timeout))
+        except DecodeError as e:
+            raise ProtocolError(f"{self._link.what}: a frame that does not parse") from e
         self._delivered += 1
         return Frame.from_message(m)
 

@@ -19,6 +19,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from google.protobuf.message import DecodeError
+
 from ._proto import controller_pb2 as pb
 from .arm_state import ControllerStatus, JointState, TrajectoryResult, Waypoint
 from .auth import prove, read_token_file
@@ -150,9 +152,12 @@ class Controller:
                         continue
                     raise
                 m = pb.ServerMessage()
-                m.ParseFromString(payload)
+                try:
+                    m.ParseFromString(payload)
+                except DecodeError:
+                    continue  # skipped; the stream's framing is intact
                 self._take(m)
-        except (LinkError, ProtocolError, ValueError):
+        except (LinkError, ProtocolError):
             pass  # the connection ended or broke: every waiter sees alive = False
         with self._in.changed:
             self._in.alive = False

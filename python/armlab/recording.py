@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import re
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -52,9 +53,14 @@ def read_frame(folder: str | Path, index: int) -> Frame:
     )
 
 
-def write_frame(folder: str | Path, frame: Frame) -> Path:
-    """Writes ``frame`` to ``folder`` in the recorder's layout (no truth: what a camera
-    gives), so that ``armlab-host detect --folder FOLDER --frame INDEX`` reads it."""
+def write_frame(
+    folder: str | Path, frame: Frame, joints: Sequence[float] | None = None,
+    gripper: float | None = None,
+) -> Path:
+    """Writes ``frame`` to ``folder`` in the recorder's layout, so that ``armlab-host detect
+    --folder FOLDER --frame INDEX`` reads it. ``joints`` (the five arm angles [rad]) and
+    ``gripper`` [rad], read when the frame was taken, let detect mask the arm out; no truth
+    is written (what a camera gives)."""
     if frame.colour is None or frame.depth is None:
         raise ValueError(f"frame {frame.index}: needs both colour and depth to be written")
     out = Path(folder)
@@ -67,7 +73,11 @@ def write_frame(folder: str | Path, frame: Frame) -> Path:
                                   "cx": k.cx, "cy": k.cy}
     if k.distortion:
         intrinsics["distortion"] = list(k.distortion)
-    meta = {"index": frame.index, "stamp_s": frame.stamp_ns * 1e-9, "intrinsics": intrinsics,
-            "depth_scale_m": frame.depth_scale}
+    meta: dict[str, Any] = {"index": frame.index, "stamp_s": frame.stamp_ns * 1e-9,
+                            "intrinsics": intrinsics, "depth_scale_m": frame.depth_scale}
+    if joints is not None:
+        meta["joints"] = [float(q) for q in joints]
+    if gripper is not None:
+        meta["gripper"] = float(gripper)
     (out / f"{frame_basename(frame.index)}.json").write_text(json.dumps(meta, indent=1) + "\n")
     return out

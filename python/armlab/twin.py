@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from google.protobuf.message import DecodeError
 
 from ._proto import hil_pb2 as pb
 from .errors import ProtocolError, TwinError
@@ -181,7 +182,10 @@ class Twin:
         request.sequence = next(self._sequence)
         self._link.send(request)
         reply = pb.HilResponse()
-        reply.ParseFromString(self._link.read_frame(self.timeout))
+        try:
+            reply.ParseFromString(self._link.read_frame(self.timeout))
+        except DecodeError as e:
+            raise ProtocolError(f"{self._link.what}: a reply that does not parse") from e
         if reply.sequence != request.sequence:
             raise ProtocolError(
                 f"{self._link.what}: reply {reply.sequence} to request {request.sequence}"

@@ -21,20 +21,20 @@ work = tempfile.mkdtemp()
 
 def host(*args: str) -> dict:
     """armlab-host's JSON answer (ARMLAB_HOST: the program, default armlab-host on PATH)."""
-    command = [os.environ.get("ARMLAB_HOST", "armlab-host"), "--controller", controller, "--json"]
-    out = subprocess.run([*command, *args], check=True, capture_output=True, text=True).stdout
+    command = [os.environ.get("ARMLAB_HOST", "armlab-host"), "--json", *args]
+    out = subprocess.run(command, check=True, stdout=subprocess.PIPE, text=True).stdout
     return json.loads(out[out.index("{"):])
 
 
-with Camera.connect(camera) as cam:
+with Camera.connect(camera) as cam, Controller(*parse_address(controller), command=False) as arm:
     frame = cam.next()  # colour (720 x 1280 x 3, B G R) and depth [mm] as numpy arrays
-write_frame(work, frame)
+    state = arm.next_state()  # the arm's angles as the frame was taken: detect masks the arm
+write_frame(work, frame, joints=state.position[:5], gripper=state["gripper"])
 host("calibrate", "--folder", work, "--out", f"{work}/cal.yaml")  # the camera's pose, from the tags
 found = host("detect", "--folder", work, "--calibration", f"{work}/cal.yaml")
 cubes = [b for b in found["blocks"] if not b["distractor"]]
 nearest = min(cubes, key=lambda b: np.hypot(b["x"], b["y"]))  # the arm's base: the world origin
 print(f"nearest: {nearest['colour']} {nearest['size']} at x {nearest['x']:.3f}, y {nearest['y']:.3f} m")
 top_mm = [f"{v * 1e3:.1f}" for v in (nearest["x"], nearest["y"], nearest["z"])]
-host("pick", *top_mm, "--yaw", f"{np.degrees(nearest['yaw']):.1f}", "--size", f"{nearest['edge_mm']:.0f}")
-with Controller(*parse_address(controller), command=False) as arm:
-    print(f"picked; gripper at {arm.state()['gripper']:.3f} rad")
+host("--controller", controller, "pick", *top_mm, "--yaw", f"{np.degrees(nearest['yaw']):.1f}",
+     "--size", f"{nearest['edge_mm']:.0f}")

@@ -18,13 +18,15 @@ CONFIG = REPO / "config" / "rx200.yaml"
 
 def program(relative: str) -> str:
     """A program of the build (ARMLAB_BUILD, default <repo>/build), e.g. "hil/armlab-hil"."""
-    path = BUILD / relative
-    if not os.access(path, os.X_OK):
-        raise FileNotFoundError(
-            f"{path} is not built: build it (ninja -C {BUILD} {Path(relative).name}) or set "
-            "ARMLAB_BUILD to a build folder that has it"
-        )
-    return str(path)
+    # armlab-host is built in host/cli/ since host/ has one folder per room.
+    where = [relative] + (["host/cli/armlab-host"] if relative == "host/armlab-host" else [])
+    for r in reversed(where):
+        if os.access(BUILD / r, os.X_OK):
+            return str(BUILD / r)
+    raise FileNotFoundError(
+        f"{BUILD / where[-1]} is not built: build it (ninja -C {BUILD} {Path(relative).name}) "
+        "or set ARMLAB_BUILD to a build folder that has it"
+    )
 
 
 class Process:
