@@ -96,3 +96,53 @@ controller:
   read_failures_to_fault: 25  # consecutive cycles in which a servo did not answer before the fault state
   read_silence_to_fault: 0.1  # [s] ... and for at least this long (25 cycles are 12.5 ms at 2 kHz)
   gripper_effort: 0.35        # [0..1] default share of full PWM for open/close
+
+# The physics twin (armlab::hil_physics, MuJoCo): the links' inertials, the joints' friction,
+# the servos' motors, the blocks' material. Facts: ../shared/RX200_DYNAMICS.md (Interbotix
+# rx200 URDF inertials; ROBOTIS e-manual motor figures at 12 V).
+dynamics:
+  timestep: 0.002           # [s] MuJoCo step (a 20-cube tower stands at 2 ms with pyramidal cones)
+  # Each link's inertial as the URDF gives it: mass [kg], centre of mass [m] in the link's
+  # frame (the joint_origins frame of the joint that moves it, axes as the base at home),
+  # inertia [kg m^2] about the centre of mass in the inertial frame turned by inertial_rpy
+  # from the link frame; products [ixy, ixz, iyz]. `origin` [m]: where a part fixed to a
+  # moving link (horn, bar, fingers) has its frame, in that link's frame.
+  inertial_rpy: [0.0, 0.0, 1.5707963267948966]  # [rad] the URDF's rpy of every inertial
+  links:
+    base_link:         {mass: 0.766135, com: [-0.0354389, -0.00335861, 0.0253408], inertia: [3.353e-3, 1.357e-3, 4.111e-3], products: [-1.246e-4, 1.106e-5, 2.103e-4]}
+    shoulder_link:     {mass: 0.257774, com: [-8.53644e-5, 1.73690e-5, 0.0132005], inertia: [2.663e-4, 4.428e-4, 4.711e-4], products: [9e-10, 5.11e-8, 4.416e-7]}
+    upper_arm_link:    {mass: 0.297782, com: [0.0119513, -1.16923e-4, 0.13943], inertia: [1.710e-3, 1.631e-3, 1.478e-4], products: [-9.773e-7, 2.0936e-6, 2.132e-4]}
+    forearm_link:      {mass: 0.258863, com: [0.114745, -9.38376e-5, 0.0], inertia: [1.055e-3, 6.421e-5, 1.076e-3], products: [-1.8286e-6, 0.0, 0.0]}
+    wrist_link:        {mass: 0.084957, com: [0.04236, -1.0411e-5, 0.010577], inertia: [3.082e-5, 2.822e-5, 3.152e-5], products: [1.91e-8, 2.3e-9, 2.5481e-6]}
+    gripper_link:      {mass: 0.072885, com: [0.02163, 0.0, 0.01141], inertia: [2.537e-5, 1.836e-5, 1.674e-5], products: [0.0, 0.0, 4.34e-7]}
+    # The horn turns with the gripper joint; the bar and the fingers' carrier are fixed to the
+    # gripper link (URDF: ee_arm 0.043 past the wrist_rotate joint, horn 0.0055 past it,
+    # fingers 0.023 past the bar).
+    gripper_prop_link: {mass: 0.00434, com: [8.46e-4, -1.933e-6, 4.2e-5], inertia: [5.923e-7, 1.1156e-6, 5.743e-7], products: [0.0, 3.195e-7, -4e-10], origin: [0.0485, 0.0, 0.0]}
+    gripper_bar_link:  {mass: 0.034199, com: [0.009687, 5.66e-7, 0.004962], inertia: [7.4125e-6, 2.843e-5, 2.86e-5], products: [-8e-10, -6e-10, -1.3889e-6], origin: [0.043, 0.0, 0.0]}
+    # Each finger (the left's products; the right's ixy has the other sign).
+    finger_link:       {mass: 0.016246, com: [0.013816, 0.0, 0.0], inertia: [4.731e-6, 1.5506e-6, 3.7467e-6], products: [-4.56e-7, 0.0, 0.0], origin: [0.066, 0.0, 0.0]}
+  # Joint dynamics in MuJoCo terms: armature [kg m^2] (the motor's rotor inertia seen
+  # through the gear), friction [N m] (dry, MuJoCo frictionloss), damping [N m s/rad].
+  # URDF defaults; starting values to randomise, not measurements. Fingers in [kg], [N],
+  # [N s/m].
+  joints:
+    - {joint: waist,        armature: 0.005, friction: 0.1, damping: 0.1}
+    - {joint: shoulder,     armature: 0.02,  friction: 0.1, damping: 0.1}
+    - {joint: elbow,        armature: 0.01,  friction: 0.1, damping: 0.1}
+    - {joint: wrist_angle,  armature: 0.005, friction: 0.1, damping: 0.1}
+    - {joint: wrist_rotate, armature: 0.002, friction: 0.1, damping: 0.1}
+    - {joint: gripper,      armature: 0.002, friction: 0.01, damping: 0.01}
+  fingers: {armature: 0.01, friction: 0.1, damping: 0.1}
+  # The servos' DC motors at the output shaft (e-manual, 12 V): gear ratio, stall torque
+  # [N m], stall current [A], no-load speed [rad/s]. overload_time [s]: how long the output
+  # must stay saturated (at PWM Limit) before Overload Error (the e-manual names the rule,
+  # "persistent load that exceeds maximum output", not the time: this is ours).
+  motors:
+    - {model: XM430-W350, gear_ratio: 353.5, stall_torque: 4.1, stall_current: 2.3, no_load_speed: 4.8171, overload_time: 1.5}  # 46 rpm
+    - {model: XL430-W250, gear_ratio: 258.5, stall_torque: 1.5, stall_current: 1.4, no_load_speed: 6.3879, overload_time: 1.5}  # 61 rpm
+  # Blocks are wood: density [kg/m^3]; friction coefficients (MuJoCo takes the larger of
+  # two touching geoms'): sliding, torsional [m], rolling [m].
+  blocks: {density: 650, friction: 0.5, torsional: 0.005, rolling: 0.0001}
+  board_friction: 0.5       # the mat
+  pad_friction: 1.0         # the course's rubber finger pads

@@ -42,3 +42,4 @@ target_link_libraries(armlab_hil PRIVATE ${OpenCV_LIBS})
 
 add_executable(armlab-hil src/main.cpp)
 target_link_libraries(armlab-hil PRIVATE armlab::hil armlab::io armlab::options CLI11::CLI11 spdlog::spdlog)
+add_subdirectory(physics)
