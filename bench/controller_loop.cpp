@@ -150,40 +150,76 @@ void repeat(const Hil& hil, std::uint32_t baud, double rate, double seconds, int
       rate, runs, seconds, over.front(), over[over.size() / 2], p99.front(), p99[p99.size() / 2]);
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+// The command line; false (with the usage printed) on anything else.
+struct Args {
   double seconds = 10.0;
   int runs = 3;
   double rate_1m = 500;
   double rate_4m = 2000;
+};
+
+bool parse(int argc, char** argv, Args& args) {
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--quick") {
-      seconds = 2.0;
-      runs = 1;
+      args.seconds = 2.0;
+      args.runs = 1;
     } else if (a == "--rate-1m" && i + 1 < argc) {
-      rate_1m = std::stod(argv[++i]);
+      args.rate_1m = std::stod(argv[++i]);
     } else if (a == "--rate-4m" && i + 1 < argc) {
-      rate_4m = std::stod(argv[++i]);
+      args.rate_4m = std::stod(argv[++i]);
     } else if (a == "--seconds" && i + 1 < argc) {
-      seconds = std::stod(argv[++i]);
+      args.seconds = std::stod(argv[++i]);
     } else if (a == "--runs" && i + 1 < argc) {
-      runs = std::stoi(argv[++i]);
+      args.runs = std::stoi(argv[++i]);
     } else {
       std::fprintf(stderr,
                    "usage: controller_loop [--quick] [--rate-1m HZ] [--rate-4m HZ] [--seconds S] "
                    "[--runs N]\n");
-      return 2;
+      return false;
     }
   }
+  return true;
+}
+
+// Latency from a trajectory command's arrival to its first goal on the bus, at 200 Hz.
+void command_latency() {
+  Hil hil(1000000);
+  Controller c(hil, 1000000, 200);
+  armlab::host::ControllerClient client("127.0.0.1", c.port, "bench", true);
+  client.set_torque(true);
+  std::vector<double> lat;
+  for (int i = 0; i < 30; ++i) {
+    armlab::host::JointTrajectory t;
+    t.joint_names = {"waist"};
+    t.points.push_back({0.5, {0.05 * ((i % 2) ? 1.0 : -1.0)}, {}, {}});
+    client.send_trajectory(t);
+    std::this_thread::sleep_for(60ms + std::chrono::milliseconds(i % 5));  // spread over the period
+    lat.push_back(client.status().loop().command_latency());
+  }
+  std::sort(lat.begin(), lat.end());
+  std::printf(
+      "\n== trajectory command to first goal on the bus (200 Hz loop, 1 Mbps paced, %zu "
+      "commands) ==\n",
+      lat.size());
+  std::printf(
+      "  p50 %.2f ms  p90 %.2f ms  max %.2f ms  (one period is 5 ms: a command waits for the "
+      "next cycle)\n",
+      lat[lat.size() / 2] * 1e3, lat[lat.size() * 9 / 10] * 1e3, lat.back() * 1e3);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Args args;
+  if (!parse(argc, argv, args)) return 2;
   try {
     armlab::ArmConfig config = armlab::load_arm_config(ARMLAB_SOURCE_DIR "/config/rx200.yaml");
     struct Bus {
       std::uint32_t baud;
       double rate;
     };
-    for (const Bus& bus : {Bus{1000000, rate_1m}, Bus{4000000, rate_4m}}) {
+    for (const Bus& bus : {Bus{1000000, args.rate_1m}, Bus{4000000, args.rate_4m}}) {
       config.bus.baud_rate = bus.baud;
       const double wire_limit = armlab::controller::max_loop_rate(config);
       std::printf(
@@ -191,32 +227,9 @@ int main(int argc, char** argv) {
           "moving (wire-time limit %.0f Hz: %.0f %% of it) ==\n",
           bus.baud, wire_limit, 100 * bus.rate / wire_limit);
       Hil hil(bus.baud);
-      repeat(hil, bus.baud, bus.rate, seconds, runs);
+      repeat(hil, bus.baud, bus.rate, args.seconds, args.runs);
     }
-    // Latency from a trajectory command's arrival to its first goal on the bus, at 200 Hz.
-    Hil hil(1000000);
-    Controller c(hil, 1000000, 200);
-    armlab::host::ControllerClient client("127.0.0.1", c.port, "bench", true);
-    client.set_torque(true);
-    std::vector<double> lat;
-    for (int i = 0; i < 30; ++i) {
-      armlab::host::JointTrajectory t;
-      t.joint_names = {"waist"};
-      t.points.push_back({0.5, {0.05 * ((i % 2) ? 1.0 : -1.0)}, {}, {}});
-      client.send_trajectory(t);
-      std::this_thread::sleep_for(60ms +
-                                  std::chrono::milliseconds(i % 5));  // spread over the period
-      lat.push_back(client.status().loop().command_latency());
-    }
-    std::sort(lat.begin(), lat.end());
-    std::printf(
-        "\n== trajectory command to first goal on the bus (200 Hz loop, 1 Mbps paced, %zu "
-        "commands) ==\n",
-        lat.size());
-    std::printf(
-        "  p50 %.2f ms  p90 %.2f ms  max %.2f ms  (one period is 5 ms: a command waits for the "
-        "next cycle)\n",
-        lat[lat.size() / 2] * 1e3, lat[lat.size() * 9 / 10] * 1e3, lat.back() * 1e3);
+    command_latency();
   } catch (const std::exception& e) {
     std::fprintf(stderr, "controller_loop: %s\n", e.what());
     return 1;

@@ -3,13 +3,22 @@
 add_library(armlab_controller
   src/bus_master.cpp
   src/command_codec.cpp
+  src/command_lock.cpp
   src/command_server.cpp
+  src/bus_budget.cpp
+  src/bus_procedure.cpp
+  src/command_gate.cpp
   src/control_core.cpp
   src/control_loop.cpp
+  src/gripper_loop.cpp
+  src/motion_generator.cpp
   src/packet_port.cpp
   src/trajectory.cpp
+  src/trajectory_validation.cpp
   src/serial_baud.cpp
   src/serial_port.cpp
+  src/servo_watch.cpp
+  src/setpoint_limiter.cpp
   src/state_stream.cpp
 )
 add_library(armlab::controller ALIAS armlab_controller)

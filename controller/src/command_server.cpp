@@ -12,10 +12,12 @@
 #include "armlab/common/error.hpp"
 #include "armlab/common/text.hpp"
 #include "armlab/controller/command_codec.hpp"
+#include "armlab/controller/command_lock.hpp"
 #include "armlab/controller/state_stream.hpp"
 #include "armlab/io/framed_server.hpp"
 #include "armlab/io/sim_clock.hpp"
 #include "controller.pb.h"
+#include "server_session.hpp"
 
 namespace armlab::controller {
 
@@ -28,70 +30,10 @@ constexpr std::chrono::microseconds kTick{1000};
 // In lockstep the clock waits for what the server forwards: a shorter tick.
 constexpr auto kSimulatedTick = std::chrono::microseconds(200);
 
-io::SessionLimits session_limits(const ServerLimits& limits) {
-  io::SessionLimits l;
-  l.max_message = limits.max_message;
-  // A client that stops reading does not make the controller hoard its stream.
-  l.max_queued = 512U << 10;
-  // No idle deadline: observers may listen without a word once past Hello; a silent
-  // commander meets the loop's watchdog instead.
-  l.idle = std::chrono::milliseconds(0);
-  l.max_sessions = limits.max_clients;
-  l.handshake = limits.hello_deadline;
-  return l;
-}
-
-// Log lines about refused or dropped connections, at most one a second: an attacker
-// opening connections in a loop does not flood the log.
-class RateLimitedLog {
- public:
-  template <typename... Args>
-  void warn(spdlog::format_string_t<Args...> format, Args&&... args) {
-    const auto now = Clock::now();
-    if (now < next_) return;
-    next_ = now + std::chrono::seconds(1);
-    spdlog::warn(format, std::forward<Args>(args)...);
-  }
-
- private:
-  Clock::time_point next_{};
-};
-
-// Incoming messages are parsed into an arena reset after each: no allocation for the
-// small ones (Hello, Heartbeat, commands), however many come.
-constexpr std::size_t kParseBlock = 16U << 10;  // [bytes]
-
 }  // namespace
 
 struct CommandServer::Impl {
-  // One client's protocol state beside its framed session.
-  struct Client {
-    std::shared_ptr<io::FramedSession> session;
-    std::uint32_t id = 0;
-    bool hello = false;
-    bool authenticated = false;  // answered a Challenge (or no token is required)
-    std::string nonce;           // the Challenge waiting for its answer; empty when none
-    pb::Hello challenged_hello;  // the Hello it answers
-    std::string name;
-    double rate = 50;  // [Hz]
-    Clock::time_point next_stream{};
-    io::SimClock* lockstep = nullptr;  // said Hello in lockstep: its messages are counted
-
-    void send(const pb::ServerMessage& m) const {
-      if (lockstep != nullptr) lockstep->sent();
-      session->send(m);
-    }
-    // An Ack in `m` (the server's reused message).
-    void ack(pb::ServerMessage& m, std::uint64_t seq, bool accepted, pb::ErrorCode code,
-             const std::string& message) const {
-      pb::Ack* a = m.mutable_ack();
-      a->set_sequence(seq);
-      a->set_accepted(accepted);
-      a->set_code(code);
-      a->set_message(valid_utf8(message));  // it may quote what the client sent
-      send(m);
-    }
-  };
+  using Client = server::Client;
 
   const ArmConfig& config;
   ControlLoop& loop;
@@ -100,7 +42,7 @@ struct CommandServer::Impl {
   io::FramedServer server;  // first: destroyed after everything that holds its sessions
   asio::steady_timer tick{server.context()};
   std::map<std::uint32_t, Client> clients;  // by session id
-  std::uint32_t commander = 0;
+  CommandLock lock;                         // the commander's session
   std::uint64_t malformed = 0;
   std::atomic<std::uint64_t> hello_timeouts{0};
   JointLimits limits;
@@ -109,10 +51,10 @@ struct CommandServer::Impl {
   StateStream encoder;              // the state as messages, reused
   pb::ServerMessage ack_message;    // reused for every Ack
   pb::ServerMessage event_message;  // reused for every TrajectoryStatus
-  std::unique_ptr<std::array<char, kParseBlock>> parse_block =
-      std::make_unique<std::array<char, kParseBlock>>();
+  std::unique_ptr<std::array<char, server::kParseBlock>> parse_block =
+      std::make_unique<std::array<char, server::kParseBlock>>();
   google::protobuf::Arena parse_arena{arena_options()};
-  RateLimitedLog log;
+  server::RateLimitedLog log;
   // Lockstep: the shared clock, and the slot the stream's deadlines are posted on.
   io::SimClock* sim = nullptr;
   int stream_slot = -1;
@@ -124,7 +66,7 @@ struct CommandServer::Impl {
         loop(l),
         server_limits(sl),
         token(std::move(t)),
-        server(host, port, session_limits(sl), handlers(), "listen on"),
+        server(host, port, server::session_limits(sl), handlers(), "listen on"),
         limits(JointLimits::from(c)),
         dt(1.0 / c.controller.rate),
         encoder(c) {
@@ -207,28 +149,25 @@ struct CommandServer::Impl {
     const auto it = clients.find(static_cast<std::uint32_t>(s.id()));
     if (it == clients.end()) return;
     ++malformed;
-    if (it->second.id == commander) loop.client_seen(now(), true);
+    if (lock.held_by(it->second.id)) loop.client_seen(now(), true);
     ack(it->second, leading_sequence(head), false, pb::INVALID_ARGUMENT,
         oversized_error(length, server_limits.max_message));
     if (it->second.lockstep != nullptr) it->second.lockstep->handled();
   }
 
   void on_close(std::uint32_t id) {
-    if (commander == id) {
-      commander = 0;
-      loop.client_seen(now(), false);  // the loop stops any motion at once
-    }
+    if (lock.release(id)) loop.client_seen(now(), false);  // the loop stops any motion at once
     clients.erase(id);
   }
 
   const std::string& commander_name() const {
     static const std::string kNone;
-    const auto it = clients.find(commander);
+    const auto it = clients.find(lock.holder());
     return it == clients.end() ? kNone : it->second.name;
   }
 
   void on_message(Client& c, const pb::ClientMessage& m) {
-    if (c.id == commander) loop.client_seen(now(), true);
+    if (lock.held_by(c.id)) loop.client_seen(now(), true);
     if (m.command_case() == pb::ClientMessage::kHello) {
       on_hello(c, m.sequence(), m.hello());
       return;
@@ -305,17 +244,13 @@ struct CommandServer::Impl {
     c.hello = true;
     c.session->ready();  // the Hello deadline no longer applies
     c.name = h.client_name().empty() ? "session " + std::to_string(c.id) : h.client_name();
-    if (!h.command() && commander == c.id) {
-      commander = 0;  // a commander saying Hello again as an observer gives the lock up
-      loop.client_seen(now, false);
-    }
+    // A commander saying Hello again as an observer gives the lock up.
+    if (!h.command() && lock.release(c.id)) loop.client_seen(now, false);
     if (h.command()) {
-      if (commander != 0 && commander != c.id) {
-        ack(c, seq, false, pb::LOCKED,
-            "the command lock is held by '" + commander_name() + "'; connected as an observer");
+      if (!lock.claim(c.id)) {
+        ack(c, seq, false, pb::LOCKED, CommandLock::held(commander_name()));
         return;
       }
-      commander = c.id;
       loop.client_seen(now, true);
     }
     if (h.lockstep()) {
@@ -353,11 +288,8 @@ struct CommandServer::Impl {
 
   void on_command(Client& c, const pb::ClientMessage& m) {
     const std::uint64_t seq = m.sequence();
-    if (c.id != commander) {
-      ack(c, seq, false, pb::LOCKED,
-          commander == 0
-              ? std::string("commands need the command lock: send Hello with command = true")
-              : "the command lock is held by '" + commander_name() + "'");
+    if (!lock.held_by(c.id)) {
+      ack(c, seq, false, pb::LOCKED, lock.refusal(commander_name()));
       return;
     }
     if (m.command_case() == pb::ClientMessage::kTrajectory) {

@@ -39,13 +39,8 @@ std::string listen_token(const armlab::Endpoint& ep, const std::string& token_fi
   }
   return armlab::auth::read_token_file(token_file, "--token-file");
 }
-}  // namespace
-
-int main(int argc, char** argv) {
-  CLI::App app{
-      "armlab-controller: reads the RX200's Dynamixel servos at a fixed rate, executes joint\n"
-      "trajectories within the arm's limits, and takes armlab.controller.v1 commands over TCP.\n"
-      "Prints 'armlab-controller: listening HOST:PORT' once the servos are configured."};
+// What the command line gives.
+struct Options {
   std::string config_path = armlab::default_config_path().string();
   std::string port_path = "/dev/ttyDXL";
   std::uint32_t baud = 0;
@@ -54,97 +49,129 @@ int main(int argc, char** argv) {
   bool no_realtime = false;
   std::string token_file;
   std::string lockstep;
-  app.add_option("--config", config_path,
+};
+
+void add_options(CLI::App& app, Options& o) {
+  app.add_option("--config", o.config_path,
                  "Arm description (YAML): servos, joints, limits, controller settings")
       ->capture_default_str();
-  app.add_option("--port", port_path,
+  app.add_option("--port", o.port_path,
                  "Serial port of the servo bus (U2D2, or armlab-hil's pty link)")
       ->capture_default_str();
-  app.add_option("--baud", baud,
+  app.add_option("--baud", o.baud,
                  "Bus baud rate in bit/s, e.g. 1000000, 2000000, 3000000, 4000000 or any rate the "
                  "adapter takes (default: the config's bus.baud_rate)")
       ->check(CLI::Range(1200U, 10000000U));
-  app.add_option("--listen", listen,
+  app.add_option("--listen", o.listen,
                  "Command server address HOST:PORT; port 0 picks a free port (printed)")
       ->capture_default_str();
-  app.add_option("--token-file", token_file,
+  app.add_option("--token-file", o.token_file,
                  "File holding the shared token (its first line, at least 16 characters) every "
                  "client must prove by HMAC-SHA256 over a per-session challenge; required when "
                  "--listen is not a loopback address");
-  app.add_option("--rate", rate,
+  app.add_option("--rate", o.rate,
                  "Control loop rate in Hz (default: the config's controller.rate); at most what "
                  "the bus carries at its baud rate (one state read and one goal write a cycle)")
       ->check(CLI::Range(1.0, 5000.0));
-  app.add_flag("--no-realtime", no_realtime,
+  app.add_flag("--no-realtime", o.no_realtime,
                "Do not ask for SCHED_FIFO priority, memory locking and CPU pinning (by default "
                "they are tried, "
                "with a warning when refused)");
-  app.add_option("--lockstep", lockstep,
+  app.add_option("--lockstep", o.lockstep,
                  "Run on the simulated clock armlab-hil --lockstep made at this path instead of "
                  "the monotonic clock: the loop waits for the emulator's time, which moves only "
                  "when every program waits (evaluation runs; never on the arm)");
+}
+
+// The arm description with the command line's baud rate and loop rate. Throws ConfigError.
+armlab::ArmConfig load_config(const Options& o) {
+  armlab::ArmConfig config = armlab::load_arm_config(o.config_path);
+  if (o.baud != 0) config.bus.baud_rate = o.baud;
+  if (o.rate > 0) {
+    const std::string too_fast = armlab::controller::rate_limit_error(config, o.rate, "--rate");
+    if (!too_fast.empty()) throw armlab::ConfigError(too_fast);
+    config.controller.rate = o.rate;
+  }
+  return config;
+}
+
+// The serial port; in lockstep every byte written is tallied for the emulator, which waits
+// for them before it moves the clock.
+std::unique_ptr<armlab::controller::SerialPort> open_serial(const Options& o,
+                                                            const armlab::ArmConfig& config,
+                                                            armlab::io::SimClock* sim) {
+  auto serial = std::make_unique<armlab::controller::SerialPort>(o.port_path, config.bus.baud_rate);
+  if (sim != nullptr) {
+    serial->set_write_tally(
+        [](void* c, std::size_t n) noexcept {
+          static_cast<armlab::io::SimClock*>(c)->bus_written(n);
+        },
+        sim);
+  }
+  if (!serial->low_latency()) {
+    spdlog::warn(
+        "{}: no low-latency mode (a pty, or a driver without it); for a U2D2 set its "
+        "latency_timer to 1 ms",
+        o.port_path);
+  }
+  return serial;
+}
+
+// Configures the servos, runs the loop and the command server until SIGINT or SIGTERM.
+void run(const Options& o) {
+  armlab::ArmConfig config = load_config(o);
+  const armlab::Endpoint ep = armlab::parse_endpoint(o.listen, "--listen", true);
+  std::string token = listen_token(ep, o.token_file);
+  std::unique_ptr<armlab::io::SimClock> sim;
+  if (!o.lockstep.empty()) {
+    sim = armlab::io::SimClock::attach(o.lockstep);
+    config.controller.read_timeout = std::max(
+        config.controller.read_timeout,
+        std::chrono::duration<double>(armlab::controller::SimulatedClock::kReplyWallTimeout)
+            .count());
+  }
+  const auto serial = open_serial(o, config, sim.get());
+  armlab::controller::BusMaster bus(*serial, config);
+  armlab::controller::ControlCore core(config, bus);
+  core.configure();
+  spdlog::info("configured {} servos at {} bit/s; loop at {} Hz", config.servos.size(),
+               config.bus.baud_rate, config.controller.rate);
+  armlab::controller::LoopOptions options;
+  options.realtime = !o.no_realtime && !sim;  // simulated time has no deadlines to keep
+  std::unique_ptr<armlab::controller::SimulatedClock> simulated;
+  if (sim) {
+    simulated = std::make_unique<armlab::controller::SimulatedClock>(*sim);
+    spdlog::info("lockstep: on the simulated clock of {}", o.lockstep);
+  }
+  armlab::controller::ControlLoop loop(core, options, simulated.get());
+  loop.start();
+  for (const std::string& w : loop.warnings()) spdlog::warn("{}", w);
+  armlab::controller::CommandServer server(config, loop, ep.host, ep.port, {}, std::move(token));
+  if (!o.token_file.empty())
+    spdlog::info("clients authenticate with the token of {}", o.token_file);
+
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  std::signal(SIGPIPE, SIG_IGN);
+  std::cout << "armlab-controller: listening " << ep.host << ":" << server.port() << std::endl;
+  while (!g_stop.load()) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  server.stop();
+  loop.stop();
+  std::cout << "armlab-controller: stopped" << std::endl;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "armlab-controller: reads the RX200's Dynamixel servos at a fixed rate, executes joint\n"
+      "trajectories within the arm's limits, and takes armlab.controller.v1 commands over TCP.\n"
+      "Prints 'armlab-controller: listening HOST:PORT' once the servos are configured."};
+  Options options;
+  add_options(app, options);
   CLI11_PARSE(app, argc, argv);
-
   try {
-    armlab::ArmConfig config = armlab::load_arm_config(config_path);
-    if (baud != 0) config.bus.baud_rate = baud;
-    if (rate > 0) {
-      const std::string too_fast = armlab::controller::rate_limit_error(config, rate, "--rate");
-      if (!too_fast.empty()) throw armlab::ConfigError(too_fast);
-      config.controller.rate = rate;
-    }
-    const armlab::Endpoint ep = armlab::parse_endpoint(listen, "--listen", true);
-    std::string token = listen_token(ep, token_file);
-
-    std::unique_ptr<armlab::io::SimClock> sim;
-    if (!lockstep.empty()) {
-      sim = armlab::io::SimClock::attach(lockstep);
-      config.controller.read_timeout = std::max(
-          config.controller.read_timeout,
-          std::chrono::duration<double>(armlab::controller::SimulatedClock::kReplyWallTimeout)
-              .count());
-    }
-    armlab::controller::SerialPort serial(port_path, config.bus.baud_rate);
-    if (sim) {
-      // The emulator waits for every byte written before it moves the clock.
-      serial.set_write_tally(
-          [](void* c, std::size_t n) noexcept {
-            static_cast<armlab::io::SimClock*>(c)->bus_written(n);
-          },
-          sim.get());
-    }
-    if (!serial.low_latency()) {
-      spdlog::warn(
-          "{}: no low-latency mode (a pty, or a driver without it); for a U2D2 set its "
-          "latency_timer to 1 ms",
-          port_path);
-    }
-    armlab::controller::BusMaster bus(serial, config);
-    armlab::controller::ControlCore core(config, bus);
-    core.configure();
-    spdlog::info("configured {} servos at {} bit/s; loop at {} Hz", config.servos.size(),
-                 config.bus.baud_rate, config.controller.rate);
-    armlab::controller::LoopOptions options;
-    options.realtime = !no_realtime && !sim;  // simulated time has no deadlines to keep
-    std::unique_ptr<armlab::controller::SimulatedClock> simulated;
-    if (sim) {
-      simulated = std::make_unique<armlab::controller::SimulatedClock>(*sim);
-      spdlog::info("lockstep: on the simulated clock of {}", lockstep);
-    }
-    armlab::controller::ControlLoop loop(core, options, simulated.get());
-    loop.start();
-    for (const std::string& w : loop.warnings()) spdlog::warn("{}", w);
-    armlab::controller::CommandServer server(config, loop, ep.host, ep.port, {}, std::move(token));
-    if (!token_file.empty()) spdlog::info("clients authenticate with the token of {}", token_file);
-
-    std::signal(SIGINT, on_signal);
-    std::signal(SIGTERM, on_signal);
-    std::signal(SIGPIPE, SIG_IGN);
-    std::cout << "armlab-controller: listening " << ep.host << ":" << server.port() << std::endl;
-    while (!g_stop.load()) std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    server.stop();
-    loop.stop();
-    std::cout << "armlab-controller: stopped" << std::endl;
+    run(options);
   } catch (const armlab::Error& e) {
     std::cerr << "armlab-controller: " << e.what() << std::endl;
     return 1;
