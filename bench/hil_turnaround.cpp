@@ -209,6 +209,63 @@ double wire_us(std::size_t bytes, std::uint32_t baud) {
   return static_cast<double>(bytes) * 10.0 / static_cast<double>(baud) * 1e6;
 }
 
+// The run's parameters and the table's header.
+void print_header(const Options& options, std::size_t instruction, std::size_t reply) {
+  std::printf(
+      "hil_turnaround: Fast Sync Read of %u bytes at %u from IDs 1..7: instruction %zu B, reply "
+      "%zu B\n",
+      static_cast<unsigned>(kReadLength), static_cast<unsigned>(kReadAddress), instruction, reply);
+  std::printf(
+      "hil_turnaround: %zu timed round trips per scenario after %zu warm-up; emulator %s\n\n",
+      options.iterations, options.warmup, options.hil.c_str());
+  std::printf("%-17s %9s %9s %9s %9s %9s %9s %9s\n", "scenario", "p50 us", "p99 us", "max us",
+              "min us", "wire us", "p50/wire", "failed");
+}
+
+struct Verdict {
+  bool exchanges_good = true;  // every reply complete and valid, and some timed
+  bool stops_clean = true;     // armlab-hil exited 0 and said it stopped
+};
+
+// Runs one scenario and prints its row (and what went wrong, if anything).
+Verdict run_and_print(const Scenario& s, const Options& options) {
+  Result r = run(s, options);
+  std::sort(r.round_trip_us.begin(), r.round_trip_us.end());
+  const double wire = wire_us(r.instruction_bytes + r.reply_bytes, s.baud);
+  const double p50 = percentile(r.round_trip_us, 0.50);
+  const std::size_t failed = r.timeouts + r.bad_replies;
+  std::printf("%-17.*s %9.1f %9.1f %9.1f %9.1f %9.1f %9.2f %9zu\n", static_cast<int>(s.name.size()),
+              s.name.data(), p50, percentile(r.round_trip_us, 0.99),
+              r.round_trip_us.empty() ? NAN : r.round_trip_us.back(),
+              r.round_trip_us.empty() ? NAN : r.round_trip_us.front(), wire, p50 / wire, failed);
+  if (failed != 0) {
+    std::printf("  %zu timeout(s) (%lld ms), %zu bad repl%s\n", r.timeouts,
+                static_cast<long long>(kReplyTimeout.count()), r.bad_replies,
+                r.bad_replies == 1 ? "y" : "ies");
+  }
+  if (r.exit_status != 0 || !r.stopped_line) {
+    std::printf("  armlab-hil did not stop cleanly (exit status %d%s)\n", r.exit_status,
+                r.stopped_line ? "" : ", no 'stopped' line");
+  }
+  return {failed == 0 && !r.round_trip_us.empty(), r.exit_status == 0 && r.stopped_line};
+}
+
+// What the wire allows: the loop rate a Fast Sync Read plus a Sync Write of the goals leaves.
+void print_bus_limit(std::size_t instruction, std::size_t reply) {
+  const std::size_t cycle = instruction + reply + sync_write_goals_size();
+  std::printf(
+      "\nwire time = (instruction + reply bytes) * 10 bit / baud; p50/wire = 1 means no "
+      "overhead\n");
+  std::printf(
+      "bus-limited loop rate, Fast Sync Read (%zu B) + Sync Write of 7 goals (%zu B) = %zu B per "
+      "cycle:\n",
+      instruction + reply, sync_write_goals_size(), cycle);
+  for (const std::uint32_t baud : {1000000U, 4000000U}) {
+    const double us = wire_us(cycle, baud);
+    std::printf("  %u Mbps: %.0f us per cycle, %.0f Hz\n", baud / 1000000U, us, 1e6 / us);
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -219,65 +276,23 @@ int main(int argc, char** argv) {
         {"paced, 1 Mbps", true, 1000000},
         {"paced, 4 Mbps", true, 4000000},
     }};
-
     const std::size_t reply = expected_reply_size();
     dxl::PacketBuffer probe;
     const std::size_t instruction =
         dxl::encode_fast_sync_read(kReadAddress, kReadLength, kIds, probe.storage());
-    std::printf(
-        "hil_turnaround: Fast Sync Read of %u bytes at %u from IDs 1..7: instruction %zu B, reply "
-        "%zu B\n",
-        static_cast<unsigned>(kReadLength), static_cast<unsigned>(kReadAddress), instruction,
-        reply);
-    std::printf(
-        "hil_turnaround: %zu timed round trips per scenario after %zu warm-up; emulator %s\n\n",
-        options.iterations, options.warmup, options.hil.c_str());
-    std::printf("%-17s %9s %9s %9s %9s %9s %9s %9s\n", "scenario", "p50 us", "p99 us", "max us",
-                "min us", "wire us", "p50/wire", "failed");
-
-    bool exchanges_good = true;
-    bool stops_clean = true;
+    print_header(options, instruction, reply);
+    Verdict all;
     for (const Scenario& s : scenarios) {
-      Result r = run(s, options);
-      std::sort(r.round_trip_us.begin(), r.round_trip_us.end());
-      const double wire = wire_us(r.instruction_bytes + r.reply_bytes, s.baud);
-      const double p50 = percentile(r.round_trip_us, 0.50);
-      const std::size_t failed = r.timeouts + r.bad_replies;
-      std::printf(
-          "%-17.*s %9.1f %9.1f %9.1f %9.1f %9.1f %9.2f %9zu\n", static_cast<int>(s.name.size()),
-          s.name.data(), p50, percentile(r.round_trip_us, 0.99),
-          r.round_trip_us.empty() ? NAN : r.round_trip_us.back(),
-          r.round_trip_us.empty() ? NAN : r.round_trip_us.front(), wire, p50 / wire, failed);
-      if (failed != 0) {
-        std::printf("  %zu timeout(s) (%lld ms), %zu bad repl%s\n", r.timeouts,
-                    static_cast<long long>(kReplyTimeout.count()), r.bad_replies,
-                    r.bad_replies == 1 ? "y" : "ies");
-      }
-      if (r.exit_status != 0 || !r.stopped_line) {
-        std::printf("  armlab-hil did not stop cleanly (exit status %d%s)\n", r.exit_status,
-                    r.stopped_line ? "" : ", no 'stopped' line");
-      }
-      exchanges_good = exchanges_good && failed == 0 && !r.round_trip_us.empty();
-      stops_clean = stops_clean && r.exit_status == 0 && r.stopped_line;
+      const Verdict v = run_and_print(s, options);
+      all.exchanges_good = all.exchanges_good && v.exchanges_good;
+      all.stops_clean = all.stops_clean && v.stops_clean;
     }
-
-    const std::size_t cycle = instruction + reply + sync_write_goals_size();
-    std::printf(
-        "\nwire time = (instruction + reply bytes) * 10 bit / baud; p50/wire = 1 means no "
-        "overhead\n");
-    std::printf(
-        "bus-limited loop rate, Fast Sync Read (%zu B) + Sync Write of 7 goals (%zu B) = %zu B per "
-        "cycle:\n",
-        instruction + reply, sync_write_goals_size(), cycle);
-    for (const std::uint32_t baud : {1000000U, 4000000U}) {
-      const double us = wire_us(cycle, baud);
-      std::printf("  %u Mbps: %.0f us per cycle, %.0f Hz\n", baud / 1000000U, us, 1e6 / us);
-    }
+    print_bus_limit(instruction, reply);
     std::printf(
         "every reply complete and valid: %s; armlab-hil stopped cleanly (SIGTERM, exit 0) every "
         "time: %s\n",
-        exchanges_good ? "yes" : "NO", stops_clean ? "yes" : "NO");
-    return exchanges_good && stops_clean ? 0 : 1;
+        all.exchanges_good ? "yes" : "NO", all.stops_clean ? "yes" : "NO");
+    return all.exchanges_good && all.stops_clean ? 0 : 1;
   } catch (const std::invalid_argument& e) {
     std::fprintf(stderr, "hil_turnaround: %s\n", e.what());
     usage(stderr);

@@ -70,7 +70,11 @@ CameraRenderer::CameraRenderer(CameraConfig config, Board board)
   inv_fy_ = 1.0 / config_.intrinsics.fy;
   set_lighting(config_.lighting);
   (void)gaussian_table();
+  build_ray_tables();
+  load_tags();
+}
 
+void CameraRenderer::build_ray_tables() {
   const int w = config_.intrinsics.width, h = config_.intrinsics.height;
   const Intrinsics& k = config_.intrinsics;
   for (int col = 0; col < w; ++col) {
@@ -91,7 +95,9 @@ CameraRenderer::CameraRenderer(CameraConfig config, Board board)
       }
     }
   }
+}
 
+void CameraRenderer::load_tags() {
   // Tag bitmaps, as libapriltag draws (and decodes) them.
   apriltag_family_t* family = tagStandard41h12_create();
   const int total = family->total_width, border = family->width_at_border;

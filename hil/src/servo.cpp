@@ -341,6 +341,7 @@ void EmulatedServo::plan_time_based() {
 
 std::optional<EmulatedServo::Drive> EmulatedServo::advance(double horn_angle, double horn_velocity,
                                                            double dt) {
+  (void)horn_velocity;
   const double counts = counts_from_horn(horn_angle);
   present_counts_ = counts;
   if (!torque_enabled()) {
@@ -354,70 +355,72 @@ std::optional<EmulatedServo::Drive> EmulatedServo::advance(double horn_angle, do
   torque_applied_ = true;
   const double sign = (drive_mode() & dxl::kDriveModeReverse) != 0 ? -1.0 : 1.0;
   const auto mode = operating_mode();
-  if (mode == dxl::OperatingMode::kPwm) {
-    const double pwm_limit = std::max<double>(1.0, static_cast<double>(value(reg::kPwmLimit)));
-    const double duty = std::clamp(static_cast<double>(value(reg::kGoalPwm)) / 885.0, -1.0, 1.0) *
-                        std::min(1.0, pwm_limit / 885.0);
-    return Drive{Drive::Kind::kPwm, horn_angle, sign * duty * model().no_load_speed};
-  }
-  if (mode == dxl::OperatingMode::kCurrent) {
-    return Drive{Drive::Kind::kHold, horn_angle, 0};
-  }
-
-  // Velocity-based profile limits, or the time-based plan [pulse/s, pulse/s^2].
-  double vmax = 0;
-  double amax = 0;
-  const double vlimit = velocity_limit_counts();
-  if ((drive_mode() & dxl::kDriveModeTimeBasedProfile) != 0) {
-    vmax = plan_velocity_;
-    amax = plan_acceleration_;
-  } else {
-    const double pv = static_cast<double>(value(reg::kProfileVelocity)) *
-                      kRadPerSecPerVelocityUnit * kPulsePerRad;
-    const double pa = static_cast<double>(value(reg::kProfileAcceleration)) *
-                      kRadPerSec2PerAccelUnit * kPulsePerRad;
-    vmax = pv > 0 ? std::min(pv, vlimit) : vlimit;
-    amax = pa > 0 ? pa : kInfinity;
-    const bool pv0 = value(reg::kProfileVelocity) == 0;
-    const bool pa0 = value(reg::kProfileAcceleration) == 0;
-    profile_type_ = pv0 ? 0x00 : pa0 ? 0x10 : 0x30;
-    if (profile_type_ == 0x30 && move_distance_ < vmax * vmax / amax)
-      profile_type_ = 0x20;  // too short to cruise
-  }
-  vmax = std::min(vmax, model().no_load_speed * kPulsePerRad);
-
+  if (mode == dxl::OperatingMode::kPwm) return pwm_drive(horn_angle, sign);
+  if (mode == dxl::OperatingMode::kCurrent) return Drive{Drive::Kind::kHold, horn_angle, 0};
+  const ProfileLimits limits = profile_limits();
   if (mode == dxl::OperatingMode::kVelocity) {
     const double goal_v =
         static_cast<double>(value(reg::kGoalVelocity)) * kRadPerSecPerVelocityUnit * kPulsePerRad;
-    const double dv = std::clamp(goal_v - traj_velocity_, -amax * dt, amax * dt);
+    const double dv = std::clamp(goal_v - traj_velocity_, -limits.amax * dt, limits.amax * dt);
     traj_velocity_ += dv;
     traj_position_ = counts;
     mem_[reg::kMovingStatus] = 0;
     return Drive{Drive::Kind::kVelocity, horn_angle, sign * traj_velocity_ * kRadPerCount};
   }
-
-  // Position modes: advance the trapezoid toward Goal Position from the profile state.
-  const double goal = static_cast<double>(value(reg::kGoalPosition));
-  const double d = goal - traj_position_;
-  if (profile_active_) {
-    const double stop_speed = amax >= kInfinity ? kInfinity : std::sqrt(2.0 * amax * std::abs(d));
-    const double want = std::copysign(std::min(vmax, stop_speed), d);
-    const double dv = amax >= kInfinity ? want - traj_velocity_
-                                        : std::clamp(want - traj_velocity_, -amax * dt, amax * dt);
-    const double v_next = traj_velocity_ + dv;
-    double step = 0.5 * (traj_velocity_ + v_next) * dt;
-    traj_velocity_ = v_next;
-    if (std::abs(step) >= std::abs(d) ||
-        (std::abs(d) < 0.5 && std::abs(traj_velocity_) <= amax * dt * 2)) {
-      step = d;
-      traj_velocity_ = 0;
-      profile_active_ = false;
-    }
-    traj_position_ += step;
-  }
-  (void)horn_velocity;
+  if (profile_active_) advance_trapezoid(limits, dt);
   return Drive{Drive::Kind::kPosition, horn_from_counts(traj_position_),
                sign * traj_velocity_ * kRadPerCount};
+}
+
+EmulatedServo::Drive EmulatedServo::pwm_drive(double horn_angle, double sign) const noexcept {
+  const double pwm_limit = std::max<double>(1.0, static_cast<double>(value(reg::kPwmLimit)));
+  const double duty = std::clamp(static_cast<double>(value(reg::kGoalPwm)) / 885.0, -1.0, 1.0) *
+                      std::min(1.0, pwm_limit / 885.0);
+  return Drive{Drive::Kind::kPwm, horn_angle, sign * duty * model().no_load_speed};
+}
+
+EmulatedServo::ProfileLimits EmulatedServo::profile_limits() noexcept {
+  // Velocity-based profile limits, or the time-based plan [pulse/s, pulse/s^2].
+  ProfileLimits l;
+  const double vlimit = velocity_limit_counts();
+  if ((drive_mode() & dxl::kDriveModeTimeBasedProfile) != 0) {
+    l.vmax = plan_velocity_;
+    l.amax = plan_acceleration_;
+  } else {
+    const double pv = static_cast<double>(value(reg::kProfileVelocity)) *
+                      kRadPerSecPerVelocityUnit * kPulsePerRad;
+    const double pa = static_cast<double>(value(reg::kProfileAcceleration)) *
+                      kRadPerSec2PerAccelUnit * kPulsePerRad;
+    l.vmax = pv > 0 ? std::min(pv, vlimit) : vlimit;
+    l.amax = pa > 0 ? pa : kInfinity;
+    const bool pv0 = value(reg::kProfileVelocity) == 0;
+    const bool pa0 = value(reg::kProfileAcceleration) == 0;
+    profile_type_ = pv0 ? 0x00 : pa0 ? 0x10 : 0x30;
+    if (profile_type_ == 0x30 && move_distance_ < l.vmax * l.vmax / l.amax)
+      profile_type_ = 0x20;  // too short to cruise
+  }
+  l.vmax = std::min(l.vmax, model().no_load_speed * kPulsePerRad);
+  return l;
+}
+
+void EmulatedServo::advance_trapezoid(const ProfileLimits& l, double dt) noexcept {
+  // Position modes: advance the trapezoid toward Goal Position from the profile state.
+  const double d = static_cast<double>(value(reg::kGoalPosition)) - traj_position_;
+  const double stop_speed = l.amax >= kInfinity ? kInfinity : std::sqrt(2.0 * l.amax * std::abs(d));
+  const double want = std::copysign(std::min(l.vmax, stop_speed), d);
+  const double dv = l.amax >= kInfinity
+                        ? want - traj_velocity_
+                        : std::clamp(want - traj_velocity_, -l.amax * dt, l.amax * dt);
+  const double v_next = traj_velocity_ + dv;
+  double step = 0.5 * (traj_velocity_ + v_next) * dt;
+  traj_velocity_ = v_next;
+  if (std::abs(step) >= std::abs(d) ||
+      (std::abs(d) < 0.5 && std::abs(traj_velocity_) <= l.amax * dt * 2)) {
+    step = d;  // arrived: stop on the goal
+    traj_velocity_ = 0;
+    profile_active_ = false;
+  }
+  traj_position_ += step;
 }
 
 void EmulatedServo::update_present(double horn_angle, double horn_velocity, double effort,

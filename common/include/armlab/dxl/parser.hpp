@@ -74,6 +74,13 @@ class StreamParser {
   // Examines the buffer front; on kPacket fills packet_, on kRejected fills rejected_.
   Step step() noexcept;
   void consume(std::size_t n) noexcept;
+  // step()'s parts: where the first header starts (or could, in bytes still to come); a
+  // rejection counted in `counter`; INST..PARAMS into body_ (copied for a Fast Sync Read's
+  // reply, de-stuffed otherwise), false on a stuffed FF FF FD without its extra FD.
+  [[nodiscard]] std::size_t header_start() const noexcept;
+  Step reject(RejectedPacket::Reason reason, std::uint64_t& counter) noexcept;
+  [[nodiscard]] bool destuff_body(std::span<const std::uint8_t> stuffed, bool fast_reply,
+                                  std::size_t& body_size) noexcept;
 
   static constexpr std::size_t kBufferSize = 2 * kMaxPacketSize;
   std::array<std::uint8_t, kBufferSize> buffer_{};

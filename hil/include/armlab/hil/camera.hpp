@@ -166,6 +166,11 @@ class CameraRenderer {
   void build_board_view();
 
   // ---- rays and frames (camera_render.cpp) ----
+  // The constructor's parts: each pixel column's and row's normalised coordinates (and, with
+  // distortion, every pixel's undistorted ray); the board's tags as bitmaps with their screen
+  // rectangles (ConfigError for a tag id the family does not have).
+  void build_ray_tables();
+  void load_tags();
   // Normalised undistorted image coordinates (x, y) of the ray through pixel position (u, v).
   [[nodiscard]] Eigen::Vector2d ray_at(double u, double v) const noexcept;
   // ray_at(col, row) of a pixel centre, from the tables.

@@ -113,6 +113,15 @@ class EmulatedServo {
   void wrap_within_one_turn() noexcept;
   void plan_time_based();
   [[nodiscard]] double velocity_limit_counts() const noexcept;  // [pulse/s]
+  // advance()'s parts: the PWM mode's drive; this cycle's profile limits (also setting the
+  // profile type the Moving Status reports); one step of the position trapezoid.
+  struct ProfileLimits {
+    double vmax = 0;  // [pulse/s]
+    double amax = 0;  // [pulse/s^2]; 1e30 (servo.cpp's kInfinity): no limit
+  };
+  [[nodiscard]] Drive pwm_drive(double horn_angle, double sign) const noexcept;
+  [[nodiscard]] ProfileLimits profile_limits() noexcept;
+  void advance_trapezoid(const ProfileLimits& limits, double dt) noexcept;
 
   ServoConfig config_;
   std::array<std::uint8_t, 256> mem_{};
