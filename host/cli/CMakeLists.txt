@@ -18,3 +18,5 @@ target_link_libraries(armlab_host_cli PUBLIC armlab::host_station armlab::host_o
 add_executable(armlab-host src/main.cpp)
 target_include_directories(armlab-host PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(armlab-host PRIVATE armlab::host_cli armlab::options CLI11::CLI11 spdlog::spdlog)
+# build/host/armlab-host, where the scripts, the tests and the README find it.
+set_target_properties(armlab-host PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/host)
