@@ -335,6 +335,18 @@ struct Station::Impl {
   std::atomic<bool> stopping{false};
 };
 
+namespace {
+// Lockstep: waits on the simulated clock (letting it move on) until `flag` is up, or the
+// emulator owning the clock has gone.
+void drive_until(const std::atomic<bool>& flag) {
+  try {
+    while (!flag) (void)clock::sleep_for(std::chrono::milliseconds(100), &flag);
+  } catch (const IoError& e) {
+    spdlog::warn("station: {}", e.what());
+  }
+}
+}  // namespace
+
 Station::Station(StationOptions options) : impl_(std::make_unique<Impl>(std::move(options))) {}
 
 Station::~Station() {
@@ -356,14 +368,20 @@ void Station::run() {
     // Lockstep: this thread is the host's driver on the simulated clock, which moves only
     // while it waits there; the HTTP server listens on a thread that never touches it.
     std::thread listen([this] { impl_->server.listen_after_bind(); });
-    try {
-      while (!impl_->stopping)
-        (void)clock::sleep_for(std::chrono::milliseconds(100), &impl_->stopping);
-    } catch (const IoError& e) {
-      spdlog::warn("station: {}", e.what());
-      impl_->server.stop();
-    }
+    drive_until(impl_->stopping);
+    impl_->server.stop();
     listen.join();
+    // The threads that wait on the clock end only as it moves on (a move in progress, the
+    // state stream): they are stopped while this thread keeps driving it.
+    std::atomic<bool> down{false};
+    std::thread teardown([this, &down] {
+      impl_->jobs->stop();
+      impl_->views->stop();
+      impl_->feed->stop();
+      down = true;
+    });
+    drive_until(down);
+    teardown.join();
   }
   calibrate.join();
 }

@@ -17,7 +17,12 @@
 // header "Authorization: Bearer TOKEN", or ?token=TOKEN once (the answer sets a cookie).
 //
 // Not real-time code: threads for the camera, the detector, the joint recording, the jobs
-// (moves, teach and repeat, click to grab/drop, contests: one at a time) and HTTP.
+// (moves, teach and repeat, pick and place, click to grab/drop, contests: one at a time,
+// the operations of host/ops), the commands that answer at once, and HTTP. In lockstep
+// (armlab-host --lockstep PATH station) only the joint recording, the jobs' and the
+// commands' threads (and the caller of run()) wait on the simulated clock; HTTP's threads
+// hand them their work and never touch it, so the clock is not held by a thread waiting for
+// a request.
 #pragma once
 #include <cstdint>
 #include <filesystem>
