@@ -101,7 +101,18 @@ controller:
 # the servos' motors, the blocks' material. Facts: ../shared/RX200_DYNAMICS.md (Interbotix
 # rx200 URDF inertials; ROBOTIS e-manual motor figures at 12 V).
 dynamics:
-  timestep: 0.002           # [s] MuJoCo step (a 20-cube tower stands at 2 ms with pyramidal cones)
+  timestep: 0.001           # [s] MuJoCo step
+  # MuJoCo's soft contact for every geom: solref's time constant [s] (at least 2 timesteps)
+  # and solimp's impedance [d0, dwidth, width m]. Under MuJoCo's defaults (0.02 s; 0.9 0.95
+  # 0.001) a 20-cube tower sinks 11 mm and tips over; at 2 ms and 0.004 s its tilt still
+  # grows (doubling about every 10 s, over within a minute); at 1 ms and 0.002 s it stands.
+  contact_time_constant: 0.002
+  # Friction cones: pyramidal | elliptic; impratio (elliptic only: friction-to-normal
+  # impedance); noslip_iterations (0 = off; each costs about a solver pass).
+  cone: pyramidal
+  impratio: 1
+  noslip_iterations: 0
+  contact_impedance: [0.95, 0.99, 0.0005]
   # Each link's inertial as the URDF gives it: mass [kg], centre of mass [m] in the link's
   # frame (the joint_origins frame of the joint that moves it, axes as the base at home),
   # inertia [kg m^2] about the centre of mass in the inertial frame turned by inertial_rpy

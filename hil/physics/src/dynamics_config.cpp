@@ -88,12 +88,26 @@ DynamicsConfig parse_dynamics(const std::string& yaml_text, const std::string& s
   const YAML::Node dyn = r.child(root, "", "dynamics");
   DynamicsConfig out;
   out.timestep = r.number_in(dyn, "dynamics", "timestep", 1e-4, 0.01);
+  out.contact_time_constant =
+      r.number_in(dyn, "dynamics", "contact_time_constant", 2 * out.timestep, 0.1);
+  out.contact_impedance = r.vec3(dyn, "dynamics", "contact_impedance");
+  const auto& imp = out.contact_impedance;
+  if (!(imp[0] > 0 && imp[0] <= imp[1] && imp[1] < 1 && imp[2] > 0)) {
+    r.fail("dynamics.contact_impedance", "needs 0 < d0 <= dwidth < 1 and width > 0");
+  }
+  const std::string cone = r.string(dyn, "dynamics", "cone");
+  if (cone != "pyramidal" && cone != "elliptic") {
+    r.fail("dynamics.cone", "'" + cone + "' is not pyramidal or elliptic");
+  }
+  out.elliptic_cones = cone == "elliptic";
+  out.impratio = r.number_in(dyn, "dynamics", "impratio", 0.01, 100);
+  out.noslip_iterations = static_cast<int>(r.integer(dyn, "dynamics", "noslip_iterations", 0, 100));
   out.inertial_rpy = r.vec3(dyn, "dynamics", "inertial_rpy");
   const YAML::Node links = r.child(dyn, "dynamics", "links");
   for (const char* name : kDynamicsLinks) out.links.push_back(read_link(r, links, name));
   read_joints(r, dyn, out, joint_names);
-  out.fingers = read_joint_dynamics(r, r.child(dyn, "dynamics", "fingers"), "dynamics.fingers",
-                                    "fingers");
+  out.fingers =
+      read_joint_dynamics(r, r.child(dyn, "dynamics", "fingers"), "dynamics.fingers", "fingers");
   const YAML::Node motors = r.sequence(dyn, "dynamics", "motors");
   for (std::size_t i = 0; i < motors.size(); ++i) {
     out.motors.push_back(read_motor(r, motors[i], "dynamics.motors[" + std::to_string(i) + "]"));

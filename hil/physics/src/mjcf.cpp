@@ -26,7 +26,9 @@ std::string num(double v) {
   return s.str();
 }
 
-Eigen::Vector3d vec(const std::array<double, 3>& a) { return {a[0], a[1], a[2]}; }
+Eigen::Vector3d vec(const std::array<double, 3>& a) {
+  return {a[0], a[1], a[2]};
+}
 
 // <inertial> of a URDF link: the tensor turned from the inertial frame into the link frame.
 std::string inertial_xml(const LinkInertial& l, const DynamicsConfig& dyn, bool mirror_ixy) {
@@ -58,8 +60,8 @@ std::string box_xml(const std::string& name, const Eigen::Isometry3d& pose,
                     const Eigen::Vector3d& half, const std::string& extra) {
   std::ostringstream x;
   x << "<geom name=\"" << name << "\" type=\"box\" pos=\"" << vec_text(pose.translation())
-    << "\" quat=\"" << quat_text(pose.linear()) << "\" size=\"" << vec_text(half) << "\""
-    << extra << "/>\n";
+    << "\" quat=\"" << quat_text(pose.linear()) << "\" size=\"" << vec_text(half) << "\"" << extra
+    << "/>\n";
   return x.str();
 }
 
@@ -74,7 +76,7 @@ struct ArmParts {
   const ArmConfig& config;
   const DynamicsConfig& dyn;
   kin::ArmKinematics kinematics;
-  std::vector<kin::Solid> solids;          // at home, fingers closed onto the centre plane
+  std::vector<kin::Solid> solids;           // at home, fingers closed onto the centre plane
   std::array<Eigen::Vector3d, 6> origin{};  // [m] base frame: the base, then each joint
 };
 
@@ -107,7 +109,8 @@ std::string finger_xml(const ArmParts& p, double side) {
 // The gripper link's fixed and moving parts past the wrist_rotate joint.
 std::string gripper_parts_xml(const ArmParts& p) {
   const JointConfig* gj = p.config.joint(p.config.gripper.joint);
-  if (gj == nullptr) throw ConfigError("gripper.joint: '" + p.config.gripper.joint + "' is no joint");
+  if (gj == nullptr)
+    throw ConfigError("gripper.joint: '" + p.config.gripper.joint + "' is no joint");
   const LinkInertial& horn = p.dyn.link("gripper_prop_link");
   const LinkInertial& bar = p.dyn.link("gripper_bar_link");
   std::ostringstream x;
@@ -126,12 +129,10 @@ std::string chain_xml(const ArmParts& p, std::size_t k) {
   const std::string link = kChainLinks[k - 1];
   const JointConfig& j = p.config.joints[k - 1];
   const JointOrigin& jo = p.config.kinematics.joint_origins[k - 1];
-  const Eigen::Isometry3d world_body =
-      p.kinematics.world_from_base() * translation(p.origin[k]);
+  const Eigen::Isometry3d world_body = p.kinematics.world_from_base() * translation(p.origin[k]);
   const kin::Solid& s = p.solids[k];
   std::ostringstream x;
-  x << "<body name=\"" << link << "\" pos=\"" << vec_text(p.origin[k] - p.origin[k - 1])
-    << "\">\n"
+  x << "<body name=\"" << link << "\" pos=\"" << vec_text(p.origin[k] - p.origin[k - 1]) << "\">\n"
     << inertial_xml(p.dyn.link(link), p.dyn, false)
     << joint_xml(j.name, "hinge", vec(jo.axis), j.lower, j.upper, p.dyn.joint(j.name))
     << box_xml(link + "_box", world_body.inverse() * s.pose, s.half_extents, kArmGeom);
@@ -157,8 +158,8 @@ std::string equalities_xml(const ArmConfig& config) {
   for (std::size_t k = 0; k < f.c.size(); ++k) c << (k ? " " : "") << num(f.c[k]);
   std::ostringstream x;
   for (const char* finger : {"left_finger", "right_finger"}) {
-    x << "<joint joint1=\"" << finger << "\" joint2=\"" << config.gripper.joint
-      << "\" polycoef=\"" << c.str() << "\"/>\n";
+    x << "<joint joint1=\"" << finger << "\" joint2=\"" << config.gripper.joint << "\" polycoef=\""
+      << c.str() << "\"/>\n";
   }
   return x.str();
 }
@@ -194,8 +195,9 @@ std::string generate_mjcf(const ArmConfig& config, const DynamicsConfig& dynamic
                           const std::vector<Block>& blocks, const workspace::Board& board) {
   if (config.kinematics.joint_origins.size() < kin::kArmJoints ||
       config.joints.size() < kin::kArmJoints + 1) {
-    throw ConfigError("kinematics.joint_origins: the physics twin needs the 5 arm joints and "
-                      "the gripper");
+    throw ConfigError(
+        "kinematics.joint_origins: the physics twin needs the 5 arm joints and "
+        "the gripper");
   }
   ArmParts parts{config, dynamics, kin::ArmKinematics(config), {}, {}};
   parts.solids = kin::arm_solids(parts.kinematics, kin::JointAngles{}, 0.0);
@@ -206,9 +208,14 @@ std::string generate_mjcf(const ArmConfig& config, const DynamicsConfig& dynamic
   std::ostringstream x;
   x << "<mujoco model=\"" << config.name << "\">\n"
     << "<compiler angle=\"radian\"/>\n"
-    << "<option timestep=\"" << num(dynamics.timestep)
-    << "\" cone=\"pyramidal\" solver=\"Newton\" gravity=\"0 0 -9.81\"/>\n"
+    << "<option timestep=\"" << num(dynamics.timestep) << "\" cone=\""
+    << (dynamics.elliptic_cones ? "elliptic" : "pyramidal") << "\" impratio=\""
+    << num(dynamics.impratio) << "\" noslip_iterations=\"" << dynamics.noslip_iterations
+    << "\" solver=\"Newton\" gravity=\"0 0 -9.81\"/>\n"
     << "<size nconmax=\"" << buffers.nconmax << "\" njmax=\"" << buffers.njmax << "\"/>\n"
+    << "<default><geom solref=\"" << num(dynamics.contact_time_constant) << " 1\" solimp=\""
+    << num(dynamics.contact_impedance[0]) << " " << num(dynamics.contact_impedance[1]) << " "
+    << num(dynamics.contact_impedance[2]) << "\"/></default>\n"
     << "<worldbody>\n"
     << detail::board_xml(board, dynamics) << arm_xml(parts) << detail::blocks_xml(blocks, dynamics)
     << "</worldbody>\n<equality>\n"

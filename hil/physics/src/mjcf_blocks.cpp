@@ -61,8 +61,8 @@ std::vector<Piece> arch_pieces(double size) {
 
 void block_geoms(std::ostringstream& x, const Block& b, const DynamicsConfig& dyn) {
   const BlockMaterial& m = dyn.blocks;
-  const std::string common = " density=\"" + num(m.density) + "\" friction=\"" +
-                             num(m.friction) + " " + num(m.torsional) + " " + num(m.rolling) +
+  const std::string common = " density=\"" + num(m.density) + "\" friction=\"" + num(m.friction) +
+                             " " + num(m.torsional) + " " + num(m.rolling) +
                              "\" contype=\"1\" conaffinity=\"3\"/>\n";
   if (b.shape == Shape::kCylinder) {
     x << "      <geom type=\"cylinder\" size=\"" << num(b.size / 2) << " " << num(b.size / 2)
@@ -73,8 +73,8 @@ void block_geoms(std::ostringstream& x, const Block& b, const DynamicsConfig& dy
                                     : b.shape == Shape::kArch     ? arch_pieces(b.size)
                                                                   : cube_pieces(b.size);
   for (const Piece& p : pieces) {
-    x << "      <geom type=\"box\" pos=\"" << vec_text(p.centre) << "\" size=\""
-      << vec_text(p.half) << "\"" << common;
+    x << "      <geom type=\"box\" pos=\"" << vec_text(p.centre) << "\" size=\"" << vec_text(p.half)
+      << "\"" << common;
   }
 }
 

@@ -119,7 +119,8 @@ PhysicsWorld::PhysicsWorld(const ArmConfig& config, const DynamicsConfig& dynami
     w.data->qpos[w.joint_qpos[j]] = q;
   }
   const int gripper = config.joint_index(config.gripper.joint);
-  w.set_horn(static_cast<std::size_t>(gripper), w.data->qpos[w.joint_qpos[static_cast<std::size_t>(gripper)]]);
+  w.set_horn(static_cast<std::size_t>(gripper),
+             w.data->qpos[w.joint_qpos[static_cast<std::size_t>(gripper)]]);
   mj_forward(w.model.get(), w.data.get());
 }
 
@@ -151,9 +152,15 @@ void PhysicsWorld::step(double dt) noexcept {
   }
 }
 
-double PhysicsWorld::time() const noexcept { return impl_->data->time; }
-double PhysicsWorld::timestep() const noexcept { return impl_->model->opt.timestep; }
-std::size_t PhysicsWorld::joint_count() const noexcept { return impl_->joint_qpos.size(); }
+double PhysicsWorld::time() const noexcept {
+  return impl_->data->time;
+}
+double PhysicsWorld::timestep() const noexcept {
+  return impl_->model->opt.timestep;
+}
+std::size_t PhysicsWorld::joint_count() const noexcept {
+  return impl_->joint_qpos.size();
+}
 
 double PhysicsWorld::joint_position(std::size_t joint) const noexcept {
   return joint < joint_count() ? impl_->data->qpos[impl_->joint_qpos[joint]] : 0.0;
@@ -167,7 +174,9 @@ double PhysicsWorld::finger_offset(Finger finger) const noexcept {
   return impl_->data->qpos[impl_->finger_qpos[finger == Finger::kLeft ? 0 : 1]];
 }
 
-std::size_t PhysicsWorld::block_count() const noexcept { return impl_->blocks.size(); }
+std::size_t PhysicsWorld::block_count() const noexcept {
+  return impl_->blocks.size();
+}
 
 Eigen::Isometry3d PhysicsWorld::block_pose(std::size_t block) const noexcept {
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
@@ -208,8 +217,8 @@ std::vector<ContactForce> PhysicsWorld::contacts() const {
 }
 
 double PhysicsWorld::pad_force(Finger finger) const {
-  const Toucher::Kind pad = finger == Finger::kLeft ? Toucher::Kind::kLeftPad
-                                                    : Toucher::Kind::kRightPad;
+  const Toucher::Kind pad =
+      finger == Finger::kLeft ? Toucher::Kind::kLeftPad : Toucher::Kind::kRightPad;
   double sum = 0;
   for (const ContactForce& c : contacts()) {
     const bool pad_block = (c.a.kind == pad && c.b.kind == Toucher::Kind::kBlock) ||
@@ -245,7 +254,11 @@ void PhysicsWorld::set_joint_position(std::size_t joint, double angle) noexcept 
   mj_forward(w.model.get(), w.data.get());
 }
 
-std::uint64_t PhysicsWorld::contact_overflows() const noexcept { return impl_->overflows; }
-const std::string& PhysicsWorld::mjcf() const noexcept { return impl_->xml; }
+std::uint64_t PhysicsWorld::contact_overflows() const noexcept {
+  return impl_->overflows;
+}
+const std::string& PhysicsWorld::mjcf() const noexcept {
+  return impl_->xml;
+}
 
 }  // namespace armlab::hil::physics

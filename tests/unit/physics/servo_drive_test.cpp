@@ -10,8 +10,12 @@
 namespace armlab::hil::physics {
 namespace {
 
-MotorModel xm430() { return {"XM430-W350", 353.5, 4.1, 2.3, 46 * 2 * kPi / 60, 1.5}; }
-MotorModel xl430() { return {"XL430-W250", 258.5, 1.5, 1.4, 61 * 2 * kPi / 60, 1.5}; }
+MotorModel xm430() {
+  return {"XM430-W350", 353.5, 4.1, 2.3, 46 * 2 * kPi / 60, 1.5};
+}
+MotorModel xl430() {
+  return {"XL430-W250", 258.5, 1.5, 1.4, 61 * 2 * kPi / 60, 1.5};
+}
 
 // A horn with inertia J [kg m^2] under a constant load torque, driven toward `goal` for
 // `seconds` at 1 ms steps (semi-implicit Euler). Returns the final angle [rad].

@@ -59,7 +59,12 @@ struct BlockMaterial {
 };
 
 struct DynamicsConfig {
-  double timestep = 0.002;            // [s]
+  double timestep = 0.001;               // [s]
+  double contact_time_constant = 0.002;  // [s] MuJoCo solref[0], damping ratio 1
+  std::array<double, 3> contact_impedance{0.95, 0.99, 0.0005};  // MuJoCo solimp [-, -, m]
+  bool elliptic_cones = false;                                  // pyramidal when false
+  double impratio = 1;                                          // [-] elliptic cones only
+  int noslip_iterations = 0;
   std::array<double, 3> inertial_rpy{};  // [rad] of every link's inertial frame
   std::vector<LinkInertial> links;
   std::vector<JointDynamics> joints;  // one per ArmConfig joint, gripper (the horn) included
@@ -77,8 +82,8 @@ struct DynamicsConfig {
 
 // The URDF links the twin needs, in this order of the `links` mapping's keys.
 inline constexpr std::array<const char*, 9> kDynamicsLinks{
-    "base_link",     "shoulder_link",     "upper_arm_link",   "forearm_link", "wrist_link",
-    "gripper_link",  "gripper_prop_link", "gripper_bar_link", "finger_link"};
+    "base_link",    "shoulder_link",     "upper_arm_link",   "forearm_link", "wrist_link",
+    "gripper_link", "gripper_prop_link", "gripper_bar_link", "finger_link"};
 
 // Reads the `dynamics:` section of an arm description file. `joint_names`: the arm's
 // joints (ArmConfig::joints), each of which must have a `dynamics.joints` entry.

@@ -20,8 +20,9 @@
 //   volume at the blocks' density, their friction.
 // - collision filter: arm geoms never touch each other (contype 2, conaffinity 1); blocks,
 //   board and floor (contype 1, conaffinity 3) touch everything.
-// - option: the configured timestep, pyramidal friction cones (a 20-cube tower stands; with
-//   elliptic cones it sways apart), Newton solver; size nconmax/njmax from the block count.
+// - option: the dynamics' timestep, friction cone, impratio and noslip iterations, Newton
+//   solver; every geom's solref/solimp from contact_time_constant and contact_impedance (the
+//   shipped values keep a 20-cube tower standing); size nconmax/njmax from the block count.
 #pragma once
 
 #include <array>

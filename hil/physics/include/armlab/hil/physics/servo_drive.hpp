@@ -60,10 +60,10 @@ class ServoDrive {
   void set_gains(PositionGains gains) noexcept { gains_ = gains; }
   void set_pwm_limit(double pwm_limit) noexcept { pwm_limit_ = pwm_limit; }
 
-  [[nodiscard]] double pwm() const noexcept { return pwm_; }          // [0.113 %] Present PWM
-  [[nodiscard]] double torque() const noexcept { return torque_; }    // [N m]
-  [[nodiscard]] double current() const noexcept;                      // [A]
-  [[nodiscard]] double load_permille() const noexcept;                // [0.1 %] Present Load
+  [[nodiscard]] double pwm() const noexcept { return pwm_; }        // [0.113 %] Present PWM
+  [[nodiscard]] double torque() const noexcept { return torque_; }  // [N m]
+  [[nodiscard]] double current() const noexcept;                    // [A]
+  [[nodiscard]] double load_permille() const noexcept;              // [0.1 %] Present Load
   [[nodiscard]] bool overloaded() const noexcept { return overloaded_; }
   [[nodiscard]] double saturated_for() const noexcept { return saturated_for_; }  // [s]
   [[nodiscard]] const MotorModel& motor() const noexcept { return motor_; }
@@ -74,12 +74,12 @@ class ServoDrive {
   MotorModel motor_;
   PositionGains gains_;
   double pwm_limit_;
-  double integral_ = 0;        // [pulse tick]
-  double last_error_ = 0;      // [pulse]
+  double integral_ = 0;    // [pulse tick]
+  double last_error_ = 0;  // [pulse]
   bool has_last_error_ = false;
   double pwm_ = 0;
   double torque_ = 0;
-  double saturated_for_ = 0;   // [s]
+  double saturated_for_ = 0;  // [s]
   bool overloaded_ = false;
 };
 
