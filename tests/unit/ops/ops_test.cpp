@@ -40,8 +40,9 @@ TEST(PlanJointMove, AtTheLimitsUnlessALongerDurationIsAsked) {
     EXPECT_NEAR(b.time_from_start, k * a.time_from_start, 1e-12) << "point " << i;
     for (std::size_t j = 0; j < a.positions.size(); ++j) {
       EXPECT_DOUBLE_EQ(b.positions[j], a.positions[j]) << "point " << i << " joint " << j;
-      if (!a.velocities.empty())
+      if (!a.velocities.empty()) {
         EXPECT_NEAR(b.velocities[j], a.velocities[j] / k, 1e-12) << "point " << i << " joint " << j;
+      }
     }
   }
   EXPECT_EQ(slow.trajectory.points.back().positions, goal);
