@@ -1,6 +1,7 @@
 // A recorded frame's JSON and a streamed camera frame, read from text and bytes
-// (host/src/vision/frame_source.cpp): numbers a frame cannot hold are refused naming the file
-// and the field, never cast. The inputs are the fuzz targets' findings (tests/fuzz/corpus/).
+// (host/vision/src/frame_source.cpp; the JSON through recording::parse_frame_json of
+// armlab/common/recording.hpp): numbers a frame cannot hold are refused naming the file and
+// the field, never cast. The inputs are the fuzz targets' findings (tests/fuzz/corpus/).
 #include <gtest/gtest.h>
 
 #include <cmath>
