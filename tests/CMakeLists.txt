@@ -34,7 +34,7 @@ armlab_unit_test(io armlab::io armlab::common)
 armlab_unit_test(controller armlab::controller armlab::hil armlab::common)
 if(ARMLAB_COMPONENTS STREQUAL "all")
   # camera_test detects the rendered AprilTags with libapriltag (target from hil/CMakeLists.txt).
-  armlab_unit_test(hil armlab::hil armlab::host_clients armlab::common PkgConfig::ARMLAB_APRILTAG)
+  armlab_unit_test(hil armlab::hil armlab::host_motion armlab::host_clients armlab::common PkgConfig::ARMLAB_APRILTAG)
   armlab_unit_test(clients armlab::host_clients armlab::common armlab::proto)
   armlab_unit_test(motion armlab::host_motion armlab::controller armlab::kinematics armlab::common)
   armlab_unit_test(vision armlab::host_vision armlab::hil armlab::host_clients armlab::common

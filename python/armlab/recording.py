@@ -1,4 +1,4 @@
-"""Recorded frames as armlab-hil --record writes them (hil/src/recorder.cpp) and armlab-host
+"""Recorded frames as armlab-hil --record writes them (common/include/armlab/common/recording.hpp) and armlab-host
 --folder reads them: frame_NNNNNN_colour.png (8-bit, stored RGB), frame_NNNNNN_depth.png
 (16-bit grey [mm]) and frame_NNNNNN.json (index, stamp_s, intrinsics, and the twin's truth)."""
 
