@@ -143,7 +143,7 @@ dynamics:
     - {joint: elbow,        armature: 0.01,  friction: 0.1, damping: 0.1}
     - {joint: wrist_angle,  armature: 0.005, friction: 0.1, damping: 0.1}
     - {joint: wrist_rotate, armature: 0.002, friction: 0.1, damping: 0.1}
-    - {joint: gripper,      armature: 0.002, friction: 0.01, damping: 0.01}
+    - {joint: gripper,      armature: 0.002, friction: 0.02, damping: 0.01}  # above 0.01 of full PWM (0.015 N m)
   fingers: {armature: 0.01, friction: 0.1, damping: 0.1}
   # The servos' DC motors at the output shaft (e-manual, 12 V): gear ratio, stall torque
   # [N m], stall current [A], no-load speed [rad/s]. overload_time [s]: how long the output

@@ -152,14 +152,19 @@ std::string arm_xml(const ArmParts& p) {
   return x.str();
 }
 
-std::string equalities_xml(const ArmConfig& config) {
+// The linkage stiff (twice a contact's time constant: MuJoCo's default 0.02 s let the horn
+// turn onto its stop while the pads barely pressed), so the horn's torque reaches the pads;
+// at the contacts' own 0.002 s the solver threw a standing tower apart within 0.4 s.
+std::string equalities_xml(const ArmConfig& config, const DynamicsConfig& dyn) {
   const FingerPolynomial f = finger_polynomial(config);
   std::ostringstream c;
   for (std::size_t k = 0; k < f.c.size(); ++k) c << (k ? " " : "") << num(f.c[k]);
   std::ostringstream x;
   for (const char* finger : {"left_finger", "right_finger"}) {
     x << "<joint joint1=\"" << finger << "\" joint2=\"" << config.gripper.joint << "\" polycoef=\""
-      << c.str() << "\"/>\n";
+      << c.str() << "\" solref=\"" << num(2 * dyn.contact_time_constant) << " 1\" solimp=\""
+      << num(dyn.contact_impedance[0]) << " " << num(dyn.contact_impedance[1]) << " "
+      << num(dyn.contact_impedance[2]) << "\"/>\n";
   }
   return x.str();
 }
@@ -219,7 +224,7 @@ std::string generate_mjcf(const ArmConfig& config, const DynamicsConfig& dynamic
     << "<worldbody>\n"
     << detail::board_xml(board, dynamics) << arm_xml(parts) << detail::blocks_xml(blocks, dynamics)
     << "</worldbody>\n<equality>\n"
-    << equalities_xml(config) << "</equality>\n</mujoco>\n";
+    << equalities_xml(config, dynamics) << "</equality>\n</mujoco>\n";
   return x.str();
 }
 
