@@ -67,6 +67,13 @@ void block_geoms(std::ostringstream& x, const Block& b, const DynamicsConfig& dy
   if (b.shape == Shape::kCylinder) {
     x << "      <geom type=\"cylinder\" size=\"" << num(b.size / 2) << " " << num(b.size / 2)
       << "\"" << common;
+    // MuJoCo 2.2 meets a cylinder's flat face on a box with one contact point at a time (it
+    // rocks); the square prism inscribed in it, massless, gives its flat faces the several
+    // points a box gets. Its edges stay inside the round, so it never touches first sideways.
+    const double half = b.size / 2 / std::sqrt(2.0);
+    x << "      <geom type=\"box\" size=\"" << num(half) << " " << num(half) << " "
+      << num(b.size / 2) << "\" density=\"1e-6\" friction=\"" << num(m.friction) << " "
+      << num(m.torsional) << " " << num(m.rolling) << "\" contype=\"1\" conaffinity=\"3\"/>\n";
     return;
   }
   const std::vector<Piece> pieces = b.shape == Shape::kSemicircle ? semicircle_pieces(b.size)

@@ -67,6 +67,56 @@ TEST(PhysicsModel, BlockMassComesFromItsVolumeAndWood) {
       << "z " << world.block_pose(0).translation().z();
 }
 
+// Volume [m^3] of each shape of edge s as workspace.hpp describes it.
+double shape_volume(Shape shape, double s) {
+  switch (shape) {
+    case Shape::kCylinder:
+      return kPi * s * s / 4 * s;
+    case Shape::kSemicircle:
+      return kPi * s * s / 8 * s;
+    case Shape::kArch:
+      return s * s / 2 * s - kPi * s * s / 32 * (s / 2);
+    case Shape::kCube:
+      break;
+  }
+  return s * s * s;
+}
+
+TEST(PhysicsModel, EveryShapeRestsUprightWithItsWeight) {
+  const Arm arm = shipped_arm();
+  const std::array<Shape, 4> shapes{Shape::kCube, Shape::kCylinder, Shape::kSemicircle,
+                                    Shape::kArch};
+  constexpr double kSize = 0.038;
+  std::vector<Block> blocks;
+  for (std::size_t i = 0; i < shapes.size(); ++i) {
+    Block b = test::cube_at({-0.2 + 0.1 * static_cast<double>(i), 0.3, 0.0}, kSize);
+    b.shape = shapes[i];
+    b.pose.translation().z() = b.height() / 2 + 0.001;  // dropped from a millimetre
+    blocks.push_back(b);
+  }
+  PhysicsWorld world(arm.config, arm.dynamics, blocks);
+  world.step(1.0);
+  std::vector<double> carried(blocks.size(), 0.0);
+  for (const ContactForce& c : world.contacts()) {
+    if (c.a.kind == Toucher::Kind::kBoard && c.b.kind == Toucher::Kind::kBlock) {
+      carried[static_cast<std::size_t>(c.b.block)] += c.force.z();
+    }
+    if (c.b.kind == Toucher::Kind::kBoard && c.a.kind == Toucher::Kind::kBlock) {
+      carried[static_cast<std::size_t>(c.a.block)] -= c.force.z();
+    }
+  }
+  for (std::size_t i = 0; i < blocks.size(); ++i) {
+    const Eigen::Isometry3d pose = world.block_pose(i);
+    const double weight = arm.dynamics.blocks.density * shape_volume(shapes[i], kSize) * kGravity;
+    // The round shapes are slices of boxes: their volume within a few per cent.
+    EXPECT_NEAR(carried[i], weight, 0.05 * weight)
+        << to_string(shapes[i]) << ": board carries " << carried[i] << " N of " << weight;
+    EXPECT_GT(pose.linear()(2, 2), 0.9999) << to_string(shapes[i]) << " tilted";
+    EXPECT_NEAR(pose.translation().z(), blocks[i].height() / 2, 5e-4)
+        << to_string(shapes[i]) << " rests at " << pose.translation().z();
+  }
+}
+
 struct TowerRun {
   Eigen::Vector3d top_start, top_end;
   double max_drift = 0;  // [m] the top cube's largest distance from its start

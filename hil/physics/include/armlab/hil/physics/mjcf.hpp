@@ -16,7 +16,8 @@
 //   is the config's slider-crank fitted (finger_polynomial); the finger boxes and their pads
 //   (geoms "left_pad", "right_pad", pad_friction, condim 4 so a block resists twisting).
 // - each block as body "block_<i>" (i its index in the list) with a free joint: a cube box, a
-//   cylinder, a semicircle as slices of boxes, an arch as its top and legs; mass from the
+//   cylinder (with a massless inscribed square prism so its flat faces rest on several
+//   points), a semicircle as slices of boxes, an arch as its top and legs; mass from the
 //   volume at the blocks' density, their friction.
 // - collision filter: arm geoms never touch each other (contype 2, conaffinity 1); blocks,
 //   board and floor (contype 1, conaffinity 3) touch everything.
