@@ -94,18 +94,20 @@ void add_log_level_option(CLI::App& app, GlobalOptions& globals);
 void start_logging(const std::string& level);
 
 // The subcommands, by concern. A new group: a file with its register function, declared
-// here and called from main().
-void register_motion_commands(Registry& r);      // commands/motion.cpp: fk state torque gripper
-                                                 //   home sleep move ik
-void register_recovery_commands(Registry& r);    // commands/recovery.cpp: clear-fault reboot
-void register_teach_commands(Registry& r);       // commands/teach.cpp: record plot teach repeat
-void register_pick_place_commands(Registry& r);  // commands/pick_place.cpp: pick place
+// here and called from main(). The arm's operations themselves (moves, teach and repeat,
+// pick and place, click, contests) are host/ops's, which the station runs too: these files
+// parse the command line and print the results.
+void register_motion_commands(Registry& r);      // motion.cpp: fk state torque gripper home
+                                                 //   sleep move ik
+void register_recovery_commands(Registry& r);    // recovery.cpp: clear-fault reboot
+void register_teach_commands(Registry& r);       // teach.cpp: record plot teach repeat
+void register_pick_place_commands(Registry& r);  // pick_place.cpp: pick place
 void register_vision_commands(Registry& r);      // vision_commands.cpp: calibrate birdseye detect
-void register_colour_command(Registry& r);       // commands/colour.cpp: calibrate-colours
+void register_colour_command(Registry& r);       // colour.cpp: calibrate-colours
 void register_intrinsics_command(Registry& r);   // intrinsics_command.cpp: calibrate-intrinsics
-void register_world_command(Registry& r);        // commands/world.cpp: world
-void register_task_commands(Registry& r);        // commands/contest.cpp: contest click
-void register_score_command(Registry& r);        // commands/score.cpp: score
-void register_station_command(Registry& r);      // commands/station.cpp: station
+void register_world_command(Registry& r);        // world.cpp: world
+void register_task_commands(Registry& r);        // contest.cpp: contest click
+void register_score_command(Registry& r);        // score.cpp: score
+void register_station_command(Registry& r);      // station.cpp: station
 
 }  // namespace armlab::host::cli

@@ -289,11 +289,15 @@ struct Station::Impl {
 
   json emergency_stop() {
     jobs->interrupt();
-    // On the commands' thread: in lockstep only the station's own threads wait on the clock.
-    (void)jobs->run_now([this] {
+    // At once, from this thread, queued behind nothing; in lockstep on the commands' thread,
+    // as only the station's own threads may wait on the clock.
+    if (clock::simulated() == nullptr)
       observer->emergency_stop();
-      return json{{"stopped", true}};
-    });
+    else
+      (void)jobs->run_now([this] {
+        observer->emergency_stop();
+        return json{{"stopped", true}};
+      });
     log.add("emergency-stop", "emergency stop");
     return json{{"stopped", true}};
   }
