@@ -16,15 +16,16 @@ using test::Arm;
 
 constexpr double kEdge = 0.025;  // [m]
 
-// Arm angles that put the tool point `height` [m] above the board pointing straight down,
-// with the shoulder at `shoulder` [rad]: the elbow found by bisection, the wrist making
-// the pitch a quarter turn.
-std::vector<double> reach_down(const kin::ArmKinematics& k, double shoulder, double height) {
+// Arm angles that put the tool point `height` [m] above the board pitched `pitch` [rad]
+// down (a quarter turn: straight down), with the shoulder at `shoulder` [rad]: the elbow
+// found by bisection, the wrist making the pitch.
+std::vector<double> reach_down(const kin::ArmKinematics& k, double shoulder, double height,
+                               double pitch = kPi / 2) {
   double lo = 0.0, hi = 1.6;
   kin::JointAngles q{};
   for (int i = 0; i < 60; ++i) {
     const double elbow = 0.5 * (lo + hi);
-    q = {0.0, shoulder, elbow, kPi / 2 - shoulder - elbow, 0.0};
+    q = {0.0, shoulder, elbow, pitch - shoulder - elbow, 0.0};
     (k.fk_world(q).translation().z() > height ? lo : hi) = elbow;
   }
   return {q[0], q[1], q[2], q[3], q[4], 0.9};  // gripper horn open
@@ -102,6 +103,36 @@ TEST(PhysicsGrasp, EffortBelowTheTrainsFrictionNeverCloses) {
   const GraspRun run = grasp_and_lift(-0.01 * kFullPwm, -0.01 * kFullPwm);
   EXPECT_LT(run.squeeze, 1e-3) << "pad force " << run.squeeze << " N";
   EXPECT_LT(run.cube_rise, 0.002) << "cube rose " << run.cube_rise << " m";
+}
+
+TEST(PhysicsGrasp, FingersPressedIntoTheBoardOverloadTheWrist) {
+  // Given the gripper pitched 45 degrees down, its fingertips 5 mm over the board, and the
+  // wrist's goal 1 rad further down (the tips would go through the board),
+  const Arm arm = test::shipped_arm();
+  const kin::ArmKinematics k(arm.config);
+  const std::vector<double> above = reach_down(k, 0.4, 0.005, kPi / 4);
+  std::vector<double> below = above;
+  below[3] += 1.0;
+  PhysicsWorld world(arm.config, arm.dynamics, {}, {}, above);
+  test::ServoRig rig(arm, below, 0);
+  // when the servos press on for 3 s,
+  std::size_t wrist = 0;
+  for (std::size_t s = 0; s < arm.config.servos.size(); ++s) {
+    if (arm.config.servos[s].joint == "wrist_angle") wrist = s;
+  }
+  double tripped_at = -1, peak_load = 0;
+  for (int s = 0; s < 300 && tripped_at < 0; ++s) {
+    rig.run(world, 0.01);
+    peak_load = std::max(peak_load, std::abs(rig.drive(wrist).load_permille()));
+    if (rig.drive(wrist).overloaded()) tripped_at = world.time();
+  }
+  std::printf("wrist peak load %.0f per mille, tripped at %.3f s\n", peak_load, tripped_at);
+  // then its Present Load reaches its maximum and, held there, Overload trips.
+  // (1000 at the PWM Limit held still; the wrist still creeps a little against the board.)
+  EXPECT_GE(peak_load, 990.0) << "peak load " << peak_load;
+  EXPECT_GT(tripped_at, arm.dynamics.motor("XL430-W250").overload_time)
+      << "tripped at " << tripped_at << " s";
+  EXPECT_LT(tripped_at, 2.5) << "tripped at " << tripped_at << " s";
 }
 
 }  // namespace
