@@ -162,6 +162,24 @@ TEST(PhysicsWorld, LeaningTowerFalls) {
       << "top moved " << (run.top_end - run.top_start).norm() << " m";
 }
 
+TEST(PhysicsWorld, SameInputsGiveTheSameStatesBitForBit) {
+  // A falling tower is chaotic: any difference between two runs would grow and show.
+  const Arm arm = shipped_arm();
+  const std::vector<Block> blocks = tower(8, 0.025, 0.2, 0.3, 0.3 * 0.025);
+  PhysicsWorld a(arm.config, arm.dynamics, blocks), b(arm.config, arm.dynamics, blocks);
+  test::ServoRig rig_a(arm, {}), rig_b(arm, {});
+  rig_a.run(a, 2.0);
+  rig_b.run(b, 2.0);
+  for (std::size_t i = 0; i < blocks.size(); ++i) {
+    EXPECT_EQ(a.block_pose(i).matrix(), b.block_pose(i).matrix()) << "block " << i;
+  }
+  for (std::size_t j = 0; j < a.joint_count(); ++j) {
+    EXPECT_EQ(a.joint_position(j), b.joint_position(j)) << "joint " << j;
+  }
+  EXPECT_GT((a.block_pose(7).translation() - blocks[7].pose.translation()).norm(), 0.05)
+      << "the tower was to fall";
+}
+
 // Gravity's torque [N m] about the shoulder axis with every joint at zero, from the URDF
 // masses and centres of mass alone: sum of m g x over the links past the shoulder, x the
 // centre of mass's distance forward of the shoulder axis (link frames align with the base
