@@ -5,16 +5,20 @@
 // is taken out: the port's enter/leave hooks add it up and each iteration reports its
 // manual time without it, so the figure is the controller's own work per cycle: decoding
 // the replies, the checks, sampling, limits and encoding the goals. The emulator's
-// physics (ServoBus::advance) runs between cycles, outside the timing.
+// physics (ServoBus::advance) runs between cycles, outside the timing. Counters p50_ns and
+// p10_ns are the median and tenth percentile of the single cycles: on a shared machine the
+// reported mean carries every preemption, they the cycle's own cost.
 //
 //   BM_CycleHold        torque on, holding still (goals unchanged, health reads now and then)
 //   BM_CycleTrajectory  the waist and elbow swinging on cubic trajectories, renewed as they end
 //   BM_CycleTorqueOff   teach mode: reads only, the setpoint following the arm
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <chrono>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "armlab/common/arm_config.hpp"
 #include "armlab/controller/bus_master.hpp"
@@ -49,7 +53,7 @@ struct Rig {
   std::array<armlab::controller::TrajectoryExecutor, 2> executors{};
   std::size_t next_executor = 0;
   Clock::time_point base = Clock::now() + std::chrono::seconds(1);
-  double t = 0;  // [s] simulated
+  double t = 0;          // [s] simulated
   CommandResult last{};  // of the last command
 
   Rig() {
@@ -101,14 +105,35 @@ armlab::controller::Trajectory swing(const Rig& rig, double waist, double elbow,
   return t;
 }
 
+// Per-cycle times [ns], for their median and tenth percentile: on a shared machine the mean
+// carries every preemption, the median and p10 the cycle's own cost.
+class Samples {
+ public:
+  Samples() { ns_.reserve(1U << 22); }
+  void add(double ns) {
+    if (ns_.size() < ns_.capacity()) ns_.push_back(ns);
+  }
+  void report(benchmark::State& state) {
+    if (ns_.empty()) return;
+    std::sort(ns_.begin(), ns_.end());
+    state.counters["p10_ns"] = ns_[ns_.size() / 10];
+    state.counters["p50_ns"] = ns_[ns_.size() / 2];
+  }
+
+ private:
+  std::vector<double> ns_;
+};
+
 // Times one cycle per iteration, the emulator's share taken out.
-void time_cycle(benchmark::State& state, Rig& rig) {
+void time_cycle(benchmark::State& state, Rig& rig, Samples& samples) {
   const Clock::time_point now = rig.advance();
   g_in_emulator = Clock::duration{};
   const Clock::time_point start = Clock::now();
   rig.core.cycle(now);
   const Clock::duration spent = Clock::now() - start - g_in_emulator;
-  state.SetIterationTime(std::chrono::duration<double>(spent).count());
+  const double seconds = std::chrono::duration<double>(spent).count();
+  state.SetIterationTime(seconds);
+  samples.add(seconds * 1e9);
   armlab::controller::TrajectoryEvent e;
   while (rig.core.pop_event(e)) {
   }
@@ -117,7 +142,9 @@ void time_cycle(benchmark::State& state, Rig& rig) {
 void BM_CycleHold(benchmark::State& state) {
   auto rig = std::make_unique<Rig>();  // large (two executors): not on the stack
   if (!rig->command(Command::Kind::kTorqueOn)) state.SkipWithError("torque on failed");
-  for (auto _ : state) time_cycle(state, *rig);
+  Samples samples;
+  for (auto _ : state) time_cycle(state, *rig, samples);
+  samples.report(state);
   state.counters["extra"] = static_cast<double>(rig->core.extra_done());
 }
 
@@ -127,6 +154,7 @@ void BM_CycleTrajectory(benchmark::State& state) {
   const auto out = std::make_unique<armlab::controller::Trajectory>(swing(*rig, 0.5, 0.0, 3.0));
   const auto back = std::make_unique<armlab::controller::Trajectory>(swing(*rig, -0.5, 1.2, 3.0));
   int moves = 0;
+  Samples samples;
   for (auto _ : state) {
     if (rig->core.state().motion == armlab::controller::Motion::kHold) {
       if (!rig->command(Command::Kind::kTrajectory, moves++ % 2 == 0 ? out.get() : back.get()))
@@ -135,14 +163,17 @@ void BM_CycleTrajectory(benchmark::State& state) {
                              std::to_string(static_cast<int>(rig->last.rejection.rule)))
                                 .c_str());
     }
-    time_cycle(state, *rig);
+    time_cycle(state, *rig, samples);
   }
+  samples.report(state);
   state.counters["moves"] = moves;
 }
 
 void BM_CycleTorqueOff(benchmark::State& state) {
   auto rig = std::make_unique<Rig>();
-  for (auto _ : state) time_cycle(state, *rig);
+  Samples samples;
+  for (auto _ : state) time_cycle(state, *rig, samples);
+  samples.report(state);
 }
 
 BENCHMARK(BM_CycleHold)->UseManualTime()->Unit(benchmark::kNanosecond);

@@ -44,35 +44,10 @@ void BusProcedures::finish(Code code, Why why, Lifecycle lifecycle) noexcept {
   rebooting_ = 0;
 }
 
-bool BusProcedures::wants_exchange() const noexcept {
-  switch (step_) {
-    case Step::kTorque:
-    case Step::kReboot:
-    case Step::kRestoreProfile:
-    case Step::kRestoreTorque:
-      return true;
-    case Step::kRebootWait:
-      return !in_read_[servo_];  // a servo outside the state read is asked whether it is back
-    case Step::kNone:
-      break;
-  }
-  return false;
-}
-
 void BusProcedures::reboot_back() noexcept {
   step_ = Step::kRestoreProfile;
   restore_index_ = 0;
   tries_ = 0;
-}
-
-void BusProcedures::after_read(bool servo_fresh, Clock::time_point now,
-                               Lifecycle lifecycle) noexcept {
-  if (step_ != Step::kRebootWait || !in_read_[servo_]) return;
-  if (servo_fresh) {
-    reboot_back();
-  } else if (now > until_) {
-    finish(Code::kBusError, Why::kRebootNotBack, lifecycle);
-  }
 }
 
 std::uint16_t BusProcedures::restore_address() const noexcept {

@@ -2,8 +2,6 @@
 
 #include <algorithm>
 
-#include "armlab/dxl/control_table.hpp"
-
 namespace armlab::controller {
 
 ServoWatch::ServoWatch(const ArmConfig& config, const ServoMask& in_state_read) noexcept
@@ -51,21 +49,6 @@ ServoWatch::Finding ServoWatch::after_read(std::span<const ServoReading> reading
   return f;
 }
 
-bool ServoWatch::note_status(std::size_t i, std::uint8_t error) noexcept {
-  if ((error & dxl::kAlertBit) == 0) {
-    known_[i] = 0;
-    alert_[i] = false;
-    return false;
-  }
-  if (known_[i] != 0 || alert_[i]) return false;
-  alert_[i] = true;
-  return true;
-}
-
-void ServoWatch::tick(bool in_fault) noexcept {
-  if (++cycles_ % health_every_ == 0 && !in_fault) health_due_ = true;
-}
-
 std::size_t ServoWatch::begin_health_read() noexcept {
   health_due_ = false;
   const std::size_t i = health_next_;
@@ -105,13 +88,6 @@ ServoWatch::Finding ServoWatch::health_read(std::size_t i, bool answered, std::u
     f.servo = i;
   }
   return f;
-}
-
-std::size_t ServoWatch::alerted_servo() const noexcept {
-  for (std::size_t i = 0; i < servos_; ++i) {
-    if (alert_[i]) return i;
-  }
-  return kNone;
 }
 
 void ServoWatch::hardware_error_read(std::size_t i, std::uint8_t bits) noexcept {

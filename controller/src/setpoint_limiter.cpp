@@ -5,12 +5,6 @@
 
 namespace armlab::controller {
 
-double SetpointLimiter::interval(Clock::time_point now,
-                                 Clock::time_point last_cycle) const noexcept {
-  if (last_cycle == Clock::time_point{}) return period_;
-  return std::clamp(std::chrono::duration<double>(now - last_cycle).count(), 0.0, 2 * period_);
-}
-
 bool SetpointLimiter::limit(const Setpoint& previous, Setpoint& next, double interval,
                             Goals& goals) const noexcept {
   bool finite = true;

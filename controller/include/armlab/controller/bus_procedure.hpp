@@ -63,7 +63,14 @@ class BusProcedures {
   void interrupt(Lifecycle lifecycle) noexcept;
 
   // The cycle: after the state read (the rebooting servo answered it, or not yet).
-  void after_read(bool servo_fresh, Clock::time_point now, Lifecycle lifecycle) noexcept;
+  void after_read(bool servo_fresh, Clock::time_point now, Lifecycle lifecycle) noexcept {
+    if (step_ != Step::kRebootWait || !in_read_[servo_]) return;
+    if (servo_fresh) {
+      reboot_back();
+    } else if (now > until_) {
+      finish(CommandResult::Code::kBusError, CommandResult::Why::kRebootNotBack, lifecycle);
+    }
+  }
   // The exchange wanted this cycle (kNone: waiting for goals to be written first).
   [[nodiscard]] Exchange next(bool goals_written) const noexcept;
   // The exchange next() asked for was made; `answered`: it succeeded. May change `lifecycle`.
@@ -73,7 +80,10 @@ class BusProcedures {
   [[nodiscard]] Step step() const noexcept { return step_; }
   // Whether next() would ask for an exchange (a reboot's wait needs one only for a servo
   // outside the state read).
-  [[nodiscard]] bool wants_exchange() const noexcept;
+  [[nodiscard]] bool wants_exchange() const noexcept {
+    if (step_ == Step::kRebootWait) return !in_read_[servo_];
+    return step_ != Step::kNone;
+  }
   [[nodiscard]] bool torque_write_next() const noexcept { return step_ == Step::kTorque; }
   [[nodiscard]] bool torque_coming() const noexcept { return step_ == Step::kTorque && target_; }
   // Goals that torque goes on over must be written: they never give way.

@@ -22,6 +22,7 @@
 #include "armlab/common/arm_config.hpp"
 #include "armlab/controller/bus_master.hpp"
 #include "armlab/controller/control_types.hpp"
+#include "armlab/dxl/protocol.hpp"
 
 namespace armlab::controller {
 
@@ -47,9 +48,20 @@ class ServoWatch {
   [[nodiscard]] Finding after_read(std::span<const ServoReading> readings, Clock::time_point now,
                                    std::size_t exempt) noexcept;
   // A status's error byte from servo i: true when it raises a new alert.
-  [[nodiscard]] bool note_status(std::size_t i, std::uint8_t error) noexcept;
+  [[nodiscard]] bool note_status(std::size_t i, std::uint8_t error) noexcept {
+    if ((error & dxl::kAlertBit) == 0) {
+      known_[i] = 0;
+      alert_[i] = false;
+      return false;
+    }
+    if (known_[i] != 0 || alert_[i]) return false;
+    alert_[i] = true;
+    return true;
+  }
   // One more cycle: a health read falls due every health_every cycles, none in fault.
-  void tick(bool in_fault) noexcept;
+  void tick(bool in_fault) noexcept {
+    if (++cycles_ % health_every_ == 0 && !in_fault) health_due_ = true;
+  }
 
   // The health read: which servo (the schedule moves on), then its reply.
   [[nodiscard]] std::size_t begin_health_read() noexcept;
@@ -60,7 +72,12 @@ class ServoWatch {
   [[nodiscard]] bool health_due() const noexcept { return health_due_; }
 
   // The first servo whose alert waits for its error bits (kNone: none), and their reply.
-  [[nodiscard]] std::size_t alerted_servo() const noexcept;
+  [[nodiscard]] std::size_t alerted_servo() const noexcept {
+    for (std::size_t i = 0; i < servos_; ++i) {
+      if (alert_[i]) return i;
+    }
+    return kNone;
+  }
   void hardware_error_read(std::size_t i, std::uint8_t bits) noexcept;
   // The first servo with a latched or alerted hardware error (kNone: none), and its bits.
   [[nodiscard]] std::size_t erring_servo() const noexcept;

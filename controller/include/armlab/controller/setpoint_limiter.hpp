@@ -13,6 +13,7 @@
 // the bus, never allocates.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cstdint>
@@ -34,7 +35,11 @@ class SetpointLimiter {
 
   // [s] the interval a step is limited over: since `last_cycle` (none yet: one period),
   // within [0, 2 periods].
-  [[nodiscard]] double interval(Clock::time_point now, Clock::time_point last_cycle) const noexcept;
+  [[nodiscard]] double interval(Clock::time_point now,
+                                Clock::time_point last_cycle) const noexcept {
+    if (last_cycle == Clock::time_point{}) return period_;
+    return std::clamp(std::chrono::duration<double>(now - last_cycle).count(), 0.0, 2 * period_);
+  }
   // Makes `next` safe after `previous` over `interval` [s] and fills `goals`. Returns false
   // when `next` was not finite (it is then `previous` at rest, limited as well).
   [[nodiscard]] bool limit(const Setpoint& previous, Setpoint& next, double interval,
