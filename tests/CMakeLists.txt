@@ -31,7 +31,7 @@ endfunction()
 
 armlab_unit_test(common armlab::common armlab::auth armlab::kinematics armlab::workspace)
 armlab_unit_test(io armlab::io armlab::common)
-armlab_unit_test(controller armlab::controller armlab::hil armlab::common)
+armlab_unit_test(controller armlab::controller armlab::hil armlab::proto armlab::io armlab::common)
 if(ARMLAB_COMPONENTS STREQUAL "all")
   # camera_test detects the rendered AprilTags with libapriltag (target from hil/CMakeLists.txt).
   armlab_unit_test(hil armlab::hil armlab::host_motion armlab::host_clients armlab::common PkgConfig::ARMLAB_APRILTAG)
