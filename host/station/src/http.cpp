@@ -289,15 +289,12 @@ struct Station::Impl {
 
   json emergency_stop() {
     jobs->interrupt();
-    // At once, from this thread, queued behind nothing; in lockstep on the commands' thread,
-    // as only the station's own threads may wait on the clock.
-    if (clock::simulated() == nullptr)
+    // On the commands' thread, as every command the station sends the controller: in
+    // lockstep only the station's own threads may wait on the clock.
+    (void)jobs->run_now([this] {
       observer->emergency_stop();
-    else
-      (void)jobs->run_now([this] {
-        observer->emergency_stop();
-        return json{{"stopped", true}};
-      });
+      return json{{"stopped", true}};
+    });
     log.add("emergency-stop", "emergency stop");
     return json{{"stopped", true}};
   }
