@@ -41,6 +41,7 @@ if(ARMLAB_COMPONENTS STREQUAL "all")
                    PkgConfig::ARMLAB_APRILTAG nlohmann_json::nlohmann_json)
   armlab_unit_test(score armlab::host_score armlab::hil armlab::common nlohmann_json::nlohmann_json)
   armlab_unit_test(task armlab::host_task armlab::host_score armlab::hil armlab::common)
+  armlab_unit_test(ops armlab::host_ops armlab::kinematics armlab::common)
   armlab_unit_test(cli armlab::host_cli armlab::common)
   # The physics twin (MuJoCo; hil/physics), once its library is there.
   if(TARGET armlab::hil_physics)
