@@ -67,9 +67,9 @@ target_link_libraries(world_bench PRIVATE armlab::hil armlab::kinematics benchma
 target_compile_definitions(world_bench PRIVATE ARMLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # Microseconds per step of the physics twin (MuJoCo) with the arm and 6, 12, 20 blocks
-# (bench/physics_bench.cpp), when hil/physics is built.
-if(TARGET armlab::hil_physics)
+# (bench/physics_bench.cpp), when hil/world is built.
+if(TARGET armlab::hil_world)
   add_executable(physics_bench physics_bench.cpp)
-  target_link_libraries(physics_bench PRIVATE armlab::hil_physics armlab::hil benchmark::benchmark armlab::options)
+  target_link_libraries(physics_bench PRIVATE armlab::hil_world benchmark::benchmark armlab::options)
   target_include_directories(physics_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/unit)
 endif()

@@ -1,4 +1,4 @@
-// Wall time per step of the physics twin (armlab::hil_physics: MuJoCo) with the arm held by
+// Wall time per step of the physics twin (armlab::hil_world: MuJoCo) with the arm held by
 // its servos' drives and 6, 12 or 20 blocks resting on the board, in rows of cubes with
 // every third one on another, and how many times real time that runs.
 #include <benchmark/benchmark.h>

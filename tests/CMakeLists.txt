@@ -43,9 +43,9 @@ if(ARMLAB_COMPONENTS STREQUAL "all")
   armlab_unit_test(task armlab::host_task armlab::host_score armlab::hil armlab::common)
   armlab_unit_test(ops armlab::host_ops armlab::kinematics armlab::common)
   armlab_unit_test(cli armlab::host_cli armlab::common)
-  # The physics twin (MuJoCo; hil/physics), once its library is there.
-  if(TARGET armlab::hil_physics)
-    armlab_unit_test(physics armlab::hil_physics armlab::hil armlab::common)
+  # The physics twin (MuJoCo; hil/world).
+  if(TARGET armlab::hil_world)
+    armlab_unit_test(physics armlab::hil_world armlab::hil_bus armlab::common)
   endif()
 endif()
 

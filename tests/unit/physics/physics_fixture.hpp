@@ -9,7 +9,7 @@
 #include "armlab/common/arm_config.hpp"
 #include "armlab/hil/physics/dynamics_config.hpp"
 #include "armlab/hil/physics/physics_world.hpp"
-#include "armlab/hil/physics/servo_drive.hpp"
+#include "armlab/hil/servo_drive.hpp"
 #include "armlab/hil/scene.hpp"
 
 namespace armlab::hil::physics::test {

@@ -1,5 +1,5 @@
 // The servo drive alone (no MuJoCo): the firmware's position loop, PWM and the DC motor line.
-#include "armlab/hil/physics/servo_drive.hpp"
+#include "armlab/hil/servo_drive.hpp"
 
 #include <gtest/gtest.h>
 

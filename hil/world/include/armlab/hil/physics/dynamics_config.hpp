@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "armlab/hil/servo_drive.hpp"  // MotorModel
+
 namespace armlab::hil::physics {
 
 // One URDF link's inertial. `com` [m] in the link's frame; `inertia` (ixx, iyy, izz) and
@@ -34,20 +36,6 @@ struct JointDynamics {
   double armature = 0;
   double friction = 0;
   double damping = 0;
-};
-
-// A servo's DC motor seen at its output shaft, at the rated 12 V.
-struct MotorModel {
-  std::string model;         // e.g. "XM430-W350"
-  double gear_ratio = 1;     // [-] (informational: the figures below are at the output)
-  double stall_torque = 0;   // [N m]
-  double stall_current = 0;  // [A]
-  double no_load_speed = 0;  // [rad/s]
-  double overload_time = 0;  // [s] saturated this long -> Overload Error
-  // [A / (N m)] at the output: current per torque (stall_current / stall_torque).
-  [[nodiscard]] double torque_constant_inverse() const noexcept {
-    return stall_current / stall_torque;
-  }
 };
 
 // Wood blocks: density [kg/m^3]; friction: sliding [-], torsional [m], rolling [m].

@@ -1,11 +1,11 @@
-#include "armlab/hil/physics/servo_drive.hpp"
+#include "armlab/hil/servo_drive.hpp"
 
 #include <algorithm>
 #include <cmath>
 
 #include "armlab/common/arm_config.hpp"
 
-namespace armlab::hil::physics {
+namespace armlab::hil {
 
 double motor_torque(const MotorModel& motor, double u, double speed) noexcept {
   return motor.stall_torque * (std::clamp(u, -1.0, 1.0) - speed / motor.no_load_speed);
@@ -69,4 +69,4 @@ double ServoDrive::load_permille() const noexcept {
   return std::clamp(1000.0 * torque_ / motor_.stall_torque, -1000.0, 1000.0);
 }
 
-}  // namespace armlab::hil::physics
+}  // namespace armlab::hil

@@ -26,9 +26,24 @@
 
 #include <cstdint>
 
-#include "armlab/hil/physics/dynamics_config.hpp"
+#include <string>
 
-namespace armlab::hil::physics {
+namespace armlab::hil {
+
+// A servo's DC motor seen at its output shaft, at the rated 12 V (config/rx200.yaml's
+// dynamics.motors; facts in RX200_DYNAMICS.md).
+struct MotorModel {
+  std::string model;         // e.g. "XM430-W350"
+  double gear_ratio = 1;     // [-] (informational: the figures below are at the output)
+  double stall_torque = 0;   // [N m]
+  double stall_current = 0;  // [A]
+  double no_load_speed = 0;  // [rad/s]
+  double overload_time = 0;  // [s] saturated this long -> Overload Error
+  // [A / (N m)] at the output: current per torque (stall_current / stall_torque).
+  [[nodiscard]] double torque_constant_inverse() const noexcept {
+    return stall_current / stall_torque;
+  }
+};
 
 inline constexpr double kFirmwareTick = 0.001;  // [s] the position loop's period (assumed)
 inline constexpr double kFullPwm = 885;         // [0.113 %] PWM that is 100 % of the supply
@@ -83,4 +98,4 @@ class ServoDrive {
   bool overloaded_ = false;
 };
 
-}  // namespace armlab::hil::physics
+}  // namespace armlab::hil
