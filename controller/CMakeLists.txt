@@ -5,6 +5,7 @@ add_library(armlab_controller
   src/command_codec.cpp
   src/command_lock.cpp
   src/command_server.cpp
+  src/command_server_sessions.cpp
   src/bus_budget.cpp
   src/bus_procedure.cpp
   src/command_gate.cpp
@@ -18,6 +19,7 @@ add_library(armlab_controller
   src/serial_baud.cpp
   src/serial_port.cpp
   src/servo_watch.cpp
+  src/session_pool.cpp
   src/setpoint_limiter.cpp
   src/state_stream.cpp
 )

@@ -14,7 +14,10 @@ namespace pb = armlab::controller::v1;
 
 namespace {
 
+// Six significant digits at most (never a 300-digit number); what is not finite by name.
 std::string num(double v) {
+  if (std::isnan(v)) return "nan";  // never "-nan"
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
   std::ostringstream s;
   s << v;
   return s.str();
@@ -114,14 +117,26 @@ std::string pick_interpolation(const pb::JointTrajectory& m, bool has_v, bool ha
   }
 }
 
+// Finite, >= 0 and at most the physical maximum (a larger one would switch the aborts off).
 std::string take_tolerances(const pb::JointTrajectory& m, Trajectory& t) {
-  const std::pair<const char*, double> tolerances[] = {
-      {"path_tolerance", m.path_tolerance()},
-      {"goal_tolerance", m.goal_tolerance()},
-      {"goal_time_tolerance", m.goal_time_tolerance()}};
-  for (const auto& [name, tol] : tolerances) {
-    if (!std::isfinite(tol) || tol < 0)
-      return std::string(name) + " " + num(tol) + ": tolerances must be finite and >= 0";
+  struct Tolerance {
+    const char* name;
+    double value;
+    double max;
+    const char* unit;
+  };
+  const Tolerance tolerances[] = {
+      {"path_tolerance", m.path_tolerance(), kMaxTolerance, "rad"},
+      {"goal_tolerance", m.goal_tolerance(), kMaxTolerance, "rad"},
+      {"goal_time_tolerance", m.goal_time_tolerance(), kMaxGoalTimeTolerance, "s"}};
+  for (const Tolerance& tol : tolerances) {
+    if (!std::isfinite(tol.value) || tol.value < 0)
+      return std::string(tol.name) + " " + num(tol.value) + ": tolerances must be finite and >= 0";
+    if (tol.value > tol.max) {
+      return std::string(tol.name) + " " + num(tol.value) + " " + tol.unit +
+             " exceeds the largest allowed, " + num(tol.max) + " " + tol.unit +
+             " (0 takes the controller's default)";
+    }
   }
   t.path_tolerance = m.path_tolerance();
   t.goal_tolerance = m.goal_tolerance();
@@ -251,6 +266,9 @@ DecodedCommand decode_command(const ArmConfig& config, const pb::ClientMessage& 
     case pb::ClientMessage::kClearFault:
       d.command.kind = Command::Kind::kClearFault;
       return d;
+    case pb::ClientMessage::kResetEmergencyStop:
+      d.command.kind = Command::Kind::kResetEmergencyStop;
+      return d;
     default:
       d.error = "empty message: set one command";
       return d;
@@ -323,6 +341,9 @@ std::string result_message(const ArmConfig& config, const CommandResult& r) {
     }
     case CommandResult::Why::kInterrupted:
       return "interrupted by an emergency stop";
+    case CommandResult::Why::kEstopLatched:
+      return "the emergency stop is latched: nothing moves and torque stays as it is until "
+             "ResetEmergencyStop (armlab-host reset-estop)";
   }
   return "";
 }
@@ -410,7 +431,8 @@ void fill_joint_state(const ArmConfig& config, const StateSnapshot& x, pb::Joint
 }
 
 void fill_controller_status(const ArmConfig& config, const LoopState& st,
-                            const std::string& command_client, pb::ControllerStatus& out) {
+                            const std::string& command_client, pb::ControllerStatus& out,
+                            const std::string& estop_from) {
   const StateSnapshot& x = st.state;
   out.set_lifecycle(to_pb(x.lifecycle));
   if (x.fault == StateSnapshot::FaultReason::kReadFailures) {
@@ -441,6 +463,15 @@ void fill_controller_status(const ArmConfig& config, const LoopState& st,
   l->set_reads_given_way(st.reads_given_way);
   out.set_command_client(command_client);
   out.set_moving(x.motion != Motion::kHold);
+  if (x.estop_latched) {
+    out.set_estop_latched(true);
+    out.set_estop_stamp_ns(x.estop_stamp_ns);
+    // Assigned into the string kept from the last message: no allocation once grown.
+    if (estop_from.empty())
+      out.set_estop_reason("emergency stop");
+    else
+      out.set_estop_reason(estop_from);
+  }
 }
 
 }  // namespace armlab::controller

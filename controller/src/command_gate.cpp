@@ -13,6 +13,13 @@ CommandGate::Verdict refuse(Code code, Why why) noexcept {
   v.why = why;
   return v;
 }
+
+// What an emergency stop's latch holds back: whatever could set the arm or the gripper moving.
+bool moves(Command::Kind kind) noexcept {
+  using K = Command::Kind;
+  return kind == K::kTrajectory || kind == K::kTorqueOn || kind == K::kGripperOpen ||
+         kind == K::kGripperClose || kind == K::kGripperPosition;
+}
 }  // namespace
 
 CommandGate::Verdict CommandGate::admit(Command::Kind kind, const View& view) noexcept {
@@ -20,6 +27,7 @@ CommandGate::Verdict CommandGate::admit(Command::Kind kind, const View& view) no
   const bool active = view.lifecycle == Lifecycle::kActive;
   const bool fault = view.lifecycle == Lifecycle::kFault;
   const Verdict not_active = refuse(Code::kNotAllowed, fault ? Why::kInFault : Why::kNotActive);
+  if (view.estop_latched && moves(kind)) return refuse(Code::kNotAllowed, Why::kEstopLatched);
   switch (kind) {
     case K::kTrajectory:
       if (!active || !view.trajectory_given) return not_active;
@@ -49,6 +57,8 @@ CommandGate::Verdict CommandGate::admit(Command::Kind kind, const View& view) no
       if (!view.servo_known) return refuse(Code::kInvalid, Why::kUnknownServo);
       // A rebooting servo lets go of its joint: only while the arm holds still.
       if (view.motion != Motion::kHold) return refuse(Code::kNotAllowed, Why::kRebootWhileMoving);
+      return {};
+    case K::kResetEmergencyStop:
       return {};
     case K::kClearFault:
       // The reads go on in the fault state: the last cycle's tells whether the bus answers.

@@ -298,6 +298,7 @@ CommandGate::View ControlCore::gate_view(bool trajectory_given, std::size_t serv
   view.trajectory_given = trajectory_given;
   view.servo_known = servo < state_.servos;
   view.bus_answering = watch_.consecutive_failures() == 0;
+  view.estop_latched = state_.estop_latched;
   const std::size_t erring = watch_.erring_servo();
   view.servo_erring = erring != ServoWatch::kNone;
   if (view.servo_erring) {
@@ -328,6 +329,12 @@ bool ControlCore::apply(const Command& c, TrajectoryExecutor* prepared, std::siz
       break;
     case K::kEmergencyStop:
       emergency_stop(r);
+      if (!state_.estop_latched) {  // the first stop's time and sender are the latch's
+        state_.estop_latched = true;
+        state_.estop_stamp_ns =
+            std::chrono::duration_cast<std::chrono::nanoseconds>(now.time_since_epoch()).count();
+        state_.estop_session = c.session;
+      }
       break;
     case K::kTorqueOn:
       torque_on(r);
@@ -351,6 +358,11 @@ bool ControlCore::apply(const Command& c, TrajectoryExecutor* prepared, std::siz
       break;
     case K::kClearFault:
       if (state_.lifecycle == Lifecycle::kFault) clear_fault();
+      break;
+    case K::kResetEmergencyStop:
+      state_.estop_latched = false;
+      state_.estop_stamp_ns = 0;
+      state_.estop_session = 0;
       break;
   }
   return false;

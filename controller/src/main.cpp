@@ -49,7 +49,61 @@ struct Options {
   bool no_realtime = false;
   std::string token_file;
   std::string lockstep;
+  armlab::controller::ServerLimits server;
+  double hello_deadline = 1.0;      // [s]
+  double reserved_lifetime = 10.0;  // [s]
+  double commander_stall = 2.0;     // [s]
+  double commander_silence = 3.0;   // [s]
 };
+
+// [s] -> ms, as the server keeps them.
+std::chrono::milliseconds ms(double seconds) {
+  return std::chrono::milliseconds(static_cast<std::int64_t>(seconds * 1000.0 + 0.5));
+}
+
+// The session options: each a number with its default shown and its range checked.
+template <typename T, typename Bound>
+void add_limit(CLI::App& app, const std::string& name, T& value, const std::string& help, Bound low,
+               Bound high) {
+  app.add_option(name, value, help)->capture_default_str()->check(CLI::Range(low, high));
+}
+
+void add_session_options(CLI::App& app, Options& o) {
+  add_limit(app, "--max-clients", o.server.max_clients,
+            "Sessions past Hello at once (observers and the commander)", 1, 256);
+  add_limit(app, "--waiting-sessions", o.server.max_waiting,
+            "Connections waiting for their Hello (and authentication) at once, in a pool of "
+            "their own that never takes a place past Hello; when full, a new connection takes "
+            "the place of the oldest waiting one",
+            1, 1024);
+  add_limit(app, "--hello-deadline", o.hello_deadline,
+            "Seconds a connection has to complete Hello (and authentication) before it is closed",
+            0.05, 60.0);
+  add_limit(app, "--reserved-sessions", o.server.reserved,
+            "Places past Hello kept for stopping the arm when every --max-clients place is "
+            "taken: such a session may only send EmergencyStop, ResetEmergencyStop, Heartbeat "
+            "and SetStreamRate, and is closed after --reserved-lifetime",
+            0, 64);
+  add_limit(app, "--reserved-lifetime", o.reserved_lifetime,
+            "Seconds a session in a reserved place is kept", 0.5, 3600.0);
+  add_limit(app, "--commander-stall", o.commander_stall,
+            "Seconds the commander's output may stay undrained (it stopped reading its socket) "
+            "before it loses the command lock and the arm stops and holds",
+            0.1, 600.0);
+  add_limit(app, "--commander-silence", o.commander_silence,
+            "Seconds the commander may send nothing (heartbeats included) before it loses the "
+            "command lock (motion already stops after the config's watchdog_timeout)",
+            0.1, 600.0);
+}
+
+armlab::controller::ServerLimits server_limits(const Options& o) {
+  armlab::controller::ServerLimits l = o.server;
+  l.hello_deadline = ms(o.hello_deadline);
+  l.reserved_lifetime = ms(o.reserved_lifetime);
+  l.commander_stall = ms(o.commander_stall);
+  l.commander_silence = ms(o.commander_silence);
+  return l;
+}
 
 void add_options(CLI::App& app, Options& o) {
   app.add_option("--config", o.config_path,
@@ -81,6 +135,7 @@ void add_options(CLI::App& app, Options& o) {
                  "Run on the simulated clock armlab-hil --lockstep made at this path instead of "
                  "the monotonic clock: the loop waits for the emulator's time, which moves only "
                  "when every program waits (evaluation runs; never on the arm)");
+  add_session_options(app, o);
 }
 
 // The arm description with the command line's baud rate and loop rate. Throws ConfigError.
@@ -146,7 +201,8 @@ void run(const Options& o) {
   armlab::controller::ControlLoop loop(core, options, simulated.get());
   loop.start();
   for (const std::string& w : loop.warnings()) spdlog::warn("{}", w);
-  armlab::controller::CommandServer server(config, loop, ep.host, ep.port, {}, std::move(token));
+  armlab::controller::CommandServer server(config, loop, ep.host, ep.port, server_limits(o),
+                                           std::move(token));
   if (!o.token_file.empty())
     spdlog::info("clients authenticate with the token of {}", o.token_file);
 
@@ -166,7 +222,10 @@ int main(int argc, char** argv) {
   CLI::App app{
       "armlab-controller: reads the RX200's Dynamixel servos at a fixed rate, executes joint\n"
       "trajectories within the arm's limits, and takes armlab.controller.v1 commands over TCP.\n"
-      "Prints 'armlab-controller: listening HOST:PORT' once the servos are configured."};
+      "Prints 'armlab-controller: listening HOST:PORT' once the servos are configured.\n"
+      "An emergency stop is taken from any session past Hello, with the command lock or not\n"
+      "(on a loopback --listen even before Hello), and latches until ResetEmergencyStop\n"
+      "(armlab-host estop / reset-estop; docs/command_protocol.md)."};
   Options options;
   add_options(app, options);
   CLI11_PARSE(app, argc, argv);

@@ -14,6 +14,7 @@
 
 #include "armlab/common/text.hpp"
 #include "armlab/controller/command_server.hpp"
+#include "armlab/controller/session_pool.hpp"
 #include "armlab/io/framed_server.hpp"
 #include "armlab/io/sim_clock.hpp"
 #include "controller.pb.h"
@@ -23,15 +24,25 @@ namespace armlab::controller::server {
 namespace pb = armlab::controller::v1;
 using Clock = std::chrono::steady_clock;
 
+inline PoolLimits pool_limits(const ServerLimits& limits) {
+  PoolLimits p;
+  p.max_waiting = limits.max_waiting;
+  p.max_clients = limits.max_clients;
+  p.reserved = limits.reserved;
+  p.reserved_lifetime = limits.reserved_lifetime;
+  return p;
+}
+
 inline io::SessionLimits session_limits(const ServerLimits& limits) {
   io::SessionLimits l;
   l.max_message = limits.max_message;
   // A client that stops reading does not make the controller hoard its stream.
   l.max_queued = 512U << 10;
   // No idle deadline: observers may listen without a word once past Hello; a silent
-  // commander meets the loop's watchdog instead.
+  // commander meets the loop's watchdog, then loses the lock (commander_silence).
   l.idle = std::chrono::milliseconds(0);
-  l.max_sessions = limits.max_clients;
+  // A backstop only: the pools (SessionPool) close what they have no place for first.
+  l.max_sessions = limits.max_waiting + limits.max_clients + limits.reserved + 4;
   l.handshake = limits.hello_deadline;
   return l;
 }
@@ -56,6 +67,21 @@ class RateLimitedLog {
 // small ones (Hello, Heartbeat, commands), however many come.
 constexpr std::size_t kParseBlock = 16U << 10;  // [bytes]
 
+// What a session in a reserved place may send: enough to stop the arm and to see it stop.
+inline bool reserved_may(const pb::ClientMessage& m) {
+  switch (m.command_case()) {
+    case pb::ClientMessage::kHello:
+    case pb::ClientMessage::kAuthenticate:
+    case pb::ClientMessage::kHeartbeat:
+    case pb::ClientMessage::kSetStreamRate:
+    case pb::ClientMessage::kEmergencyStop:
+    case pb::ClientMessage::kResetEmergencyStop:
+      return true;
+    default:
+      return false;
+  }
+}
+
 // One client's protocol state beside its framed session.
 struct Client {
   std::shared_ptr<io::FramedSession> session;
@@ -68,6 +94,8 @@ struct Client {
   double rate = 50;  // [Hz]
   Clock::time_point next_stream{};
   io::SimClock* lockstep = nullptr;  // said Hello in lockstep: its messages are counted
+  bool reserved = false;             // in a reserved place: may only stop the arm
+  Clock::time_point backed_up{};     // since when its output has not drained (commander)
 
   void send(const pb::ServerMessage& m) const {
     if (lockstep != nullptr) lockstep->sent();

@@ -37,10 +37,11 @@ const pb::ServerMessage& StateStream::joint_state(const LoopState& st) {
 }
 
 const pb::ServerMessage& StateStream::controller_status(const LoopState& st,
-                                                        const std::string& command_client) {
+                                                        const std::string& command_client,
+                                                        const std::string& estop_from) {
   pb::ControllerStatus& cs = *status_->mutable_controller_status();
   clear_keeping_loop(cs);
-  fill_controller_status(config_, st, command_client, cs);
+  fill_controller_status(config_, st, command_client, cs, estop_from);
   return *status_;
 }
 

@@ -16,13 +16,32 @@ using detail::finite;
 
 namespace {
 
-std::string num(double v) {
+// A value as people read it: `decimals` places, trailing zeros trimmed, for magnitudes
+// from 1e-4 to 1e6; four significant digits in scientific notation outside them (never a
+// 300-digit number); "NaN", "inf" and "-inf" for what is not finite.
+std::string num(double v, int decimals = 4) {
+  if (std::isnan(v)) return "nan";  // never "-nan"
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
   std::ostringstream s;
-  s.precision(4);
+  const double a = std::abs(v);
+  if (a != 0 && (a >= 1e6 || a < 1e-4)) {
+    s.precision(std::max(3, decimals - 1));
+    s << std::scientific << v;
+    return s.str();
+  }
+  s.precision(decimals);
   s << std::fixed << v;
   std::string out = s.str();
   while (out.size() > 1 && out.back() == '0') out.pop_back();
   if (!out.empty() && out.back() == '.') out.pop_back();
+  return out == "-0" ? "0" : out;
+}
+
+// `v` with as many digits as it takes to tell it from `limit` (at least num's four), so that
+// a refusal never reads "3600 s is beyond 3600 s".
+std::string beside(double v, double limit) {
+  std::string out = num(v);
+  for (int d = 5; d <= 17 && v != limit && out == num(limit, d - 1); ++d) out = num(v, d);
   return out;
 }
 
@@ -108,27 +127,33 @@ std::string describe(const Rejection& r, const ArmConfig& config) {
       return at + joint + " " + field_name(r.field) + " is " + num(r.value) +
              ", not a finite number";
     case Rejection::Rule::kTimeNotIncreasing:
-      return at + "time_from_start " + num(r.value) + " s is not after the previous waypoint's " +
-             num(r.limit) + " s";
+      return at + "time_from_start " + beside(r.value, r.limit) +
+             " s is not after the previous waypoint's " + num(r.limit) + " s";
     case Rejection::Rule::kFirstTimeNotPositive:
       return at + "time_from_start " + num(r.value) + " s must be greater than 0";
     case Rejection::Rule::kBelowLowerLimit:
-      return at + joint + " " + num(r.value) + " rad is below lower limit " + num(r.limit) + " rad";
+      return at + joint + " " + beside(r.value, r.limit) + " rad is below lower limit " +
+             num(r.limit) + " rad";
     case Rejection::Rule::kAboveUpperLimit:
-      return at + joint + " " + num(r.value) + " rad exceeds upper limit " + num(r.limit) + " rad";
+      return at + joint + " " + beside(r.value, r.limit) + " rad exceeds upper limit " +
+             num(r.limit) + " rad";
     case Rejection::Rule::kVelocityLimit:
-      return at + joint + " velocity " + num(r.value) + " rad/s at t=" + num(r.time) +
+      return at + joint + " velocity " + beside(r.value, r.limit) + " rad/s at t=" + num(r.time) +
              " s exceeds limit " + num(r.limit) + " rad/s";
     case Rejection::Rule::kTooLong:
-      return at + "time_from_start " + num(r.value) + " s is beyond the longest trajectory, " +
-             num(r.limit) + " s";
+      return at + "time_from_start " + beside(r.value, r.limit) +
+             " s is beyond the longest trajectory, " + num(r.limit) + " s";
+    case Rejection::Rule::kSegmentTooShort:
+      return at + "time_from_start " + num(r.time, 6) + " s is only " + num(r.value) + " s after " +
+             (r.waypoint == 0 ? std::string("the start") : "the previous waypoint") +
+             "; waypoints must be at least " + num(r.limit) + " s apart";
     case Rejection::Rule::kFinalNotAtRest:
       return at + "the last waypoint must be at rest, but " + joint + " has " +
              field_name(r.field) + " " + num(r.value) +
              (r.field == Rejection::Field::kAcceleration ? " rad/s^2" : " rad/s");
     case Rejection::Rule::kAccelerationLimit:
-      return at + joint + " acceleration " + num(r.value) + " rad/s^2 at t=" + num(r.time) +
-             " s exceeds limit " + num(r.limit) + " rad/s^2";
+      return at + joint + " acceleration " + beside(r.value, r.limit) +
+             " rad/s^2 at t=" + num(r.time) + " s exceeds limit " + num(r.limit) + " rad/s^2";
   }
   return "rejected";
 }
@@ -151,6 +176,9 @@ Rejection validate_waypoints(const Trajectory& t, const JointLimits& limits, dou
     if (k > 0 && w.time <= t.points[k - 1].time) {
       return {Rejection::Rule::kTimeNotIncreasing, k, 0, w.time, t.points[k - 1].time};
     }
+    const double gap = k == 0 ? w.time : w.time - t.points[k - 1].time;
+    if (gap < kMinSegment)
+      return {Rejection::Rule::kSegmentTooShort, k, 0, gap, kMinSegment, w.time};
     for (std::size_t j = 0; j < t.joints; ++j) {
       if (!t.active[j]) continue;
       if (const Rejection r = not_finite(w, k, j); !r.ok()) return r;

@@ -97,6 +97,8 @@ inline const char* name(Rule r) {
       return "kFinalNotAtRest";
     case Rule::kTooLong:
       return "kTooLong";
+    case Rule::kSegmentTooShort:
+      return "kSegmentTooShort";
   }
   return "?";
 }

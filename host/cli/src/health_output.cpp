@@ -10,6 +10,8 @@ using json = nlohmann::json;
 std::string lifecycle_text(const pb::ControllerStatus& s) {
   std::string out = pb::ControllerStatus::Lifecycle_Name(s.lifecycle());
   if (!s.fault_reason().empty()) out += " (" + s.fault_reason() + ")";
+  if (s.estop_latched())
+    out += ", emergency stop LATCHED (" + s.estop_reason() + "; armlab-host reset-estop clears it)";
   return out;
 }
 

@@ -1,7 +1,9 @@
-// Recovering from a fault: clear-fault and reboot JOINT|ID. Each prints the controller's
-// answer and then what the controller reports once the command has taken effect: the
-// lifecycle, and for a reboot the servo's health line. Exit 0 when the controller accepted,
-// 2 when it refused (the answer says why).
+// Stopping the arm and recovering: estop, reset-estop, clear-fault and reboot JOINT|ID. Each
+// prints the controller's answer and then what the controller reports once the command has
+// taken effect: the lifecycle and the emergency stop's latch, and for a reboot the servo's
+// health line. Exit 0 when the controller accepted, 2 when it refused (the answer says why).
+// estop and reset-estop connect as observers: the stop goes through whoever holds the command
+// lock (the controller keeps places for it however many clients are connected).
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -31,6 +33,36 @@ std::optional<std::string> refusal_of(F&& command) {
   } catch (const CommandRejected& e) {
     return std::string(e.what());
   }
+}
+
+json latch_json(const pb::ControllerStatus& st) {
+  return {{"estop_latched", st.estop_latched()},
+          {"estop_reason", st.estop_reason()},
+          {"lifecycle", pb::ControllerStatus::Lifecycle_Name(st.lifecycle())},
+          {"moving", st.moving()}};
+}
+
+// estop (`reset` false) or reset-estop.
+int run_estop(const GlobalOptions& g, bool reset) {
+  const std::string what = reset ? "reset-estop" : "estop";
+  ArmSession s(g, "armlab-host " + what, false);
+  const auto refused = refusal_of([&] {
+    if (reset)
+      s.client.reset_emergency_stop();
+    else
+      s.client.emergency_stop();
+  });
+  const pb::ControllerStatus st = settled_status(s.client);
+  if (g.json) {
+    json j = latch_json(st);
+    j[what] = refused ? "refused" : "accepted";
+    j["message"] = refused.value_or("");
+    std::cout << j.dump() << "\n";
+  } else {
+    std::cout << what << ": " << (refused ? "refused: " + *refused : "accepted") << "\ncontroller "
+              << lifecycle_text(st) << (st.moving() ? ", moving" : ", not moving") << "\n";
+  }
+  return refused ? 2 : 0;
 }
 
 int run_clear_fault(const GlobalOptions& g) {
@@ -82,6 +114,14 @@ int run_reboot(const GlobalOptions& g, const std::string& which) {
 
 void register_recovery_commands(Registry& r) {
   const GlobalOptions& g = r.globals();
+  r.add("estop",
+        "Emergency stop: the arm stops at once (or torque goes off, per the config) and the stop "
+        "latches until reset-estop; works whoever holds the command lock",
+        [&g] { return run_estop(g, false); });
+  r.add("reset-estop",
+        "Clear the emergency stop's latch so that the arm may move again (it goes on holding); "
+        "needs the command lock to be free (or held by this client)",
+        [&g] { return run_estop(g, true); });
   r.add("clear-fault",
         "Leave FAULT once the servos answer again (ClearFault); prints the lifecycle after",
         [&g] { return run_clear_fault(g); });

@@ -99,7 +99,8 @@ void start_logging(const std::string& level);
 // parse the command line and print the results.
 void register_motion_commands(Registry& r);      // motion.cpp: fk state torque gripper home
                                                  //   sleep move ik
-void register_recovery_commands(Registry& r);    // recovery.cpp: clear-fault reboot
+void register_recovery_commands(Registry& r);    // recovery.cpp: estop reset-estop clear-fault
+                                                 //   reboot
 void register_teach_commands(Registry& r);       // teach.cpp: record plot teach repeat
 void register_pick_place_commands(Registry& r);  // pick_place.cpp: pick place
 void register_vision_commands(Registry& r);      // vision_commands.cpp: calibrate birdseye detect

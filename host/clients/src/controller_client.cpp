@@ -328,6 +328,9 @@ void ControllerClient::stop() {
 void ControllerClient::emergency_stop() {
   simple(*impl_, [](pb::ClientMessage& m) { m.mutable_emergency_stop(); });
 }
+void ControllerClient::reset_emergency_stop() {
+  simple(*impl_, [](pb::ClientMessage& m) { m.mutable_reset_emergency_stop(); });
+}
 void ControllerClient::set_torque(bool enable) {
   simple(*impl_, [&](pb::ClientMessage& m) { m.mutable_set_torque()->set_enable(enable); });
 }

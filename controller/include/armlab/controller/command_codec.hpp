@@ -60,8 +60,8 @@ inline constexpr std::size_t kMaxJointNameBytes = 64;
                                             const JointVector& held, Trajectory& out);
 
 // A command for the loop from a ClientMessage holding hold, stop, emergency_stop, set_torque,
-// gripper, reboot_servo or clear_fault (sequence and session left 0). `error` is empty
-// when it decodes, else the refusal (armlab.controller.v1.INVALID_ARGUMENT).
+// gripper, reboot_servo, clear_fault or reset_emergency_stop (sequence and session left 0). `error`
+// is empty when it decodes, else the refusal (armlab.controller.v1.INVALID_ARGUMENT).
 struct DecodedCommand {
   Command command;
   std::string error;
@@ -91,9 +91,12 @@ void fill_trajectory_status(const ArmConfig& config, const TrajectoryEvent& e,
                             v1::TrajectoryStatus& out);
 
 // The loop's published state as JointState and ControllerStatus (`command_client`: the
-// name of the client holding the command lock, "" for none).
+// name of the client holding the command lock, "" for none; `estop_from`: the latched
+// emergency stop's reason, e.g. "emergency stop from 'armlab-host estop' (session 7)", ""
+// when not known).
 void fill_joint_state(const ArmConfig& config, const StateSnapshot& x, v1::JointState& out);
 void fill_controller_status(const ArmConfig& config, const LoopState& st,
-                            const std::string& command_client, v1::ControllerStatus& out);
+                            const std::string& command_client, v1::ControllerStatus& out,
+                            const std::string& estop_from = {});
 
 }  // namespace armlab::controller

@@ -14,6 +14,11 @@
 //                         (any lifecycle)                      kNotAllowed kRebootWhileMoving
 //   clear fault           always (nothing to do outside kFault); in kFault the bus must
 //                         answer again                         kBusError kNoAnswer
+//   reset emergency stop  always (nothing to do when no stop is latched)
+//
+// While an emergency stop is latched (View::estop_latched) a trajectory, a gripper command
+// and torque on are refused first, with kNotAllowed kEstopLatched; hold, stop, torque off,
+// reboots and clear fault are still taken (none of them moves the arm).
 //
 // Who may command at all (the command lock, one commander at a time) is the socket side's:
 // only the commander's commands reach the loop (command_server.cpp).
@@ -40,6 +45,7 @@ class CommandGate {
     bool servo_erring = false;      // some servo has a latched (or alerted) hardware error
     std::uint8_t erring_servo = 0;  // its ID
     std::uint8_t erring_bits = 0;   // its Hardware Error Status (0: not read yet)
+    bool estop_latched = false;     // an emergency stop waits for its reset
   };
   struct Verdict {
     bool allowed = true;

@@ -56,6 +56,7 @@ struct Command {
     kGripperPosition,
     kRebootServo,
     kClearFault,
+    kResetEmergencyStop,  // clears the emergency stop's latch
   } kind = Kind::kHold;
   std::uint64_t sequence = 0;
   std::uint32_t session = 0;
@@ -83,6 +84,7 @@ struct CommandResult {
     kRebootNotBack,      // it did not answer again within the boot time
     kRestoreFailed,      // writing its settings back (`address`) failed
     kInterrupted,        // an emergency stop interrupted this command
+    kEstopLatched,       // an emergency stop is latched: motion and torque on wait for a reset
   } why = Why::kNone;
   std::uint16_t address = 0;  // kRestoreFailed: the register
   Rejection rejection{};
@@ -149,6 +151,11 @@ struct StateSnapshot {
   std::uint8_t rebooting = 0;      // the servo being rebooted (ID), 0 = none
   std::uint64_t active_trajectory = 0;
   double max_tracking_error = 0;  // [rad] of the active trajectory
+  // An emergency stop latched (until kResetEmergencyStop): when (monotonic, as stamp_ns; 0
+  // when not latched) and the session that sent it.
+  bool estop_latched = false;
+  std::int64_t estop_stamp_ns = 0;
+  std::uint32_t estop_session = 0;
 };
 
 }  // namespace armlab::controller

@@ -26,9 +26,11 @@ class StateStream {
   // A ServerMessage holding the state's JointState.
   [[nodiscard]] const v1::ServerMessage& joint_state(const LoopState& st);
   // A ServerMessage holding the loop's ControllerStatus (`command_client`: the name of the
-  // client holding the command lock, "" for none).
+  // client holding the command lock, "" for none; `estop_from`: the latched emergency
+  // stop's reason, as fill_controller_status takes it).
   [[nodiscard]] const v1::ServerMessage& controller_status(const LoopState& st,
-                                                           const std::string& command_client);
+                                                           const std::string& command_client,
+                                                           const std::string& estop_from = {});
 
  private:
   const ArmConfig& config_;

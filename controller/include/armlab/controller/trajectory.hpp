@@ -29,6 +29,13 @@ namespace armlab::controller {
 inline constexpr std::size_t kMaxJoints = 8;
 inline constexpr std::size_t kMaxWaypoints = 512;
 inline constexpr double kMaxDuration = 3600.0;  // [s] longest trajectory accepted
+// [s] shortest time between waypoints (and from the start to the first): a shorter segment
+// asks for velocities no joint has, and divides by next to nothing.
+inline constexpr double kMinSegment = 1e-4;
+// [rad] largest path or goal tolerance a trajectory may ask for: more than this switches the
+// aborts off in effect (the controller's defaults come from the arm description).
+inline constexpr double kMaxTolerance = 0.5;
+inline constexpr double kMaxGoalTimeTolerance = 60.0;  // [s] largest goal_time_tolerance
 
 using JointVector = std::array<double, kMaxJoints>;
 
@@ -75,8 +82,9 @@ struct Rejection {
     kAboveUpperLimit,
     kVelocityLimit,
     kAccelerationLimit,
-    kFinalNotAtRest,  // the last waypoint's given velocity or acceleration is not 0
-    kTooLong,         // a time_from_start beyond kMaxDuration
+    kFinalNotAtRest,   // the last waypoint's given velocity or acceleration is not 0
+    kTooLong,          // a time_from_start beyond kMaxDuration
+    kSegmentTooShort,  // waypoints (or the start and the first) closer than kMinSegment
   } rule = Rule::kNone;
   std::size_t waypoint = 0;  // index; for sampled limits the segment's end waypoint
   std::size_t joint = 0;     // joint index

@@ -85,7 +85,13 @@ class ControllerClient {
 
   void hold();
   void stop();
+  // Stops the arm, with the command lock or not (an observer may send it too). The stop
+  // latches in the controller: motion and torque on are refused (NOT_ALLOWED, naming the
+  // latch) until reset_emergency_stop(); ControllerStatus.estop_latched says so.
   void emergency_stop();
+  // Clears the latch (the arm goes on holding). Needs the command lock, or nobody holding it:
+  // else CommandRejected (LOCKED) naming the commander.
+  void reset_emergency_stop();
   void set_torque(bool enable);
   void gripper_open(double effort = 0);
   void gripper_close(double effort = 0);
