@@ -1,9 +1,11 @@
 #include "armlab/hil/camera_server.hpp"
 
+#include <malloc.h>
 #include <spdlog/spdlog.h>
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <chrono>
@@ -25,14 +27,18 @@ namespace pb = armlab::camera::v1;
 
 namespace {
 
-io::SessionLimits session_limits() {
+io::SessionLimits session_limits(const CameraServerOptions& o) {
   io::SessionLimits l;
-  l.max_message = 1U << 16;  // a CameraSubscribe is a few bytes
-  l.max_queued = 64U << 20;  // one frame at a time is queued (busy subscribers skip frames)
+  l.max_message = o.max_request;
+  l.max_queued = o.max_queued;  // one frame at a time is queued (busy subscribers skip frames)
   l.idle = std::chrono::milliseconds(0);  // subscribers say nothing after subscribing
   l.read_chunk = 1024;
+  l.max_sessions = 0;  // counted in Impl::admit, where one not subscribed can make room
   return l;
 }
+
+// After sessions close, their buffers go back to the system once things are quiet.
+constexpr auto kTrimAfter = std::chrono::milliseconds(200);
 
 }  // namespace
 
@@ -62,6 +68,9 @@ struct CameraServer::Impl {
   std::condition_variable requested;
   std::mutex sessions_mutex;
   std::map<std::uint64_t, std::shared_ptr<Subscriber>> subscribers;  // by session id
+  std::atomic<std::uint64_t> evicted{0}, refused{0};
+  std::unique_ptr<asio::steady_timer> trim;  // on the server's I/O thread
+  bool trim_pending = false;
 
   Impl(ServoBus& b, World& w, std::mutex& m, CameraRenderer r, CameraServerOptions o)
       : bus(b),
@@ -79,12 +88,7 @@ struct CameraServer::Impl {
 
   io::SessionHandlers handlers() {
     io::SessionHandlers h;
-    h.on_open = [this](const std::shared_ptr<io::FramedSession>& s) {
-      auto sub = std::make_shared<Subscriber>();
-      sub->session = s;
-      const std::lock_guard lock(sessions_mutex);
-      subscribers[s->id()] = std::move(sub);
-    };
+    h.on_open = [this](const std::shared_ptr<io::FramedSession>& s) { admit(s); };
     h.on_frame = [this](io::FramedSession& s, std::string_view payload) {
       const auto sub = find(s.id());
       pb::CameraSubscribe m;
@@ -107,13 +111,51 @@ struct CameraServer::Impl {
     };
     h.on_close = [this](io::FramedSession& s, io::CloseReason reason) {
       spdlog::debug("camera: session {} closed: {}", s.id(), io::to_string(reason));
-      const std::lock_guard lock(sessions_mutex);
-      subscribers.erase(s.id());
+      {
+        const std::lock_guard lock(sessions_mutex);
+        subscribers.erase(s.id());
+      }
+      trim_soon();
     };
     h.on_drained = [this](io::FramedSession& s) {
       if (const auto sub = find(s.id())) sub->busy = false;
     };
     return h;
+  }
+
+  // A new session takes a place: a free one, or that of the oldest session not subscribed;
+  // else it is closed (I/O thread).
+  void admit(const std::shared_ptr<io::FramedSession>& s) {
+    std::shared_ptr<io::FramedSession> victim;
+    {
+      const std::lock_guard lock(sessions_mutex);
+      if (subscribers.size() >= std::max<std::size_t>(1, options.max_sessions)) {
+        const auto it = std::find_if(subscribers.begin(), subscribers.end(),
+                                     [](const auto& e) { return !e.second->subscribed; });
+        if (it == subscribers.end()) {
+          ++refused;
+          s->close();
+          return;
+        }
+        victim = it->second->session;
+        subscribers.erase(it);
+        ++evicted;
+      }
+      auto sub = std::make_shared<Subscriber>();
+      sub->session = s;
+      subscribers[s->id()] = std::move(sub);
+    }
+    if (victim) victim->close();
+  }
+
+  void trim_soon() {
+    if (trim_pending || !trim) return;
+    trim_pending = true;
+    trim->expires_after(kTrimAfter);
+    trim->async_wait([this](std::error_code ec) {
+      trim_pending = false;
+      if (!ec) ::malloc_trim(0);
+    });
   }
 
   // Subscribed sessions.
@@ -267,8 +309,10 @@ CameraServer::CameraServer(ServoBus& bus, World& world, std::mutex& mutex, Camer
     if (impl_->options.record_every == 0) impl_->options.record_every = 1;
   }
   if (impl_->options.serve) {
-    impl_->server = std::make_unique<io::FramedServer>(
-        impl_->options.host, impl_->options.port, session_limits(), impl_->handlers(), "camera on");
+    impl_->server = std::make_unique<io::FramedServer>(impl_->options.host, impl_->options.port,
+                                                       session_limits(impl_->options),
+                                                       impl_->handlers(), "camera on");
+    impl_->trim = std::make_unique<asio::steady_timer>(impl_->server->context());
     impl_->server->start();
   }
   impl_->render_thread = std::thread([this] { impl_->run(); });
@@ -278,6 +322,7 @@ CameraServer::~CameraServer() {
   impl_->stop = true;
   if (impl_->render_thread.joinable()) impl_->render_thread.join();
   if (impl_->server) impl_->server->stop();
+  impl_->trim.reset();  // before the server whose context it uses
 }
 
 std::uint16_t CameraServer::port() const noexcept {
@@ -291,6 +336,15 @@ std::uint64_t CameraServer::frames_recorded() const noexcept {
 }
 std::uint64_t CameraServer::frames_skipped() const noexcept {
   return impl_->skipped;
+}
+std::size_t CameraServer::open_sessions() const noexcept {
+  return impl_->server ? impl_->server->open_sessions() : 0;
+}
+std::uint64_t CameraServer::evicted_sessions() const noexcept {
+  return impl_->evicted;
+}
+std::uint64_t CameraServer::refused_sessions() const noexcept {
+  return impl_->refused;
 }
 
 void CameraServer::set_lighting(double brightness, double colour_temperature) {

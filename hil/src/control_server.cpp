@@ -1,10 +1,12 @@
 #include "armlab/hil/control_server.hpp"
 
+#include <malloc.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <map>
 #include <optional>
 
 #include "armlab/common/contests.hpp"
@@ -292,14 +294,19 @@ std::string ControlServer::handle(ServoBus& bus, std::mutex& mutex, std::string_
 
 namespace {
 
-io::SessionLimits session_limits() {
+io::SessionLimits session_limits(const ControlLimits& c) {
   io::SessionLimits l;
-  l.max_message = 1U << 20;  // a scene of 200 blocks is far smaller
-  l.max_queued = 8U << 20;   // replies a client has not read yet
+  l.max_message = c.max_request;
+  l.max_queued = c.max_queued;  // replies a client has not read yet
   // A client that holds the interface open without a word for this long has gone away.
   l.idle = std::chrono::minutes(10);
+  l.max_sessions = 0;  // counted here (Impl::admit), where a silent session can make room
   return l;
 }
+
+// After sessions close, their buffers go back to the system once things are quiet: glibc
+// keeps freed memory in its arenas otherwise (300 sessions' megabytes stayed).
+constexpr auto kTrimAfter = std::chrono::milliseconds(200);
 
 }  // namespace
 
@@ -307,18 +314,60 @@ struct ControlServer::Impl {
   ServoBus& bus;
   std::mutex& mutex;
   TwinAccess twin;
+  ControlLimits limits;
   std::atomic<std::uint64_t> malformed{0};  // requests that do not parse
+  std::atomic<std::uint64_t> evicted{0}, refused{0};
+  // The open sessions (I/O thread only): whether each has sent a whole request.
+  struct Entry {
+    std::weak_ptr<io::FramedSession> session;
+    bool talked = false;
+  };
+  std::map<std::uint64_t, Entry> sessions;
   io::FramedServer server;
+  asio::steady_timer trim{server.context()};
+  bool trim_pending = false;
 
-  Impl(ServoBus& b, std::mutex& m, TwinAccess t, const std::string& host, std::uint16_t port)
+  Impl(ServoBus& b, std::mutex& m, TwinAccess t, ControlLimits l, const std::string& host,
+       std::uint16_t port)
       : bus(b),
         mutex(m),
         twin(std::move(t)),
-        server(host, port, session_limits(), handlers(), "control interface on") {}
+        limits(l),
+        server(host, port, session_limits(l), handlers(), "control interface on") {}
+
+  // A new session takes a place: a free one, or that of the oldest session that has not
+  // sent a whole request; else it is closed.
+  void admit(const std::shared_ptr<io::FramedSession>& s) {
+    if (sessions.size() >= std::max<std::size_t>(1, limits.max_sessions)) {
+      auto victim = std::find_if(sessions.begin(), sessions.end(),
+                                 [](const auto& e) { return !e.second.talked; });
+      if (victim == sessions.end()) {
+        ++refused;
+        s->close();
+        return;
+      }
+      if (const auto old = victim->second.session.lock()) old->close();
+      sessions.erase(victim);
+      ++evicted;
+    }
+    sessions[s->id()] = Entry{s, false};
+  }
+
+  void trim_soon() {
+    if (trim_pending) return;
+    trim_pending = true;
+    trim.expires_after(kTrimAfter);
+    trim.async_wait([this](std::error_code ec) {
+      trim_pending = false;
+      if (!ec) ::malloc_trim(0);
+    });
+  }
 
   io::SessionHandlers handlers() {
     io::SessionHandlers h;
+    h.on_open = [this](const std::shared_ptr<io::FramedSession>& s) { admit(s); };
     h.on_frame = [this](io::FramedSession& s, std::string_view request) {
+      if (const auto e = sessions.find(s.id()); e != sessions.end()) e->second.talked = true;
       bool bad = false;
       s.send(handle(bus, mutex, request, bad, twin));
       if (bad) {
@@ -327,9 +376,13 @@ struct ControlServer::Impl {
                       s.id(), request.size());
       }
     };
-    h.on_close = [](io::FramedSession& s, io::CloseReason reason) {
-      const bool peer =
-          reason == io::CloseReason::kPeerClosed || reason == io::CloseReason::kSocketError;
+    h.on_close = [this](io::FramedSession& s, io::CloseReason reason) {
+      sessions.erase(s.id());
+      trim_soon();
+      // Closed here for a newer session (or refused): counted, and a flood would fill the log.
+      const bool peer = reason == io::CloseReason::kPeerClosed ||
+                        reason == io::CloseReason::kSocketError ||
+                        reason == io::CloseReason::kLocal;
       spdlog::log(peer ? spdlog::level::debug : spdlog::level::warn,
                   "control interface: session {} closed: {}", s.id(), io::to_string(reason));
     };
@@ -338,8 +391,8 @@ struct ControlServer::Impl {
 };
 
 ControlServer::ControlServer(ServoBus& bus, std::mutex& mutex, const std::string& host,
-                             std::uint16_t port, TwinAccess twin)
-    : impl_(std::make_unique<Impl>(bus, mutex, std::move(twin), host, port)) {
+                             std::uint16_t port, TwinAccess twin, ControlLimits limits)
+    : impl_(std::make_unique<Impl>(bus, mutex, std::move(twin), limits, host, port)) {
   impl_->server.start();
 }
 
@@ -354,6 +407,18 @@ std::uint16_t ControlServer::port() const noexcept {
 std::uint64_t ControlServer::malformed_requests() const noexcept {
   // Frames too large or of a bad length closed their session; they count too.
   return impl_->malformed.load() + impl_->server.bad_frames();
+}
+
+std::size_t ControlServer::open_sessions() const noexcept {
+  return impl_->server.open_sessions();
+}
+
+std::uint64_t ControlServer::evicted_sessions() const noexcept {
+  return impl_->evicted.load();
+}
+
+std::uint64_t ControlServer::refused_sessions() const noexcept {
+  return impl_->refused.load();
 }
 
 }  // namespace armlab::hil

@@ -25,7 +25,7 @@ add_custom_command(OUTPUT ${_assets_cpp}
                    DEPENDS ${_asset_files} ${PROJECT_SOURCE_DIR}/cmake/embed_assets.cmake
                    COMMENT "Building the station's page into the binary" VERBATIM)
 add_library(armlab_host_station src/station.cpp src/views.cpp src/jobs.cpp src/commands.cpp src/worker.cpp
-            src/http.cpp ${_assets_cpp})
+            src/http.cpp src/http_server.cpp src/gate.cpp src/rules.cpp ${_assets_cpp})
 add_library(armlab::host_station ALIAS armlab_host_station)
 target_include_directories(armlab_host_station PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                            PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

@@ -15,6 +15,7 @@
 #include "controller.pb.h"
 #include "hil.pb.h"
 #include "jobs_impl.hpp"
+#include "rules.hpp"
 
 namespace armlab::host::station {
 
@@ -185,7 +186,7 @@ json gripper(Impl& s, const json& body) {
   else if (a == "close")
     s.client.gripper_close();
   else
-    throw Error("gripper: action '" + a + "' is not open or close");
+    throw Error("gripper: action " + quote(a) + " is not open or close");
   return json{{"gripper", a}};
 }
 
@@ -239,7 +240,7 @@ json teach_steps(Impl& s, const json&) {
 json teach_save(Impl& s, const json& body) {
   const std::string file = text(body, "name", std::string("taught"));
   if (!ops::plain_name(file))
-    throw Error("teach-save: name '" + file + "' must be 1 to 64 letters, digits, _ or -");
+    throw Error("teach-save: name " + quote(file) + " must be 1 to 64 letters, digits, _ or -");
   const std::lock_guard lock(s.mutex);
   if (s.teach.steps().empty()) throw Error("teach-save: nothing recorded yet");
   const std::filesystem::path path = s.options.teach_dir / (file + ".yaml");
@@ -259,7 +260,7 @@ json twin_back_drive(Impl& s, const json& body) {
   HilClient hil = twin(s, "twin-back-drive");
   const std::string joint = text(body, "joint");
   const JointConfig* j = s.options.config.joint(joint);
-  if (j == nullptr) throw Error("twin-back-drive: '" + joint + "' is not a joint of the arm");
+  if (j == nullptr) throw Error("twin-back-drive: " + quote(joint) + " is not a joint of the arm");
   const double q = number(body, "position", j->lower, j->upper);
   const double v = number(body, "velocity", 0.01, 10, 1.0);
   hil.back_drive(joint, q, v);

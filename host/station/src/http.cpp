@@ -1,5 +1,6 @@
 // The station's HTTP layer (cpp-httplib): the page's files, the API, the events stream and
-// the access rule (loopback, or the token).
+// the access rules (the Host, the token, a state change's Origin and Content-Type; rules.hpp).
+// Connections and threads are http_server.hpp's.
 #include <httplib.h>
 #include <spdlog/spdlog.h>
 
@@ -9,6 +10,8 @@
 #include "armlab/host/clients/host_clock.hpp"
 #include "assets.hpp"
 #include "core.hpp"
+#include "http_server.hpp"
+#include "rules.hpp"
 
 namespace armlab::host::station {
 
@@ -17,7 +20,7 @@ namespace {
 constexpr auto kFrameWait = std::chrono::milliseconds(1000);
 constexpr int kMaxFrameWidth = 8192;
 constexpr auto kStateWait = std::chrono::milliseconds(250);
-constexpr int kHttpThreads = 24;  // each events stream holds one
+constexpr int kBacklog = 1024;  // connections waiting for the accept (the kernel caps it)
 constexpr const char* kCookie = "armlab_station";
 
 // The text of `j` for the page. A string in it that is not UTF-8 (an error quoting a file's
@@ -76,12 +79,13 @@ struct Station::Impl {
       log.add("calibration", "calibration from " + options.calibration.string());
     }
     routes();
-    server.new_task_queue = [] { return new httplib::ThreadPool(kHttpThreads); };
+    server.set_payload_max_length(options.http.max_body);  // the gate refused more already
     if (endpoint.port == 0)
       port = server.bind_to_any_port(endpoint.host);
     else
       port = server.bind_to_port(endpoint.host, endpoint.port) ? endpoint.port : -1;
     if (port <= 0) throw IoError("station: cannot listen on " + options.listen);
+    server.widen_backlog(kBacklog);
   }
 
   // The listen address, checked before anything connects: off loopback only with a token.
@@ -115,6 +119,39 @@ struct Station::Impl {
     else
       log.add("calibration", "calibrated from the tags of the first frame",
               views->summary()["calibration"]);
+  }
+
+  // The request's Host, token, and for a POST its Origin and Content-Type; refused here
+  // (the answer set) unless all are right. The body has arrived whole, within its limit.
+  bool admitted(const httplib::Request& req, httplib::Response& res) {
+    const std::string host = req.get_header_value("Host");
+    if (!host_allowed(host, endpoint.host, req.local_addr, options.http.hosts)) {
+      refuse(res, 421,
+             "Host " + quote(host) +
+                 " is not this station's address (a loopback name, the listen address, or "
+                 "one given to it)");
+      return false;
+    }
+    if (!allowed(req, res)) {
+      refuse(res, 401, "this station needs its access token (Authorization: Bearer, or ?token=)");
+      return false;
+    }
+    if (req.method == "GET" || req.method == "HEAD") return true;
+    const std::string origin = req.get_header_value("Origin");
+    if (!same_origin(origin, host)) {
+      refuse(res, 403,
+             "Origin " + quote(origin) + " is not this station's page (http://" + host +
+                 "): a page on another site may not send commands");
+      return false;
+    }
+    const std::string type = req.get_header_value("Content-Type");
+    if (!is_json_type(type)) {
+      refuse(res, 415,
+             "a command's body must be Content-Type application/json (this one is " +
+                 (type.empty() ? std::string("not given") : quote(type)) + ")");
+      return false;
+    }
+    return true;
   }
 
   bool allowed(const httplib::Request& req, httplib::Response& res) {
@@ -154,9 +191,8 @@ struct Station::Impl {
 
   void routes() {
     server.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
-      if (allowed(req, res)) return httplib::Server::HandlerResponse::Unhandled;
-      refuse(res, 401, "this station needs its access token (Authorization: Bearer, or ?token=)");
-      return httplib::Server::HandlerResponse::Handled;
+      return admitted(req, res) ? httplib::Server::HandlerResponse::Unhandled
+                                : httplib::Server::HandlerResponse::Handled;
     });
     page_routes();
     query_routes();
@@ -198,8 +234,8 @@ struct Station::Impl {
         const auto view = parse_view(
             req.get_param_value("view").empty() ? "colour" : req.get_param_value("view"));
         if (!view)
-          throw Error("view '" + req.get_param_value("view") +
-                      "' is not colour, depth or birdseye");
+          throw Error("view " + quote(req.get_param_value("view")) +
+                      " is not colour, depth or birdseye");
         const double u = std::stod(req.get_param_value("u"));
         const double v = std::stod(req.get_param_value("v"));
         reply(res, 200, views->pixel(*view, u, v));
@@ -226,45 +262,51 @@ struct Station::Impl {
     }
     if (used != w.size() || width < 0 || width > kMaxFrameWidth) {
       refuse(res, 400,
-             "width: '" + w + "' is not a width in pixels (0.." + std::to_string(kMaxFrameWidth) +
-                 ")");
+             "width: " + quote(w) + " is not a width in pixels (0.." +
+                 std::to_string(kMaxFrameWidth) + ")");
       return std::nullopt;
     }
     return (width + 15) / 16 * 16;
   }
 
   void frame_route() {
-    server.Get(
-        R"(/api/frame/(\w+)\.jpg)", [this](const httplib::Request& req, httplib::Response& res) {
-          const auto view = parse_view(req.matches[1].str());
-          if (!view) return refuse(res, 404, "no view '" + req.matches[1].str() + "'");
-          std::uint64_t after = 0;
-          try {
-            if (req.has_param("after")) after = std::stoull(req.get_param_value("after"));
-          } catch (const std::exception&) {
-            return refuse(res, 400,
-                          "after: '" + req.get_param_value("after") + "' is not a frame index");
-          }
-          const auto width = frame_width(req, res);
-          if (!width) return;
-          const auto jpeg = views->jpeg(*view, after, kFrameWait, *width);
-          if (!jpeg) {
-            if (*view == View::kBirdseye && !views->summary()["calibrated"].get<bool>())
-              return refuse(res, 409, "the bird's-eye view needs a calibration (press Calibrate)");
-            res.status = 204;
-            return;
-          }
-          res.set_header("Cache-Control", "no-store");
-          res.set_header("X-Frame-Index", std::to_string(jpeg->index));
-          res.set_header("X-Frame-Stamp", std::to_string(jpeg->stamp));
-          res.set_header("X-Frame-Scale", std::to_string(jpeg->scale));
-          res.set_content(jpeg->bytes, "image/jpeg");
-        });
+    server.Get(R"(/api/frame/(\w+)\.jpg)", [this](const httplib::Request& req,
+                                                  httplib::Response& res) {
+      const auto view = parse_view(req.matches[1].str());
+      if (!view) return refuse(res, 404, "no view '" + req.matches[1].str() + "'");
+      std::uint64_t after = 0;
+      try {
+        if (req.has_param("after")) after = std::stoull(req.get_param_value("after"));
+      } catch (const std::exception&) {
+        return refuse(res, 400,
+                      "after: " + quote(req.get_param_value("after")) + " is not a frame index");
+      }
+      const auto width = frame_width(req, res);
+      if (!width) return;
+      const auto jpeg = views->jpeg(*view, after, kFrameWait, *width);
+      if (!jpeg) {
+        if (*view == View::kBirdseye && !views->summary()["calibrated"].get<bool>())
+          return refuse(res, 409, "the bird's-eye view needs a calibration (press Calibrate)");
+        res.status = 204;
+        return;
+      }
+      res.set_header("Cache-Control", "no-store");
+      res.set_header("X-Frame-Index", std::to_string(jpeg->index));
+      res.set_header("X-Frame-Stamp", std::to_string(jpeg->stamp));
+      res.set_header("X-Frame-Scale", std::to_string(jpeg->scale));
+      res.set_content(jpeg->bytes, "image/jpeg");
+    });
   }
 
   // Server-Sent Events: the state at the stream rate, the log's new lines.
   void events_route() {
     server.Get("/api/events", [this](const httplib::Request&, httplib::Response& res) {
+      if (!on_events_lane()) {
+        res.set_header("Retry-After", "5");
+        return refuse(res, 503,
+                      "the station serves at most " + std::to_string(options.http.event_streams) +
+                          " event streams at once: close another page of it, then reload");
+      }
       res.set_header("Cache-Control", "no-store");
       const std::uint64_t last = log.last();
       auto seq = std::make_shared<std::uint64_t>(last > 50 ? last - 50 : 0);
@@ -305,6 +347,11 @@ struct Station::Impl {
                   const std::string name = req.matches[1].str();
                   json body = json::object();
                   if (!req.body.empty()) {
+                    const int depth = options.http.max_json_depth;
+                    if (json_depth(req.body, depth) > depth)
+                      return refuse(res, 400,
+                                    name + ": the body nests arrays and objects deeper than " +
+                                        std::to_string(depth) + " levels");
                     body = json::parse(req.body, nullptr, false);
                     if (body.is_discarded() || !body.is_object())
                       return refuse(res, 400, name + ": the body is not a JSON object");
@@ -312,7 +359,7 @@ struct Station::Impl {
                   try {
                     if (name == "emergency-stop") return reply(res, 200, emergency_stop());
                     if (!jobs->handles(name))
-                      return refuse(res, 404, "command '" + name + "' is not known");
+                      return refuse(res, 404, "command " + quote(name) + " is not known");
                     reply(res, 200, jobs->command(name, body));
                   } catch (const Busy& e) {
                     refuse(res, 409, e.what());
@@ -331,7 +378,7 @@ struct Station::Impl {
   std::unique_ptr<Feed> feed;
   std::unique_ptr<Views> views;
   std::unique_ptr<Jobs> jobs;
-  httplib::Server server;
+  StationServer server{options.http};
   int port = -1;
   std::atomic<bool> stopping{false};
 };
@@ -370,7 +417,7 @@ void Station::run() {
     // while it waits there; the HTTP server listens on a thread that never touches it.
     std::thread listen([this] { impl_->server.listen_after_bind(); });
     drive_until(impl_->stopping);
-    impl_->server.stop();
+    impl_->server.shut();
     listen.join();
     // The threads that wait on the clock end only as it moves on (a move in progress, the
     // state stream): they are stopped while this thread keeps driving it.
@@ -389,7 +436,7 @@ void Station::run() {
 
 void Station::stop() {
   impl_->stopping = true;
-  impl_->server.stop();
+  impl_->server.shut();
 }
 
 std::vector<std::string> Station::command_names() {

@@ -10,22 +10,30 @@
 #include "armlab/host/ops/cell_ops.hpp"
 #include "armlab/host/vision/calibration.hpp"
 #include "jobs_impl.hpp"
+#include "rules.hpp"
 
 namespace armlab::host::station {
+
+namespace {
+// A bound of a rule as people read it: 0..60, not 0.000000..60.000000.
+std::string bound(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
+}  // namespace
 
 double number(const json& body, const std::string& key, double lo, double hi,
               std::optional<double> fallback) {
   if (!body.is_object() || !body.contains(key) || body[key].is_null()) {
     if (fallback) return *fallback;
-    throw Error(key + ": missing (a number in " + std::to_string(lo) + ".." + std::to_string(hi) +
-                ")");
+    throw Error(key + ": missing (a number in " + bound(lo) + ".." + bound(hi) + ")");
   }
   if (!body[key].is_number()) throw Error(key + ": " + body[key].dump() + " is not a number");
   const double v = body[key].get<double>();
   if (!std::isfinite(v)) throw Error(key + ": " + body[key].dump() + " is not a finite number");
   if (v < lo || v > hi)
-    throw Error(key + ": " + body[key].dump() + " is outside " + std::to_string(lo) + ".." +
-                std::to_string(hi));
+    throw Error(key + ": " + body[key].dump() + " is outside " + bound(lo) + ".." + bound(hi));
   return v;
 }
 
@@ -35,7 +43,14 @@ std::string text(const json& body, const std::string& key, std::optional<std::st
     throw Error(key + ": missing (a string)");
   }
   if (!body[key].is_string()) throw Error(key + ": " + body[key].dump() + " is not a string");
-  return body[key].get<std::string>();
+  std::string s = body[key].get<std::string>();
+  // Names and words only: a control character (a NUL) would end up in messages further on.
+  if (std::any_of(s.begin(), s.end(), [](char c) {
+        const auto u = static_cast<unsigned char>(c);
+        return u < 0x20 || u == 0x7F;
+      }))
+    throw Error(key + ": " + quote(s) + " has a control character (give printable text)");
+  return s;
 }
 
 const Jobs::Impl::Command* Jobs::Impl::find(const std::string& name) {

@@ -8,6 +8,12 @@
 // On request (lockstep, simulated time) the camera renders only when asked: each
 // CameraSubscribe a client sends asks for one frame, rendered from the world as it is then
 // and stamped with the simulated time.
+//
+// What a stranger's connections can take is bounded: at most max_sessions open, each
+// buffering at most one small request (max_request bytes; a frame announcing more closes the
+// session) and max_queued bytes of frames not yet sent. A connection beyond max_sessions
+// closes the oldest session that has not subscribed yet, or else is closed itself. Memory
+// the closed sessions held goes back to the system (malloc_trim) shortly after.
 #pragma once
 
 #include <cstdint>
@@ -24,11 +30,14 @@ namespace armlab::hil {
 
 struct CameraServerOptions {
   std::string host = "127.0.0.1";
-  std::uint16_t port = 0;            // 0 picks a free port
-  bool serve = true;                 // listen for subscribers
-  std::filesystem::path record_dir;  // empty: no recording
-  std::uint64_t record_every = 1;    // record every n-th rendered frame
-  bool on_request = false;           // one frame per CameraSubscribe, none on a timer
+  std::uint16_t port = 0;              // 0 picks a free port
+  bool serve = true;                   // listen for subscribers
+  std::filesystem::path record_dir;    // empty: no recording
+  std::uint64_t record_every = 1;      // record every n-th rendered frame
+  bool on_request = false;             // one frame per CameraSubscribe, none on a timer
+  std::size_t max_sessions = 16;       // subscribers (and connections) open at once
+  std::size_t max_request = 4096;      // [bytes] a CameraSubscribe is a few bytes
+  std::size_t max_queued = 16U << 20;  // [bytes] frames unsent (3 full RGB-D frames)
 };
 
 class CameraServer {
@@ -45,6 +54,10 @@ class CameraServer {
   [[nodiscard]] std::uint64_t frames_rendered() const noexcept;
   [[nodiscard]] std::uint64_t frames_recorded() const noexcept;
   [[nodiscard]] std::uint64_t frames_skipped() const noexcept;  // not sent to a busy client
+  // Sessions open now; connections closed for a newer one (evicted) or at once (refused).
+  [[nodiscard]] std::size_t open_sessions() const noexcept;
+  [[nodiscard]] std::uint64_t evicted_sessions() const noexcept;
+  [[nodiscard]] std::uint64_t refused_sessions() const noexcept;
   // The lighting from the next frame on (0 keeps a field); throws armlab::Error naming a
   // value outside its range.
   void set_lighting(double brightness, double colour_temperature);

@@ -15,6 +15,19 @@
 //
 // Loopback by default. On another address every request needs the access token: the
 // header "Authorization: Bearer TOKEN", or ?token=TOKEN once (the answer sets a cookie).
+// Every request's Host must name this station (a loopback name, the listen address, the
+// address the client reached, or one of HttpLimits::hosts: 421 otherwise, against DNS
+// rebinding); a POST's Origin, when a browser sends one, must be this station's own (403), and
+// a command's body must be Content-Type application/json (415): a page on another site
+// cannot send one.
+//
+// What a stranger's connections can take is bounded (HttpLimits; docs/station.md, "Limits"):
+// a connection holds no HTTP thread until its whole request has arrived (one thread polls
+// them all, each within its header and body deadlines, the oldest closed when there are
+// too many); a body over the limit is refused (413) before it is read and before the token
+// is looked at; the event streams are counted (503 beyond); and the requests run on lanes of
+// their own threads (the page's GETs, the commands, the event streams, and one for the
+// emergency stop alone), so that no flood of one kind delays the emergency stop.
 //
 // Not real-time code: threads for the camera, the detector, the joint recording, the jobs
 // (moves, teach and repeat, pick and place, click to grab/drop, contests: one at a time,
@@ -24,6 +37,8 @@
 // hand them their work and never touch it, so the clock is not held by a thread waiting for
 // a request.
 #pragma once
+#include <chrono>
+#include <cstddef>
 #include <cstdint>
 #include <filesystem>
 #include <memory>
@@ -33,6 +48,25 @@
 #include "armlab/common/arm_config.hpp"
 
 namespace armlab::host::station {
+
+// The HTTP layer's bounds; the defaults suit one lab's pages with room to spare.
+struct HttpLimits {
+  std::size_t max_header = 16U << 10;  // [bytes] request line and headers; 431 above
+  std::size_t max_body = 64U << 10;    // [bytes] a request's body (a command's JSON); 413 above
+  // A connection's request line and headers must have arrived this long after it was
+  // accepted (or its previous answer was sent); an idle keep-alive connection closes then.
+  std::chrono::milliseconds header_deadline{5000};
+  std::chrono::milliseconds body_deadline{5000};  // the body, after the headers; 408 late
+  std::size_t max_waiting = 256;    // connections waiting for their request; the oldest goes
+  std::size_t event_streams = 8;    // /api/events at once; 503 beyond
+  std::size_t page_threads = 8;     // the page, its frames and queries (GET)
+  std::size_t command_threads = 2;  // POST /api/command/NAME (not the emergency stop)
+  std::size_t stop_threads = 1;     // POST /api/command/emergency-stop, nothing else
+  int max_json_depth = 32;          // nesting of a command's JSON body; 400 deeper
+  // Host names (or addresses) the Host header may give beside the loopback names, the
+  // listen address and the address the client connected to (a DNS name for the lab PC).
+  std::vector<std::string> hosts;
+};
 
 struct StationOptions {
   ArmConfig config;
@@ -47,6 +81,7 @@ struct StationOptions {
   std::filesystem::path colours;      // colour model YAML
   std::filesystem::path teach_dir;    // where teach recordings are saved
   double stream_rate = 50;            // [Hz] state events
+  HttpLimits http;
 };
 
 class Station {
