@@ -157,6 +157,8 @@ class StationFloodTest : public ControllerTest {
 TEST_F(StationFloodTest, EmergencyStopGetsThroughEventStreamsAndSlowConnections) {
   // Given 100 event streams asked for and 100 slow connections sending no token, a header
   // line a second.
+  const long rss0 = status_kb(station_->pid(), "VmRSS");
+  const long peak0 = status_kb(station_->pid(), "VmHWM");
   std::vector<std::unique_ptr<Conn>> streams, slow;
   for (int i = 0; i < 100; ++i) {
     streams.push_back(std::make_unique<Conn>(http_));
@@ -222,6 +224,18 @@ TEST_F(StationFloodTest, EmergencyStopGetsThroughEventStreamsAndSlowConnections)
   int timed_out = 0;
   for (auto& s : slow) timed_out += parse(s->read(1s), 0).status == 408 ? 1 : 0;
   EXPECT_EQ(timed_out, 100) << "slow connections answered 408";
+  // The station's memory: the flood's peak, and after it ended.
+  const long peak1 = status_kb(station_->pid(), "VmHWM");
+  streams.clear();
+  slow.clear();
+  std::this_thread::sleep_for(1000ms);
+  const long rss1 = status_kb(station_->pid(), "VmRSS");
+  std::printf(
+      "station under 100 event streams and 100 slow connections: RSS %ld kB before, "
+      "%ld kB after; peak %ld -> %ld kB (%+ld)\n",
+      rss0, rss1, peak0, peak1, peak1 - peak0);
+  EXPECT_LT(peak1 - peak0, 128 * 1024) << "kB the peak grew";
+  EXPECT_LT(std::abs(rss1 - rss0), rss0 / 10) << "kB RSS after, against before";
 }
 
 TEST_F(StationFloodTest, LargeBodiesAreRefusedBeforeTheyAreRead) {
