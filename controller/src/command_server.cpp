@@ -26,6 +26,7 @@ void CommandServer::Impl::on_frame(io::FramedSession& s, std::string_view payloa
   auto* m = google::protobuf::Arena::CreateMessage<pb::ClientMessage>(&parse_arena);
   if (!m->ParseFromArray(payload.data(), static_cast<int>(payload.size()))) {
     ++malformed;
+    if (!it->second.hello) pool.mark(it->second.id);
     ack(it->second, 0, false, pb::INVALID_ARGUMENT,
         "malformed message: " + std::to_string(payload.size()) +
             " bytes that do not parse as ClientMessage");
@@ -43,6 +44,7 @@ void CommandServer::Impl::on_oversized(io::FramedSession& s, std::uint64_t lengt
   const auto it = clients.find(static_cast<std::uint32_t>(s.id()));
   if (it == clients.end()) return;
   ++malformed;
+  if (!it->second.hello) pool.mark(it->second.id);
   if (lock.held_by(it->second.id)) loop.client_seen(now(), true);
   ack(it->second, leading_sequence(head), false, pb::INVALID_ARGUMENT,
       oversized_error(length, server_limits.max_message));
@@ -65,6 +67,7 @@ void CommandServer::Impl::on_message(Client& c, const pb::ClientMessage& m) {
     return;
   }
   if (!c.hello) {
+    pool.mark(c.id);  // a command before Hello: the first to give way
     if (c.nonce.empty())
       ack(c, m.sequence(), false, pb::NO_HELLO, "send Hello first");
     else
@@ -83,6 +86,7 @@ bool CommandServer::Impl::on_unlocked(Client& c, const pb::ClientMessage& m) {
   const std::uint64_t seq = m.sequence();
   switch (m.command_case()) {
     case pb::ClientMessage::kHeartbeat:
+      if (m.heartbeat().state_stamp_ns() > 0) c.read_stamp_ns = m.heartbeat().state_stamp_ns();
       ack(c, seq, true, pb::OK, "");
       return true;
     case pb::ClientMessage::kSetStreamRate: {
@@ -173,6 +177,7 @@ void CommandServer::Impl::stream(const LoopState& st) {
       status = &encoder.controller_status(st, commander_name(), estop_reason);
     }
     c.send(*joint_state);
+    c.sent_stamp_ns = st.state.stamp_ns;
     c.send(*status);
     c.next_stream = std::max(c.next_stream + stream_step(c), now);
   }

@@ -65,8 +65,14 @@ bool CommandServer::Impl::take_place(Client& c, std::uint64_t seq) {
 void CommandServer::Impl::on_hello(Client& c, std::uint64_t seq, const pb::Hello& h) {
   const std::string version = version_error(h.protocol_version());
   if (!version.empty()) {
+    pool.mark(c.id);
     ack(c, seq, false, pb::VERSION_MISMATCH, version);
     return;
+  }
+  // Its first Hello makes a waiting session younger (once: a Hello again does not).
+  if (!c.hello && !c.stepped) {
+    c.stepped = true;
+    pool.touch(c.id, Clock::now());
   }
   if (token.empty() || c.authenticated) {
     accept_hello(c, seq, h);
@@ -97,6 +103,7 @@ void CommandServer::Impl::on_authenticate(Client& c, std::uint64_t seq, const pb
   const bool ok = auth::verify(token, c.nonce, a.proof());
   c.nonce.clear();  // one answer per challenge
   if (!ok) {
+    pool.mark(c.id);
     log.warn("command server: session {} failed to authenticate", c.id);
     ack(c, seq, false, pb::UNAUTHENTICATED,
         "authentication failed: the proof does not answer this session's challenge (a wrong "
@@ -153,19 +160,26 @@ void CommandServer::Impl::watch_sessions() {
   } else if (c.backed_up == Clock::time_point{}) {
     c.backed_up = wall;
   }
-  const bool stalled =
-      c.backed_up != Clock::time_point{} && wall - c.backed_up >= server_limits.commander_stall;
+  // What it says it has read lags what was sent by more than the stall and a stream period,
+  // or (whether it says or not) its output has not drained for the stall.
+  const auto stall_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                            server_limits.commander_stall + stream_step(c))
+                            .count();
+  const bool behind = c.read_stamp_ns > 0 && c.sent_stamp_ns - c.read_stamp_ns > stall_ns;
+  const bool stalled = behind || (c.backed_up != Clock::time_point{} &&
+                                  wall - c.backed_up >= server_limits.commander_stall);
   const bool silent = wall - c.session->last_read() >= server_limits.commander_silence;
   if (!stalled && !silent) return;
   (void)lock.release(c.id);
   loop.client_seen(now(), false);  // the loop stops the arm and holds
   ++lock_losses;
+  const std::string stall = std::to_string(server_limits.commander_stall.count()) + " ms";
   spdlog::warn("command server: '{}' (session {}) loses the command lock: {}", c.name, c.id,
-               stalled ? "its output has not drained for " +
-                             std::to_string(server_limits.commander_stall.count()) +
-                             " ms (it has stopped reading)"
-                       : "it has sent nothing for " +
-                             std::to_string(server_limits.commander_silence.count()) + " ms");
+               behind ? "the states it has read lag those sent by more than " + stall +
+                            " (it has stopped reading)"
+               : stalled ? "its output has not drained for " + stall + " (it has stopped reading)"
+                         : "it has sent nothing for " +
+                               std::to_string(server_limits.commander_silence.count()) + " ms");
 }
 
 }  // namespace armlab::controller

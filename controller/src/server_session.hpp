@@ -95,7 +95,10 @@ struct Client {
   Clock::time_point next_stream{};
   io::SimClock* lockstep = nullptr;  // said Hello in lockstep: its messages are counted
   bool reserved = false;             // in a reserved place: may only stop the arm
+  bool stepped = false;              // its first Hello has made it younger in the waiting pool
   Clock::time_point backed_up{};     // since when its output has not drained (commander)
+  std::int64_t sent_stamp_ns = 0;    // [ns] stamp of the newest JointState sent to it
+  std::int64_t read_stamp_ns = 0;    // [ns] the newest it says it has read (Heartbeat); 0: none
 
   void send(const pb::ServerMessage& m) const {
     if (lockstep != nullptr) lockstep->sent();

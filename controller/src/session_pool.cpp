@@ -7,9 +7,30 @@ namespace armlab::controller {
 std::vector<SessionPool::Entry>::iterator SessionPool::oldest(Place p) {
   auto best = entries_.end();
   for (auto it = entries_.begin(); it != entries_.end(); ++it) {
-    if (it->place == p && (best == entries_.end() || it->since < best->since)) best = it;
+    if (it->place != p) continue;
+    // Marked before unmarked, then the older step first.
+    if (best == entries_.end() || (it->marked && !best->marked) ||
+        (it->marked == best->marked && it->since < best->since))
+      best = it;
   }
   return best;
+}
+
+SessionPool::Entry* SessionPool::entry(std::uint32_t id) noexcept {
+  for (Entry& e : entries_) {
+    if (e.id == id) return &e;
+  }
+  return nullptr;
+}
+
+void SessionPool::touch(std::uint32_t id, Clock::time_point now) noexcept {
+  Entry* e = entry(id);
+  if (e != nullptr && e->place == Place::kWaiting) e->since = now;
+}
+
+void SessionPool::mark(std::uint32_t id) noexcept {
+  Entry* e = entry(id);
+  if (e != nullptr && e->place == Place::kWaiting) e->marked = true;
 }
 
 std::vector<SessionPool::Entry>::const_iterator SessionPool::find(std::uint32_t id) const noexcept {

@@ -177,7 +177,8 @@ Rejection validate_waypoints(const Trajectory& t, const JointLimits& limits, dou
       return {Rejection::Rule::kTimeNotIncreasing, k, 0, w.time, t.points[k - 1].time};
     }
     const double gap = k == 0 ? w.time : w.time - t.points[k - 1].time;
-    if (gap < kMinSegment)
+    // (A gap written as 0.0001 may come out a rounding below it.)
+    if (gap < kMinSegment * (1 - 1e-9))
       return {Rejection::Rule::kSegmentTooShort, k, 0, gap, kMinSegment, w.time};
     for (std::size_t j = 0; j < t.joints; ++j) {
       if (!t.active[j]) continue;

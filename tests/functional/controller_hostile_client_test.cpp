@@ -108,11 +108,12 @@ TEST_F(ControllerTest, OneHundredFiftyHeldOversizedMessagesKeepMemoryUnder64MB) 
   EXPECT_LT(peak_kb.load(), 64 * 1024) << "VmRSS peaked at " << peak_kb.load() << " kB";
   EXPECT_LT(hwm_kb, 64 * 1024) << "VmHWM " << hwm_kb << " kB";
   EXPECT_GT(written.load(), 8 * kAnnounced / 2) << "the attack's bytes were sent";
-  // And the surplus connections were refused and logged, the silent ones dropped
+  // And the surplus connections gave way to newer ones (the waiting pool, 64 places) and
+  // were logged, the silent ones dropped at the Hello deadline
   (void)controller_->wait_for_line("\x01 read what was logged", 300ms);
-  EXPECT_NE(controller_->output().find("refused a connection"), std::string::npos)
+  EXPECT_NE(controller_->output().find("gives way to a new connection"), std::string::npos)
       << controller_->output();
-  EXPECT_NE(controller_->output().find("no Hello within 2000 ms"), std::string::npos)
+  EXPECT_NE(controller_->output().find("no Hello within 1000 ms"), std::string::npos)
       << controller_->output();
   // And a legitimate client gets state while the attackers still hold their sockets (once
   // the controller has dropped those that took a place)

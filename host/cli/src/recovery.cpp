@@ -11,6 +11,8 @@
 #include <string>
 
 #include "arm_session.hpp"
+#include "armlab/common/auth.hpp"
+#include "armlab/common/endpoint.hpp"
 #include "armlab/host/clients/servo_health.hpp"
 #include "armlab/host/clients/servo_select.hpp"
 #include "controller.pb.h"
@@ -42,17 +44,9 @@ json latch_json(const pb::ControllerStatus& st) {
           {"moving", st.moving()}};
 }
 
-// estop (`reset` false) or reset-estop.
-int run_estop(const GlobalOptions& g, bool reset) {
-  const std::string what = reset ? "reset-estop" : "estop";
-  ArmSession s(g, "armlab-host " + what, false);
-  const auto refused = refusal_of([&] {
-    if (reset)
-      s.client.reset_emergency_stop();
-    else
-      s.client.emergency_stop();
-  });
-  const pb::ControllerStatus st = settled_status(s.client);
+// The outcome of estop or reset-estop (`what`), with the controller's status after it.
+int print_latch(const GlobalOptions& g, const std::string& what,
+                const std::optional<std::string>& refused, const pb::ControllerStatus& st) {
   if (g.json) {
     json j = latch_json(st);
     j[what] = refused ? "refused" : "accepted";
@@ -63,6 +57,26 @@ int run_estop(const GlobalOptions& g, bool reset) {
               << lifecycle_text(st) << (st.moving() ? ", moving" : ", not moving") << "\n";
   }
   return refused ? 2 : 0;
+}
+
+// estop: from a fresh observer's connection, tried again while the controller closes it
+// before its Hello (a flood of other connections), for up to 2 s.
+int run_estop(const GlobalOptions& g) {
+  (void)load_config(g);  // a broken --config is named before anything else
+  const Endpoint ep = parse_endpoint(g.controller, "--controller", false);
+  const std::string token =
+      g.token_file.empty() ? std::string() : auth::read_token_file(g.token_file, "--token-file");
+  std::unique_ptr<ControllerClient> client;
+  const auto refused =
+      refusal_of([&] { client = connect_and_stop(ep.host, ep.port, "armlab-host estop", token); });
+  if (!client) throw CommandRejected(0, refused.value_or("emergency stop refused"));
+  return print_latch(g, "estop", refused, settled_status(*client));
+}
+
+int run_reset_estop(const GlobalOptions& g) {
+  ArmSession s(g, "armlab-host reset-estop", false);
+  const auto refused = refusal_of([&] { s.client.reset_emergency_stop(); });
+  return print_latch(g, "reset-estop", refused, settled_status(s.client));
 }
 
 int run_clear_fault(const GlobalOptions& g) {
@@ -117,11 +131,11 @@ void register_recovery_commands(Registry& r) {
   r.add("estop",
         "Emergency stop: the arm stops at once (or torque goes off, per the config) and the stop "
         "latches until reset-estop; works whoever holds the command lock",
-        [&g] { return run_estop(g, false); });
+        [&g] { return run_estop(g); });
   r.add("reset-estop",
         "Clear the emergency stop's latch so that the arm may move again (it goes on holding); "
         "needs the command lock to be free (or held by this client)",
-        [&g] { return run_estop(g, true); });
+        [&g] { return run_reset_estop(g); });
   r.add("clear-fault",
         "Leave FAULT once the servos answer again (ClearFault); prints the lifecycle after",
         [&g] { return run_clear_fault(g); });

@@ -193,6 +193,10 @@ struct ControllerClient::Impl {
 
   void shutdown() {
     stopping = true;
+    {
+      const std::lock_guard lock(mutex);
+      changed.notify_all();  // wakes the heartbeat thread
+    }
     client->shutdown();  // wakes the reader
     if (const int slot = heartbeat_slot.load(); sim != nullptr && slot >= 0) sim->kick(slot);
     if (reader.joinable()) reader.join();
@@ -207,11 +211,18 @@ struct ControllerClient::Impl {
           heartbeat_slot = clock::my_slot();
           if (!clock::sleep_for(std::chrono::milliseconds(100), &stopping)) continue;
         } else {
-          std::this_thread::sleep_for(std::chrono::milliseconds(100));
+          // Woken at once by shutdown() (the reader's last notify): a client given up on, as
+          // when a connection closes before its Hello, is gone without waiting out a beat.
+          std::unique_lock lock(mutex);
+          changed.wait_for(lock, std::chrono::milliseconds(100), [&] { return stopping.load(); });
         }
         if (!beating || stopping || !alive) continue;
         pb::ClientMessage m;
-        m.mutable_heartbeat();
+        {
+          // The newest state read: the controller sees that this client reads its stream.
+          const std::lock_guard lock(mutex);
+          m.mutable_heartbeat()->set_state_stamp_ns(state_count > 0 ? state.stamp_ns() : 0);
+        }
         if (sim != nullptr) {
           // Not waited for: this thread keeps the clock only as long as it sends.
           (void)send_numbered(m, true);
@@ -426,6 +437,30 @@ void torque_on_if_off(ControllerClient& c) {
   if (c.status().lifecycle() == pb::ControllerStatus::TORQUE_OFF) {
     spdlog::info("torque was off: turning it on");
     c.set_torque(true);
+  }
+}
+
+std::unique_ptr<ControllerClient> connect_and_stop(const std::string& host, std::uint16_t port,
+                                                   const std::string& name,
+                                                   const std::string& token,
+                                                   std::chrono::milliseconds budget) {
+  const auto end = Clock::now() + budget;
+  for (int attempt = 1;; ++attempt) {
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(end - Clock::now());
+    try {
+      auto c = std::make_unique<ControllerClient>(
+          host, port, name, false, std::max(left, std::chrono::milliseconds(50)), token);
+      c->emergency_stop();
+      return c;
+    } catch (const CommandRejected&) {
+      throw;
+    } catch (const IoError& e) {
+      if (Clock::now() >= end)
+        throw IoError("emergency stop: no connection got through in " +
+                      std::to_string(budget.count()) + " ms (" + std::to_string(attempt) +
+                      " tries): " + e.what());
+      spdlog::debug("emergency stop: try {} closed ({}), again", attempt, e.what());
+    }
   }
 }
 

@@ -47,7 +47,7 @@ struct ServerLimits {
   // trajectory of kMaxWaypoints waypoints, about 115 KiB), so memory per client stays small.
   std::size_t max_message = 256U << 10;
   std::size_t max_clients = 8;   // sessions past Hello (regular places)
-  std::size_t max_waiting = 16;  // sessions before their Hello; the newest evicts the oldest
+  std::size_t max_waiting = 64;  // sessions before their Hello; the newest evicts the oldest
   std::size_t reserved = 2;      // places past Hello, for stopping the arm, when all are taken
   // A connection that has not completed Hello this long after it was accepted is closed.
   std::chrono::milliseconds hello_deadline{1000};

@@ -130,4 +130,15 @@ class ControllerClient {
 // Torque on when the controller has it off (a move or the gripper needs it).
 void torque_on_if_off(ControllerClient& c);
 
+// Stops the arm from a fresh connection: connects as an observer named `name` (answering a
+// challenge with `token`) and sends EmergencyStop, connecting again when a connection closes
+// before its Hello is answered (a controller under a flood of connections closes waiting ones
+// to make room) until `budget` has passed. Returns the client, its stop acknowledged, for the
+// state that follows. Throws IoError when no connection got through within the budget, and
+// CommandRejected when the controller refused (a wrong token).
+[[nodiscard]] std::unique_ptr<ControllerClient> connect_and_stop(
+    const std::string& host, std::uint16_t port, const std::string& name,
+    const std::string& token = {},
+    std::chrono::milliseconds budget = std::chrono::milliseconds(2000));
+
 }  // namespace armlab::host
