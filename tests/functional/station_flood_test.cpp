@@ -98,7 +98,13 @@ class StationFloodTest : public ControllerTest {
       if (info.is_object() && info["views"].value("calibrated", false)) break;
       std::this_thread::sleep_for(200ms);
     }
-    std::this_thread::sleep_for(500ms);
+    // And its memory at its plateau (the views' buffers grown): within 512 kB over 1 s.
+    for (long last = -1; Clock::now() < by + 10s;) {
+      std::this_thread::sleep_for(1000ms);
+      const long now = status_kb(station_->pid(), "VmRSS");
+      if (last >= 0 && std::abs(now - last) < 512) break;
+      last = now;
+    }
   }
   void TearDown() override {
     if (station_) {
