@@ -222,8 +222,14 @@ void LockoutTest::flood_and_stop(std::size_t junk_clients) {
         flood_start + std::chrono::duration_cast<Clock::duration>(
                           std::chrono::duration<double>(0.5 + (flood_s - 1.0) * i / (kTries - 1)));
     std::this_thread::sleep_until(due - 150ms);
-    commander->reset_emergency_stop();
-    const std::uint64_t id = commander->send_trajectory(waist_to(i % 2 ? -0.3 : 0.3, 3.0));
+    std::uint64_t id = 0;
+    try {
+      commander->reset_emergency_stop();
+      id = commander->send_trajectory(waist_to(i % 2 ? -0.3 : 0.3, 3.0));
+    } catch (const std::exception& e) {
+      ADD_FAILURE() << "try " << i << ": the commander could not move the arm: " << e.what();
+      continue;
+    }
     std::this_thread::sleep_until(due);
     const auto t0 = Clock::now();
     try {
