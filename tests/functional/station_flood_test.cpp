@@ -328,6 +328,8 @@ TEST_F(StationFloodTest, CrossSiteRequestsAreRefused) {
   EXPECT_NE(error_of(evil).find("'evil.example'"), std::string::npos) << error_of(evil);
   const Answer evil_port = request("GET /api/info HTTP/1.1", {}, "Host: evil.example:80\r\n");
   EXPECT_EQ(evil_port.status, 421);
+  const Answer wildcard = request("GET /api/info HTTP/1.1", {}, "Host: 0.0.0.0\r\n");
+  EXPECT_EQ(wildcard.status, 421) << "the address a rebinding page in this machine's browser uses";
   // The station's own page and names still work.
   const Answer local = request("GET /api/info HTTP/1.1", {}, "Host: localhost\r\n");
   EXPECT_EQ(local.status, 200) << local.body;

@@ -38,7 +38,11 @@ bool host_allowed(std::string_view host_header, const std::string& listen_host,
                   const std::string& local_addr, const std::vector<std::string>& extra) {
   const std::string h = host_name(host_header);
   if (h.empty()) return false;
-  if (is_loopback(h) || h == host_name(listen_host) || h == host_name(local_addr)) return true;
+  // A wildcard listen address is no name of the station's ("0.0.0.0" reaches it from a
+  // page in the browser on this machine): the address the client reached counts instead.
+  const std::string listen = host_name(listen_host);
+  const bool wildcard = listen == "0.0.0.0" || listen == "::" || listen.empty();
+  if (is_loopback(h) || (!wildcard && h == listen) || h == host_name(local_addr)) return true;
   return std::any_of(extra.begin(), extra.end(),
                      [&](const std::string& e) { return h == host_name(e); });
 }

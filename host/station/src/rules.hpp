@@ -14,7 +14,8 @@ namespace armlab::host::station {
 [[nodiscard]] std::string host_name(std::string_view authority);
 
 // Whether `host_header` names this station: a loopback name (localhost, 127.x.x.x, ::1), the
-// listen address, the address the client connected to (`local_addr`), or one of `extra`.
+// listen address (unless a wildcard: 0.0.0.0, ::), the address the client connected to
+// (`local_addr`), or one of `extra`.
 [[nodiscard]] bool host_allowed(std::string_view host_header, const std::string& listen_host,
                                 const std::string& local_addr,
                                 const std::vector<std::string>& extra);
