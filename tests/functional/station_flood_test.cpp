@@ -1,9 +1,10 @@
 // The control station (armlab-host station, token-protected on loopback) against hostile
 // clients, with armlab-hil (camera at 2 fps) and armlab-controller as real processes
 // (issue 32, findings 4, 5, 6 and the station's part of 8):
-//   - with 100 event streams asked for and 100 slow connections (a header line a second, no
-//     token) open, the emergency stop answers and the arm rests within 200 ms; 8 streams are
-//     served, the others refused (503) naming the limit; the slow ones get 408 at 5 s;
+//   - with 100 event streams asked for, 100 slow connections (a header line a second, no
+//     token) open and the page's threads busy with 24 frame requests, the emergency stop
+//     answers and the arm rests within 200 ms; 8 streams are served, the others refused
+//     (503) naming the limit; the slow ones get 408 at 5 s; the memory's peak and after;
 //   - a 100 MiB POST without the token, five 20 MiB bodies at once and a chunked one are
 //     refused (413, 411) before they are read, growing the station by a few MB at most; a
 //     JSON body nested past 32 levels is refused naming the limit;
@@ -197,10 +198,21 @@ TEST_F(StationFloodTest, EmergencyStopGetsThroughEventStreamsAndSlowConnections)
     slow.back()->send("GET / HTTP/1.1\r\nHost: 127.0.0.1\r\n");
   }
   for (auto& s : slow) s->send("X-Slow: 1\r\n");  // still trickling in
+  // And the page's threads busy: 24 frame requests each waiting 1 s for a frame to come.
+  std::vector<std::unique_ptr<Conn>> frames;
+  for (int i = 0; i < 24; ++i) {
+    frames.push_back(std::make_unique<Conn>(http_));
+    frames.back()->send(
+        "GET /api/frame/colour.jpg?after=999999999 HTTP/1.1\r\nHost: "
+        "127.0.0.1\r\nAuthorization: Bearer " +
+        std::string(kToken) + "\r\n\r\n");
+  }
   const double opened_ms = ms_since(slow_start);
   const double moving = fastest_arm_joint();
   const auto t0 = Clock::now();
   const Answer stop = command("emergency-stop", json::object());
+  int frames_waiting = 0;
+  for (auto& f : frames) frames_waiting += f->quiet() ? 1 : 0;
   double rest_ms = -1;
   while (ms_since(t0) < 2000) {
     if (fastest_arm_joint() < 0.02) {
@@ -213,8 +225,9 @@ TEST_F(StationFloodTest, EmergencyStopGetsThroughEventStreamsAndSlowConnections)
   EXPECT_GE(moving, 0.2) << "rad/s of the fastest arm joint at the press (the slow connections "
                          << "took " << opened_ms << " ms to open)";
   std::printf(
-      "emergency stop through 8 streams, 92 refused and 100 slow connections: answered "
-      "in %.1f ms, the arm at rest (< 0.02 rad/s) %.1f ms after the press\n",
+      "emergency stop through 8 streams, 92 refused, 100 slow connections and 24 "
+      "waiting frame requests: answered in %.1f ms, the arm at rest (< 0.02 rad/s) %.1f ms after "
+      "the press\n",
       stop.ms, rest_ms);
   EXPECT_LT(stop.ms, 200.0);
   EXPECT_GE(rest_ms, 0.0) << "the arm did not come to rest within 2 s";
@@ -222,6 +235,10 @@ TEST_F(StationFloodTest, EmergencyStopGetsThroughEventStreamsAndSlowConnections)
   int open = 0;
   for (auto& s : slow) open += s->quiet() ? 1 : 0;
   EXPECT_EQ(open, 100) << "slow connections still waiting (none answered yet)";
+  EXPECT_GE(frames_waiting, 16) << "frame requests still waiting when the stop was answered";
+  int waited = 0;  // the frame requests end (204) as the page's threads get to them
+  for (auto& f : frames) waited += parse(f->read(5s), 0).status == 204 ? 1 : 0;
+  EXPECT_EQ(waited, 24) << "frame requests answered 204 of 24";
   const Answer page = request("GET / HTTP/1.1");
   EXPECT_EQ(page.status, 200);
   EXPECT_LT(page.ms, 500.0) << "the page during the flood";
