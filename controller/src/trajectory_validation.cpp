@@ -107,6 +107,26 @@ Rejection check_segment(const Trajectory& t, std::size_t k, std::size_t j, doubl
   return {};
 }
 
+// Waypoint k's time_from_start: finite, within kMaxDuration, after the one before (or after
+// 0) by at least kMinSegment.
+Rejection check_time(const Trajectory& t, std::size_t k) {
+  const Waypoint& w = t.points[k];
+  if (!finite(w.time)) {
+    Rejection r{Rejection::Rule::kNotFinite, k, 0, w.time};
+    r.field = Rejection::Field::kTime;
+    return r;
+  }
+  if (w.time > kMaxDuration) return {Rejection::Rule::kTooLong, k, 0, w.time, kMaxDuration};
+  if (k == 0 && w.time <= 0) return {Rejection::Rule::kFirstTimeNotPositive, 0, 0, w.time};
+  if (k > 0 && w.time <= t.points[k - 1].time)
+    return {Rejection::Rule::kTimeNotIncreasing, k, 0, w.time, t.points[k - 1].time};
+  const double gap = k == 0 ? w.time : w.time - t.points[k - 1].time;
+  // (A gap written as 0.0001 may come out a rounding below it.)
+  if (gap < kMinSegment * (1 - 1e-9))
+    return {Rejection::Rule::kSegmentTooShort, k, 0, gap, kMinSegment, w.time};
+  return {};
+}
+
 }  // namespace
 
 std::string describe(const Rejection& r, const ArmConfig& config) {
@@ -166,20 +186,7 @@ Rejection validate_waypoints(const Trajectory& t, const JointLimits& limits, dou
   }
   for (std::size_t k = 0; k < t.size; ++k) {
     const Waypoint& w = t.points[k];
-    if (!finite(w.time)) {
-      Rejection r{Rejection::Rule::kNotFinite, k, 0, w.time};
-      r.field = Rejection::Field::kTime;
-      return r;
-    }
-    if (w.time > kMaxDuration) return {Rejection::Rule::kTooLong, k, 0, w.time, kMaxDuration};
-    if (k == 0 && w.time <= 0) return {Rejection::Rule::kFirstTimeNotPositive, 0, 0, w.time};
-    if (k > 0 && w.time <= t.points[k - 1].time) {
-      return {Rejection::Rule::kTimeNotIncreasing, k, 0, w.time, t.points[k - 1].time};
-    }
-    const double gap = k == 0 ? w.time : w.time - t.points[k - 1].time;
-    // (A gap written as 0.0001 may come out a rounding below it.)
-    if (gap < kMinSegment * (1 - 1e-9))
-      return {Rejection::Rule::kSegmentTooShort, k, 0, gap, kMinSegment, w.time};
+    if (const Rejection r = check_time(t, k); !r.ok()) return r;
     for (std::size_t j = 0; j < t.joints; ++j) {
       if (!t.active[j]) continue;
       if (const Rejection r = not_finite(w, k, j); !r.ok()) return r;
