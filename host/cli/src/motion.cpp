@@ -114,6 +114,8 @@ int run_state(const GlobalOptions& g) {
     json j;
     j["lifecycle"] = pb::ControllerStatus::Lifecycle_Name(st.lifecycle());
     j["fault_reason"] = st.fault_reason();
+    j["estop_latched"] = st.estop_latched();
+    j["estop_reason"] = st.estop_reason();
     j["age_s"] = js.age();
     j["loop"] = loop_json(st.loop());
     for (const auto& joint : js.joints())
