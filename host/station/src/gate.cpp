@@ -56,6 +56,7 @@ struct Head {
   std::size_t length = 0;  // [bytes] Content-Length
   int status = 0;          // non-zero: refuse with this
   std::string why;
+  bool expect = false;  // Expect: 100-continue (curl's, before a body it has not sent)
 };
 
 Lane lane_of(std::string_view method, std::string_view target) {
@@ -86,6 +87,7 @@ Head parse_head(std::string_view h, std::size_t max_body) {
     const std::string_view value = trim(field.substr(colon + 1));
     if (iequal(name, "Transfer-Encoding"))
       return {out.lane, 0, 411, "send the body with a Content-Length (no Transfer-Encoding)"};
+    if (iequal(name, "Expect")) out.expect = iequal(value, "100-continue");
     if (!iequal(name, "Content-Length")) continue;
     std::uint64_t n = 0;
     const bool digits =
@@ -272,6 +274,10 @@ void Gate::progress(Conn& c) {
     c.need = c.head_end + h.length;
     c.lane = h.lane;
     c.deadline = Clock::now() + limits_.body_deadline;
+    if (h.expect && c.in.size() < c.need) {
+      constexpr std::string_view kContinue = "HTTP/1.1 100 Continue\r\n\r\n";
+      (void)::send(c.fd, kContinue.data(), kContinue.size(), MSG_DONTWAIT | MSG_NOSIGNAL);
+    }
   }
   if (c.in.size() < c.need) return;
   GateRequest r{c.fd, c.in.substr(0, c.need), c.in.substr(c.need), c.lane};
