@@ -115,10 +115,12 @@ struct CommandServer::Impl {
       on_oversized(s, length, head);
     };
     h.on_refused = [this](std::uint64_t refused) {
+      // The backstop beyond every place (session_limits): the pools keep it from being reached.
       log.warn(
-          "command server: refused a connection: {} clients are connected, the limit ({} "
-          "refused so far)",
-          server_limits.max_clients, refused);
+          "command server: refused a connection: {} sessions are open, more than every place "
+          "({} waiting, {} past Hello, {} reserved) ({} refused so far)",
+          server.open_sessions(), server_limits.max_waiting, server_limits.max_clients,
+          server_limits.reserved, refused);
     };
     return h;
   }
