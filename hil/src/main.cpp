@@ -107,7 +107,9 @@ void add_bus_options(CLI::App& app, Options& o) {
       ->check(CLI::IsMember(
           {9600U, 57600U, 115200U, 1000000U, 2000000U, 3000000U, 4000000U, 4500000U}));
   app.add_option("--control", o.control,
-                 "Control interface address HOST:PORT; port 0 picks a free port (printed)")
+                 "Control interface address HOST:PORT; port 0 picks a free port (printed). At "
+                 "most 16 sessions (a newcomer closes the oldest one that has not yet sent a whole "
+                 "request), each request at most 256 KiB, 1 MiB of replies unread")
       ->capture_default_str();
   app.add_flag("--factory", o.factory,
                "Start the servos with e-manual factory defaults (only ID and baud rate preset) "
@@ -172,7 +174,8 @@ void add_twin_options(CLI::App& app, Options& o) {
       ->capture_default_str();
   app.add_option("--camera", o.camera,
                  "Stream the twin's RGB-D frames on HOST:PORT (armlab.camera.v1; port 0 picks a "
-                 "free port, printed)");
+                 "free port, printed). At most 16 sessions, each request at most 4 KiB, 16 MiB of "
+                 "frames unsent");
   app.add_option("--camera-config", o.camera_config,
                  "Camera description (YAML): intrinsics, mount, noise, lighting")
       ->capture_default_str();
