@@ -7,7 +7,9 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <string>
 #include <thread>
+#include <vector>
 
 #include "armlab/common/auth.hpp"
 #include "armlab/common/endpoint.hpp"
@@ -29,6 +31,7 @@ struct StationArgs {
   std::string colours;
   std::string teach_dir = ".";
   double stream_rate = 50;
+  std::vector<std::string> allow_hosts;  // Host names beside the station's own addresses
 };
 
 int run_station(const GlobalOptions& g, const StationArgs& a) {
@@ -47,6 +50,7 @@ int run_station(const GlobalOptions& g, const StationArgs& a) {
   o.colours = a.colours;
   o.teach_dir = a.teach_dir;
   o.stream_rate = a.stream_rate;
+  o.http.hosts = a.allow_hosts;
   if (!std::filesystem::is_directory(o.teach_dir))
     throw Error("--teach-dir " + a.teach_dir + ": not a folder");
   // SIGINT and SIGTERM end the station: blocked in every thread, taken by one.
@@ -100,6 +104,16 @@ void register_station_command(Registry& r) {
   c->add_option("--stream-rate", a->stream_rate, "State events per second")
       ->check(CLI::Range(1.0, 200.0))
       ->capture_default_str();
+  c->add_option("--allow-host", a->allow_hosts,
+                "A Host name the station answers to beside loopback names, the listen address and "
+                "the address a client reached (a DNS name of the lab PC); repeatable; other Host "
+                "headers get 421")
+      ->allow_extra_args(false);
+  c->footer(
+      "Limits (docs/station.md): headers 16 KiB within 5 s, a body 64 KiB (413 before it is "
+      "read) within 5 s, 256 connections waiting, 8 event streams (503 beyond), JSON 32 levels "
+      "deep; a POST's Origin must be this page's and a command's body application/json (415); "
+      "the emergency stop has a thread of its own.");
   r.finite(c).value("--stream-rate", a->stream_rate);
 }
 

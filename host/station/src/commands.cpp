@@ -1,7 +1,8 @@
 // The station's commands as a table, name -> handler: the jobs (moves, reboot, teach and
 // repeat, calibrate, pick, place, click, contest) and the commands that answer at once
-// (torque, gripper, faults, stop, teach's steps, the twin's panel). Each handler checks its
-// body, naming what is wrong, and calls the operation of host/ops the command line calls.
+// (torque, gripper, faults, stop, the emergency stop's reset, teach's steps, the twin's panel).
+// Each handler checks its body, naming what is wrong, and calls the operation of host/ops the
+// command line calls.
 #include <cmath>
 
 #include "armlab/common/contests.hpp"
@@ -201,6 +202,18 @@ json stop(Impl& s, const json&) {
   return json{{"stopped", true}};
 }
 
+// The controller latches an emergency stop (from the page or anyone else) until this reset:
+// the station holds the command lock, so its commander may clear it. A job the stop ended
+// stays ended (stop_requested holds until the next job starts).
+json reset_emergency_stop(Impl& s, const json&) {
+  const std::string reason = s.client.status().estop_reason();
+  s.client.reset_emergency_stop();
+  s.log.add("emergency-stop", "emergency stop reset" +
+                                  (reason.empty() ? std::string() : " (was: " + reason + ")") +
+                                  ": the arm holds where it is and takes commands again");
+  return json{{"estop_latched", false}};
+}
+
 json teach_start(Impl& s, const json&) {
   const std::lock_guard lock(s.mutex);
   s.idle_or_busy("teach");
@@ -295,6 +308,7 @@ const std::vector<Impl::Command>& commands_table() {
       {"gripper", false, gripper},
       {"clear-fault", false, clear_fault},
       {"stop", false, stop},
+      {"reset-emergency-stop", false, reset_emergency_stop},
       {"teach-start", false, teach_start},
       {"teach-waypoint", false, teach_waypoint},
       {"teach-open", false, teach_open},

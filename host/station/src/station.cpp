@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <cmath>
 #include <iomanip>
+#include <optional>
 #include <sstream>
 
 #include "armlab/common/kinematics.hpp"
@@ -142,23 +143,15 @@ struct Feed::Impl {
                             {"error_text", h.hardware_error_text()},
                             {"responding", h.responding()}});
     }
-    const auto& loop = st.loop();
-    json status{{"lifecycle", pb::ControllerStatus::Lifecycle_Name(st.lifecycle())},
-                {"fault", st.fault_reason()},
-                {"moving", st.moving()},
-                {"command_client", st.command_client()},
-                {"rate", loop.rate()},
-                {"measured_rate", loop.period_mean() > 0 ? 1.0 / loop.period_mean() : 0.0},
-                {"cycles", loop.cycles()},
-                {"overruns", loop.overruns()},
-                {"jitter_p99_us", loop.jitter_p99() * 1e6},
-                {"read_timeouts", loop.read_timeouts()},
-                {"crc_errors", loop.crc_errors()}};
     const auto r1 = [](double v) { return std::round(v * 10) / 10; };
     double sampled_ms = 0;
+    std::optional<double> offset;  // [ms] none before the first state is recorded
     {
       const std::lock_guard lock(mutex);
-      if (!offsets_ms.empty()) sampled_ms = static_cast<double>(s.stamp_ns()) * 1e-6 + offset_ms;
+      if (!offsets_ms.empty()) {
+        offset = offset_ms;
+        sampled_ms = static_cast<double>(s.stamp_ns()) * 1e-6 + offset_ms;
+      }
     }
     return json{{"t", static_cast<double>(s.stamp_ns()) * 1e-9},
                 {"sampled_ms", sampled_ms},
@@ -172,7 +165,32 @@ struct Feed::Impl {
                   {"pitch", deg(rpy.pitch)},
                   {"yaw", deg(rpy.yaw)}}},
                 {"servos", std::move(servos)},
-                {"status", std::move(status)}};
+                {"status", status_json(st, offset)}};
+  }
+
+  // The controller's status; `offset_ms` moves its clock onto this machine's wall clock. The latch
+  // (estop_*): whether an emergency stop holds the arm until a reset, who sent it, and when:
+  // estop_t on the controller's clock [s] (as t), estop_ms this machine's wall time of it [ms since
+  // the epoch] (0 when not latched or not known).
+  static json status_json(const pb::ControllerStatus& st, std::optional<double> offset_ms) {
+    const auto& loop = st.loop();
+    const double estop_t = static_cast<double>(st.estop_stamp_ns()) * 1e-9;
+    const bool when = st.estop_latched() && st.estop_stamp_ns() != 0 && offset_ms;
+    return json{{"lifecycle", pb::ControllerStatus::Lifecycle_Name(st.lifecycle())},
+                {"fault", st.fault_reason()},
+                {"moving", st.moving()},
+                {"command_client", st.command_client()},
+                {"estop_latched", st.estop_latched()},
+                {"estop_reason", st.estop_reason()},
+                {"estop_t", estop_t},
+                {"estop_ms", when ? estop_t * 1e3 + *offset_ms : 0.0},
+                {"rate", loop.rate()},
+                {"measured_rate", loop.period_mean() > 0 ? 1.0 / loop.period_mean() : 0.0},
+                {"cycles", loop.cycles()},
+                {"overruns", loop.overruns()},
+                {"jitter_p99_us", loop.jitter_p99() * 1e6},
+                {"read_timeouts", loop.read_timeouts()},
+                {"crc_errors", loop.crc_errors()}};
   }
 };
 
