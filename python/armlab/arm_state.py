@@ -80,13 +80,16 @@ class LoopStatistics:
 
 @dataclass(frozen=True)
 class ControllerStatus:
-    """Lifecycle (UNCONFIGURED, TORQUE_OFF, ACTIVE, FAULT), why it faulted, who commands."""
+    """Lifecycle (UNCONFIGURED, TORQUE_OFF, ACTIVE, FAULT), why it faulted, who commands,
+    and whether an emergency stop is latched."""
 
     lifecycle: str
     fault_reason: str
     command_client: str  # the command lock's holder; empty if none
     moving: bool
     loop: LoopStatistics
+    estop_latched: bool = False  # an emergency stop holds until reset_emergency_stop()
+    estop_reason: str = ""  # who stopped the arm; empty when not latched
 
     @staticmethod
     def from_message(m: Any) -> ControllerStatus:
@@ -96,6 +99,8 @@ class ControllerStatus:
             command_client=m.command_client,
             moving=m.moving,
             loop=LoopStatistics(**_fields_of(LoopStatistics, m.loop)),
+            estop_latched=m.estop_latched,
+            estop_reason=m.estop_reason,
         )
 
 

@@ -189,6 +189,10 @@ class Controller:
         while not self._stopping.wait(_HEARTBEAT_PERIOD):
             m = pb.ClientMessage()
             m.heartbeat.SetInParent()
+            # The newest state read: a commander that stops reading loses the lock by it.
+            state = self._in.state
+            if state is not None:
+                m.heartbeat.state_stamp_ns = state.stamp_ns
             try:
                 self._call(m)
             except (LinkError, CommandRejected):
@@ -307,8 +311,13 @@ class Controller:
         self._simple("stop")
 
     def emergency_stop(self) -> None:
-        """Stops at once (hold or torque off, per the controller's configuration)."""
+        """Stops at once (hold or torque off, per the controller's configuration) and latches:
+        motion, gripper commands and torque on are refused until reset_emergency_stop()."""
         self._simple("emergency_stop")
+
+    def reset_emergency_stop(self) -> None:
+        """Clears a latched emergency stop (needs the command lock, or nobody holding it)."""
+        self._simple("reset_emergency_stop")
 
     def set_torque(self, enable: bool) -> None:
         """Torque on (hold where the arm is) or off (the arm can be moved by hand)."""

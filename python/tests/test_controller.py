@@ -138,6 +138,13 @@ def test_gripper_torque_stop_and_emergency_stop(cell):
         arm.emergency_stop()
         status = arm.next_status()
         assert status.lifecycle in ("ACTIVE", "TORQUE_OFF", "FAULT"), status
+        assert status.estop_latched and status.estop_reason, status
+        # Latched: motion is refused, naming the latch, until the reset.
+        with pytest.raises(CommandRejected) as refused:
+            arm.send_trajectory(["waist"], [Waypoint(2.0, [0.0])])
+        assert "emergency stop" in str(refused.value).lower(), str(refused.value)
+        arm.reset_emergency_stop()
+        assert not arm.next_status().estop_latched
         arm.set_torque(False)
         time.sleep(0.2)
         assert not any(s.torque_enabled for s in twin.state().servos)
