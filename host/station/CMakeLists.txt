@@ -9,6 +9,7 @@ set(_web ${CMAKE_CURRENT_SOURCE_DIR}/web)
 set(ARMLAB_STATION_ASSETS
     "/index.html=${_web}/index.html"
     "/station.js=${_web}/station.js"
+    "/controls.js=${_web}/controls.js"
     "/station.css=${_web}/station.css"
     "/uPlot.iife.min.js=${_web}/node_modules/uplot/dist/uPlot.iife.min.js"
     "/uPlot.min.css=${_web}/node_modules/uplot/dist/uPlot.min.css")

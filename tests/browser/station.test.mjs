@@ -16,10 +16,13 @@ import { source, build, config, hilExe, controllerExe, hostExe, start, stopProce
 
 const shots = process.env.ARMLAB_SCREENSHOTS || path.join(build, 'screenshots');
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+const deg = (r) => (r * 180) / Math.PI;
 const dist = (a, b) => Math.hypot(...a.map((v, i) => v - b[i]));
 
 let cell, dir, browser, page, url, hilControl;
 const truth = () => JSON.parse(execFileSync(hostExe, ['--json', 'world', '--hil', hilControl]).toString());
+// The controller's own state (armlab-host state, an observer): its emergency stop's latch.
+const controllerState = () => JSON.parse(execFileSync(hostExe, ['--json', '--controller', cell.controller, 'state']).toString());
 const truthTop = (b) => [b.centre_mm[0], b.centre_mm[1], b.centre_mm[2] + b.size_mm / 2];
 
 // The twin's camera as its description has it (config/camera.yaml: a pinhole without
@@ -79,6 +82,28 @@ async function ensureActive(what) {
   }
   throw new Error(`${what}: the controller stayed in FAULT after ten presses of Clear fault`);
 }
+// The controller latches an emergency stop: press the header's Reset emergency stop, as an
+// operator would, and wait for the controller's state to say it is clear.
+async function resetLatch(what) {
+  if (!(await page.evaluate(() => window.station.state.status.estop_latched))) return;
+  await page.click('#latch-reset');
+  try {
+    await page.waitForFunction(() => !window.station.state.status.estop_latched, null, { timeout: 5000 });
+  } catch (e) {
+    const note = await page.locator('#latch .note').allTextContents();
+    throw new Error(`${what}: the latch stayed after Reset emergency stop (${note.join('; ') || 'no refusal shown'})`);
+  }
+}
+// The jog sliders: the waist to `waist` [deg], the other joints where they are commanded.
+const setSliders = (waist) => page.evaluate((t) => {
+  const s = document.querySelector('input.jog[data-joint="0"]');
+  s.value = t;
+  s.dispatchEvent(new Event('input'));
+  for (const o of document.querySelectorAll('input.jog')) if (o !== s && o.dataset.joint !== '0') {
+    const q = window.station.state.joints[Number(o.dataset.joint)].commanded;
+    o.value = (q * 180 / Math.PI).toFixed(1);
+  }
+}, waist);
 // Runs `step` again (at most twice) when the emulated bus's FAULT got in its way.
 const faulty = (text) => /FAULT|bus stopped answering/.test(text);
 async function retryOnFault(what, step) {
@@ -217,18 +242,11 @@ describe('the station in Chromium', () => {
     for (let k = 0; k < 10; ++k) {
       await page.fill('#move-time', '0');
       const latency = await retryOnFault(`press ${k}`, async () => {
+        await resetLatch(`press ${k}`);  // the previous press's
         await ensureActive(`press ${k}`);
         // The waist to the far side of where it is, the other joints where they are.
         const target = (await page.evaluate(() => window.station.state.joints[0].commanded)) > 0 ? -60 : 60;
-        await page.evaluate((t) => {
-          const s = document.querySelector('input.jog[data-joint="0"]');
-          s.value = t;
-          s.dispatchEvent(new Event('input'));
-          for (const o of document.querySelectorAll('input.jog')) if (o !== s && o.dataset.joint !== '0') {
-            const q = window.station.state.joints[Number(o.dataset.joint)].commanded;
-            o.value = (q * 180 / Math.PI).toFixed(1);
-          }
-        }, target);
+        await setSliders(target);
 
         await clearJobs();
         await page.click('#jog');
@@ -264,6 +282,67 @@ describe('the station in Chromium', () => {
     assert.ok(sorted[9] < 100, `the slowest stop took ${sorted[9].toFixed(1)} ms (all: ${list(latencies)})`);
     for (const [i, v] of latencies.entries()) assert.ok(v > 0 && v <= seen[i], `press ${i}: rest at ${v.toFixed(1)} ms, seen at ${seen[i].toFixed(1)} ms`);
     await shot('station-after-estop');
+  });
+
+  test('the emergency stop latches: the header says so, a move is refused naming the latch, and after the reset a move runs', async () => {
+    // The last press of the test before left the controller latched.
+    await page.waitForFunction(() => window.station.state.status.estop_latched, null, { timeout: 5000 });
+    const latched = controllerState();
+    assert.equal(latched.estop_latched, true, `the controller's state: ${JSON.stringify(latched).slice(0, 300)}`);
+    assert.match(latched.estop_reason, /emergency stop from 'armlab-host station/);
+    assert.ok(await page.locator('#latch').isVisible(), 'no latch banner in the header');
+    const banner = await page.locator('#latch-text').textContent();
+    console.log(`latch banner: "${banner}${await page.locator('#latch-when').textContent()}"`);
+    assert.equal(banner, `EMERGENCY STOP (latched): ${latched.estop_reason}`);
+    // Across the whole header: as wide as the header less its padding.
+    const [box, header] = [await page.locator('#latch').boundingBox(), await page.locator('header').boundingBox()];
+    assert.ok(box.width > header.width - 40, `the banner is ${box.width} px wide in a header of ${header.width} px`);
+
+    // A move sent during the latch: the page sends it, the controller refuses it, and the
+    // page says why next to the button that sent it. Nothing moves.
+    const before = await page.evaluate(() => window.station.state.joints.map((j) => j.commanded));
+    const target = deg(before[0]) > 0 ? deg(before[0]) - 30 : deg(before[0]) + 30;
+    await setSliders(target);
+    await clearJobs();
+    await page.click('#jog');
+    const refused = await job('jog', 10000);
+    assert.equal(refused.ok, false, `the jog ran during the latch: ${JSON.stringify(refused)}`);
+    assert.notEqual(refused.stopped, true, 'the refused jog is marked stopped, not refused');
+    const note = page.locator('.note[data-for="jog"]');
+    await note.waitFor({ timeout: 5000 });
+    const said = await note.textContent();
+    console.log(`during the latch, Move to the sliders: "${said}"`);
+    assert.match(said, /emergency stop is latched/);
+    assert.match(said, /Reset emergency stop/);
+    // A command that answers at once is refused at once, its note beside its own button.
+    await page.click('#torque-on');
+    const torque = page.locator('.note[data-for="torque-on"]');
+    await torque.waitFor({ timeout: 5000 });
+    console.log(`during the latch, Torque on: "${await torque.textContent()}"`);
+    assert.match(await torque.textContent(), /^Refused: .*emergency stop is latched/);
+    await sleep(500);
+    const held = await page.evaluate(() => window.station.state.joints.map((j) => j.commanded));
+    assert.ok(held.every((q, i) => Math.abs(q - before[i]) < 1e-6), `the arm moved during the latch: ${before} -> ${held}`);
+    await shot('station-latched');
+
+    // The reset from the banner's button: the banner goes, the controller is clear, and the
+    // same move runs.
+    await resetLatch('reset');
+    await page.locator('#latch').waitFor({ state: 'hidden', timeout: 5000 });
+    assert.equal(controllerState().estop_latched, false);
+    assert.ok(await page.evaluate(() => !document.querySelector('header').classList.contains('latched')));
+    const ran = await retryOnFault('after the reset', async () => {
+      await ensureActive('after the reset');
+      await clearJobs();
+      await page.click('#jog');
+      const d = await job('jog', 30000);
+      if (!d.ok) throw new Error(`the jog after the reset failed: ${JSON.stringify(d)}`);
+      return d;
+    });
+    assert.equal(await note.count(), 0, 'the refusal stayed beside Move to the sliders after the jog ran');
+    const reached = await page.evaluate(() => window.station.state.joints[0].commanded);
+    console.log(`after the reset the jog ran: waist ${deg(reached).toFixed(1)} deg (asked ${target.toFixed(1)}), ${ran.seconds.toFixed(2)} s`);
+    assert.ok(Math.abs(deg(reached) - target) < 0.6, `the waist is at ${deg(reached)} deg, asked ${target} deg`);
   });
 
   test('teach and repeat through the buttons', async () => {
@@ -321,7 +400,8 @@ describe('the station in Chromium', () => {
   test('bad commands are refused naming the value and the rule, and move nothing', async () => {
     const before = await page.evaluate(() => window.station.state.joints.map((j) => j.commanded));
     const post = async (name, body, raw) => {
-      const r = await fetch(`${url}api/command/${name}`, { method: 'POST', body: raw ?? JSON.stringify(body) });
+      const r = await fetch(`${url}api/command/${name}`, { method: 'POST', headers: { 'Content-Type': 'application/json' },
+        body: raw ?? JSON.stringify(body) });
       return { status: r.status, body: await r.json() };
     };
     const cases = [

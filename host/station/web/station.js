@@ -3,6 +3,9 @@
 // commands as JSON POSTs (/api/command/NAME). window.station holds the figures the page
 // measures itself (frames per second per view, event lag, the emergency stop's latency).
 
+// Commands go through controls.js: a refusal is said next to the control that sent it.
+import { command, hooks, jobEnded, send, showLatch } from './controls.js';
+
 const $ = (id) => document.getElementById(id);
 const deg = (r) => (r * 180) / Math.PI;
 const rad = (d) => (d * Math.PI) / 180;
@@ -20,28 +23,13 @@ const station = {
 };
 window.station = station;
 
-// ---- commands -----------------------------------------------------------------------
-async function command(name, body = {}) {
-  const r = await fetch(`/api/command/${name}`, {
-    method: 'POST',
-    headers: { 'Content-Type': 'application/json' },
-    body: JSON.stringify(body),
-  });
-  const answer = await r.json().catch(() => ({}));
-  if (!r.ok) {
-    addLog({ kind: 'refused', text: `${name}: ${answer.error || r.status}` });
-    throw new Error(answer.error || `${name}: HTTP ${r.status}`);
-  }
-  return answer;
-}
-const quietly = (p) => p.catch(() => {});
-
+// ---- the emergency stop -------------------------------------------------------------
 function estop() {
   station.estop.pressedAt = Date.now();
   station.estop.restAt = null;
   station.estop.latencyMs = null;
   station.estop.seenMs = null;
-  quietly(command('emergency-stop'));
+  send($('estop'), 'emergency-stop');
 }
 $('estop').addEventListener('click', estop);
 document.addEventListener('keydown', (e) => {
@@ -54,6 +42,7 @@ document.addEventListener('keydown', (e) => {
 });
 
 // ---- the log ------------------------------------------------------------------------
+hooks.log = addLog;
 function addLog(e) {
   const li = document.createElement('li');
   // A job the emergency stop (or Stop) ended is marked stopped, not failed.
@@ -71,6 +60,7 @@ function onLog(e) {
   if (e.kind === 'contest') $('contest-progress').textContent = e.text;
   if (e.kind === 'job' && e.data && e.data.result !== undefined || (e.kind === 'job' && e.data && e.data.error)) {
     station.jobs.push(e.data);
+    jobEnded(e.data);
     const r = e.data.result || {};
     if (e.data.name === 'contest') {
       $('contest-progress').textContent = e.data.ok ? `goal met in ${r.elapsed_s?.toFixed(1)} s` :
@@ -125,7 +115,7 @@ function setupArm(info) {
     const tr = document.createElement('tr');
     tr.dataset.id = s.id;
     tr.innerHTML = `<td>${s.id}</td><td>${s.name}</td><td class="temp">-</td><td class="volt">-</td><td class="err">-</td><td><button class="reboot">Reboot</button></td>`;
-    tr.querySelector('.reboot').addEventListener('click', () => quietly(command('reboot', { id: s.id })));
+    tr.querySelector('.reboot').addEventListener('click', (e) => send(e.target, 'reboot', { id: s.id }));
     sbody.appendChild(tr);
   }
   const names = info.joints.map((j) => j.name);
@@ -180,6 +170,7 @@ function onState(s) {
   if (station.listener) station.listener(s);
   station.stats.states += 1;
   const offset = pageOffset(s, now);
+  station.clockOffset = offset;
   if (s.sent_ms) {
     const lag = now - s.sent_ms;
     const l = station.stats.lagMs;
@@ -219,6 +210,7 @@ function render() {
   $('loop').textContent = `loop ${st.measured_rate.toFixed(0)} / ${st.rate.toFixed(0)} Hz, ` +
     `${st.overruns} overruns of ${st.cycles}, jitter p99 ${st.jitter_p99_us.toFixed(0)} us`;
   $('fault').textContent = st.fault ? `fault: ${st.fault}` : '';
+  showLatch(st, station.clockOffset);
   $('job').textContent = s.job.running ? `running: ${s.job.name} (${s.job.seconds.toFixed(0)} s)` : '';
   const rows = $('joints').querySelectorAll('tbody tr');
   s.joints.forEach((j, i) => {
@@ -421,7 +413,7 @@ for (const view of views) {
       clicks.armed = false;
       $('click-mode').classList.remove('on');
       $('click-state').textContent = 'moving the block...';
-      command('click', { grab, drop: p }).catch((err) => { $('click-state').textContent = err.message; });
+      command('click', { grab, drop: p }).catch((err) => { $('click-state').textContent = `Refused: ${err.message}`; });
     });
   }
   document.querySelector(`input[data-view="${view}"]`).addEventListener('change', (e) => {
@@ -430,16 +422,18 @@ for (const view of views) {
 }
 
 // ---- buttons ------------------------------------------------------------------------
+// Each button sends its command; `body` (a function, read at the click) its arguments.
+const on = (id, name, body = () => ({})) => $(id).addEventListener('click', () => send($(id), name, body()));
 document.querySelectorAll('button[data-command]').forEach((b) =>
-  b.addEventListener('click', () => quietly(command(b.dataset.command))));
-$('torque-on').addEventListener('click', () => quietly(command('torque', { on: true })));
-$('torque-off').addEventListener('click', () => quietly(command('torque', { on: false })));
-$('gripper-open').addEventListener('click', () => quietly(command('gripper', { action: 'open' })));
-$('gripper-close').addEventListener('click', () => quietly(command('gripper', { action: 'close' })));
-$('jog').addEventListener('click', () => {
-  const joints = [...document.querySelectorAll('input.jog')].map((s) => rad(Number(s.value)));
-  quietly(command('jog', { joints, seconds: Number($('move-time').value) || 0 }));
-});
+  b.addEventListener('click', () => send(b, b.dataset.command)));
+on('torque-on', 'torque', () => ({ on: true }));
+on('torque-off', 'torque', () => ({ on: false }));
+on('gripper-open', 'gripper', () => ({ action: 'open' }));
+on('gripper-close', 'gripper', () => ({ action: 'close' }));
+on('jog', 'jog', () => ({
+  joints: [...document.querySelectorAll('input.jog')].map((s) => rad(Number(s.value))),
+  seconds: Number($('move-time').value) || 0,
+}));
 $('sliders-here').addEventListener('click', () => {
   if (!station.state) return;
   document.querySelectorAll('input.jog').forEach((s) => {
@@ -450,7 +444,7 @@ $('sliders-here').addEventListener('click', () => {
 });
 $('calibrate').addEventListener('click', () => {
   $('calibration').textContent = 'calibrating (the arm goes to its look pose)...';
-  quietly(command('calibrate'));
+  send($('calibrate'), 'calibrate');
 });
 
 async function refreshSteps() {
@@ -460,30 +454,28 @@ async function refreshSteps() {
       'waypoint ' + s.waypoint.map((q) => deg(q).toFixed(1)).join(', ') : 'gripper ' + s.gripper}</li>`).join('');
   } catch (e) { /* shown in the log */ }
 }
-$('teach-start').addEventListener('click', () => command('teach-start').then(refreshSteps).catch(() => {}));
-$('teach-waypoint').addEventListener('click', () => command('teach-waypoint').then(refreshSteps).catch(() => {}));
-$('teach-open').addEventListener('click', () => command('teach-open').then(refreshSteps).catch(() => {}));
-$('teach-close').addEventListener('click', () => command('teach-close').then(refreshSteps).catch(() => {}));
-$('teach-save').addEventListener('click', () => quietly(command('teach-save', { name: $('teach-name').value })));
-$('teach-repeat').addEventListener('click', () => quietly(command('teach-repeat', { cycles: Number($('teach-cycles').value) })));
+for (const name of ['teach-start', 'teach-waypoint', 'teach-open', 'teach-close'])
+  $(name).addEventListener('click', () => send($(name), name).then((a) => a && refreshSteps()));
+on('teach-save', 'teach-save', () => ({ name: $('teach-name').value }));
+on('teach-repeat', 'teach-repeat', () => ({ cycles: Number($('teach-cycles').value) }));
 
 $('contest-start').addEventListener('click', () => {
   $('score').textContent = '';
   $('contest-progress').textContent = 'starting...';
-  quietly(command('contest', {
+  send($('contest-start'), 'contest', {
     name: $('contest-name').value,
     level: Number($('contest-level').value),
     budget: Number($('contest-budget').value) || 0,
-  }));
+  });
 });
 
 $('twin-angle').addEventListener('input', () => { $('twin-angle-text').textContent = `${$('twin-angle').value}\u00b0`; });
-$('twin-back-drive').addEventListener('click', () => quietly(command('twin-back-drive', {
+on('twin-back-drive', 'twin-back-drive', () => ({
   joint: $('twin-joint').value, position: rad(Number($('twin-angle').value)), velocity: 1.0,
-})));
-$('twin-load').addEventListener('click', () => quietly(command('twin-contest', {
+}));
+on('twin-load', 'twin-contest', () => ({
   name: $('twin-contest').value, level: Number($('twin-level').value), seed: Number($('twin-seed').value),
-})));
+}));
 
 // ---- start --------------------------------------------------------------------------
 async function start() {
