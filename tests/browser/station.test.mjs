@@ -104,8 +104,9 @@ const setSliders = (waist) => page.evaluate((t) => {
     o.value = (q * 180 / Math.PI).toFixed(1);
   }
 }, waist);
-// Runs `step` again (at most twice) when the emulated bus's FAULT got in its way.
-const faulty = (text) => /FAULT|bus stopped answering/.test(text);
+// Runs `step` again (at most twice) when the emulated bus's FAULT got in its way, or when a
+// loaded machine delivered a press only after the move it was to stop had ended.
+const faulty = (text) => /FAULT|bus stopped answering|ended before the press/.test(text);
 async function retryOnFault(what, step) {
   for (let attempt = 0; ; ++attempt) {
     try {
@@ -261,6 +262,7 @@ describe('the station in Chromium', () => {
         const l = await page.evaluate(() => ({ rest: window.station.estop.latencyMs, seen: window.station.estop.seenMs }));
         const jog = await job('jog', 10000);
         if (faulty(JSON.stringify(jog))) throw new Error(`press ${k}: ${JSON.stringify(jog)}`);
+        if (jog.ok === true) throw new Error(`press ${k}: the jog ended before the press reached it (${jog.seconds?.toFixed(2)} s)`);
         return { ...l, jog };
       });
       latencies.push(latency.rest);

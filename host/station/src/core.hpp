@@ -163,7 +163,8 @@ class Feed {
   Feed& operator=(const Feed&) = delete;
   // The first state newer than `after` (its stamp_ns; moved on), waiting up to `wait`:
   // {t, sampled_ms, age, joints: [{name, position, velocity, effort, commanded}], tool:
-  // {x, y, z [mm], roll, pitch, yaw [deg]}, servos: [...], status: {...}}; nullopt when
+  // {x, y, z [mm], roll, pitch, yaw [deg]}, servos: [...], status: {lifecycle, ...,
+  // estop_latched, estop_reason, estop_t, estop_ms: the emergency stop's latch}}; nullopt when
   // none came. t is the controller's clock [s]; sampled_ms the wall time of the reading
   // on this machine's clock [ms since the epoch] (0 before the first state is recorded).
   [[nodiscard]] std::optional<json> next(std::int64_t& after, std::chrono::milliseconds wait);

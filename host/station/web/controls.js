@@ -36,7 +36,8 @@ function say(control, text) {
   n.className = 'note';
   n.setAttribute('role', 'alert');
   if (control.id) n.dataset.for = control.id;
-  n.textContent = text + (latched.test(text) ? ' Press "Reset emergency stop" at the top first.' : '');
+  // In words, and for the latch what to do about it.
+  n.textContent = latched.test(text) ? `${text.replace(/\.?$/, '.')} Press "Reset emergency stop" at the top first.` : text;
   control.after(n);
   notes.set(control, n);
 }
