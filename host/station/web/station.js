@@ -423,14 +423,14 @@ for (const view of views) {
 
 // ---- buttons ------------------------------------------------------------------------
 // Each button sends its command; `body` (a function, read at the click) its arguments.
-const on = (id, name, body = () => ({})) => $(id).addEventListener('click', () => send($(id), name, body()));
+const sends = (id, name, body = () => ({})) => $(id).addEventListener('click', () => send($(id), name, body()));
 document.querySelectorAll('button[data-command]').forEach((b) =>
   b.addEventListener('click', () => send(b, b.dataset.command)));
-on('torque-on', 'torque', () => ({ on: true }));
-on('torque-off', 'torque', () => ({ on: false }));
-on('gripper-open', 'gripper', () => ({ action: 'open' }));
-on('gripper-close', 'gripper', () => ({ action: 'close' }));
-on('jog', 'jog', () => ({
+sends('torque-on', 'torque', () => ({ on: true }));
+sends('torque-off', 'torque', () => ({ on: false }));
+sends('gripper-open', 'gripper', () => ({ action: 'open' }));
+sends('gripper-close', 'gripper', () => ({ action: 'close' }));
+sends('jog', 'jog', () => ({
   joints: [...document.querySelectorAll('input.jog')].map((s) => rad(Number(s.value))),
   seconds: Number($('move-time').value) || 0,
 }));
@@ -456,8 +456,8 @@ async function refreshSteps() {
 }
 for (const name of ['teach-start', 'teach-waypoint', 'teach-open', 'teach-close'])
   $(name).addEventListener('click', () => send($(name), name).then((a) => a && refreshSteps()));
-on('teach-save', 'teach-save', () => ({ name: $('teach-name').value }));
-on('teach-repeat', 'teach-repeat', () => ({ cycles: Number($('teach-cycles').value) }));
+sends('teach-save', 'teach-save', () => ({ name: $('teach-name').value }));
+sends('teach-repeat', 'teach-repeat', () => ({ cycles: Number($('teach-cycles').value) }));
 
 $('contest-start').addEventListener('click', () => {
   $('score').textContent = '';
@@ -470,10 +470,10 @@ $('contest-start').addEventListener('click', () => {
 });
 
 $('twin-angle').addEventListener('input', () => { $('twin-angle-text').textContent = `${$('twin-angle').value}\u00b0`; });
-on('twin-back-drive', 'twin-back-drive', () => ({
+sends('twin-back-drive', 'twin-back-drive', () => ({
   joint: $('twin-joint').value, position: rad(Number($('twin-angle').value)), velocity: 1.0,
 }));
-on('twin-load', 'twin-contest', () => ({
+sends('twin-load', 'twin-contest', () => ({
   name: $('twin-contest').value, level: Number($('twin-level').value), seed: Number($('twin-seed').value),
 }));
 
