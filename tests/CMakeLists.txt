@@ -5,6 +5,9 @@ include(GoogleTest)
 add_library(armlab_test_support support/process.cpp)
 target_include_directories(armlab_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(armlab_test_support PUBLIC armlab::common PRIVATE armlab::options)
+if(ARMLAB_SANITIZE)
+  target_compile_definitions(armlab_test_support PUBLIC ARMLAB_SANITIZED=1)  # support/sanitizers.hpp
+endif()
 
 # The tiers, one folder and one ctest label each (scripts/test runs them in this order):
 #   unit/<library>/  no processes; one binary per library, armlab_unit_<library>_tests, so a

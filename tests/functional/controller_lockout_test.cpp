@@ -25,6 +25,7 @@
 #include "armlab/common/framing.hpp"
 #include "support/controller_fixture.hpp"
 #include "support/env.hpp"
+#include "support/sanitizers.hpp"
 
 namespace armlab::test {
 namespace {
@@ -259,8 +260,10 @@ void LockoutTest::flood_and_stop(std::size_t junk_clients) {
   // Then every try stopped the arm within 200 ms, and memory stayed under 64 MB
   EXPECT_EQ(stopped, kTries);
   EXPECT_GT(junk, 200U) << "the flood reconnected";
-  EXPECT_LT(peak_kb.load(), 64 * 1024);
-  EXPECT_LT(hwm_kb, 64 * 1024);
+  if (kMemoryJudged) {
+    EXPECT_LT(peak_kb.load(), 64 * 1024);
+    EXPECT_LT(hwm_kb, 64 * 1024);
+  }
   // And the observers were served throughout
   EXPECT_TRUE(observers.front()->connected());
   EXPECT_TRUE(commander->next_status(1s).estop_latched());

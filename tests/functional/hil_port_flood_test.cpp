@@ -13,6 +13,7 @@
 #include "functional/flood_support.hpp"
 #include "hil.pb.h"
 #include "support/hil_fixture.hpp"
+#include "support/sanitizers.hpp"
 
 namespace armlab::test {
 namespace {
@@ -109,6 +110,7 @@ TEST_F(HilPortFloodTest, ControlPortBoundsSessionsAndGivesMemoryBack) {
       "armlab-hil control port, 300 x 1 MiB partial frames then 300 x 256 KiB (%.1f s): "
       "RSS before %ld kB, during %ld and %ld kB, after %ld kB; peak %ld -> %ld kB (%+ld)\n",
       flood_s, rss0, during_1mib, during_cap, rss1, peak0, peak1, peak1 - peak0);
+  if (!kMemoryJudged) return;
   EXPECT_LT(peak1 - peak0, 64 * 1024) << "kB the peak grew";
   EXPECT_LT(std::max(during_1mib, during_cap) - rss0, 64 * 1024) << "kB RSS grew during";
   EXPECT_LT(std::abs(rss1 - rss0), rss0 / 10) << "kB RSS after, against before";
@@ -137,6 +139,7 @@ TEST_F(HilPortFloodTest, CameraPortBoundsSessionsAndStillServesASubscriber) {
       "armlab-hil camera port, 300 x 1 MiB partial frames, 300 silent: RSS before %ld "
       "kB, during %ld and %ld kB, after %ld kB; peak %ld -> %ld kB (%+ld)\n",
       rss0, during_1mib, during_silent, rss1, peak0, peak1, peak1 - peak0);
+  if (!kMemoryJudged) return;
   EXPECT_LT(peak1 - peak0, 64 * 1024) << "kB the peak grew";
   EXPECT_LT(std::abs(rss1 - rss0), rss0 / 10) << "kB RSS after, against before";
 }

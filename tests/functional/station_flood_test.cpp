@@ -20,6 +20,7 @@
 
 #include "functional/flood_support.hpp"
 #include "support/controller_fixture.hpp"
+#include "support/sanitizers.hpp"
 
 namespace armlab::test {
 namespace {
@@ -257,6 +258,7 @@ TEST_F(StationFloodTest, EmergencyStopGetsThroughEventStreamsAndSlowConnections)
       "station under 100 event streams and 100 slow connections: RSS %ld kB before, "
       "%ld kB after; peak %ld -> %ld kB (%+ld)\n",
       rss0, rss1, peak0, peak1, peak1 - peak0);
+  if (!kMemoryJudged) return;
   EXPECT_LT(peak1 - peak0, 128 * 1024) << "kB the peak grew";
   EXPECT_LT(std::abs(rss1 - rss0), rss0 / 10) << "kB RSS after, against before";
 }
