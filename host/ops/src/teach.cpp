@@ -11,9 +11,18 @@ namespace armlab::host::ops {
 void TeachRecorder::start() {
   client_.set_torque(false);
   steps_.clear();
+  started_ = true;
+}
+
+void TeachRecorder::check_started(const char* what) const {
+  if (!started_)
+    throw Error(std::string("teach: cannot record ") + what +
+                " before teaching has started: start teaching first (the torque goes off and "
+                "the arm moves by hand), then record");
 }
 
 const TeachStep& TeachRecorder::waypoint() {
+  check_started("a waypoint");
   steps_.push_back(
       {TeachStep::Kind::kWaypoint, present_joints(client_, config_.arm_joint_count())});
   return steps_.back();
@@ -21,6 +30,7 @@ const TeachStep& TeachRecorder::waypoint() {
 
 void TeachRecorder::gripper(TeachStep::Kind kind) {
   if (kind == TeachStep::Kind::kWaypoint) throw Error("teach: a gripper event is open or close");
+  check_started("a gripper event");
   steps_.push_back({kind, {}});
 }
 

@@ -34,20 +34,28 @@ class TeachRecorder {
 
   // Torque off and the recording cleared: the arm can be moved by hand.
   void start();
-  // Records the arm's measured joint angles [rad] and returns the step.
+  // Records the arm's measured joint angles [rad] and returns the step. Before start() it
+  // is refused (Error saying to start teaching first): a waypoint of an arm held by its
+  // motors is not one taught by hand.
   const TeachStep& waypoint();
-  // Records a gripper event (kOpen or kClose; a waypoint is refused with Error).
+  // Records a gripper event (kOpen or kClose; a waypoint is refused with Error); likewise
+  // only after start().
   void gripper(TeachStep::Kind kind);
   // Writes the recording; throws Error naming `path` when nothing is recorded yet.
   void save(const std::string& path) const;
 
   [[nodiscard]] const std::vector<TeachStep>& steps() const noexcept { return steps_; }
   [[nodiscard]] std::size_t waypoints() const noexcept;
+  // Whether start() was called: teaching, the recording open for steps.
+  [[nodiscard]] bool started() const noexcept { return started_; }
 
  private:
+  void check_started(const char* what) const;
+
   ControllerClient& client_;
   const ArmConfig& config_;
   std::vector<TeachStep> steps_;
+  bool started_ = false;
 };
 
 // [{waypoint: [rad...]} | {gripper: "open" | "close"}, ...]
