@@ -1,7 +1,8 @@
 # armlab::host_station: the control station (src/, web/): armlab-host station serves the page
 # and its API over HTTP (cpp-httplib, Debian's compiled library). The page's files and the
-# npm packages it uses (uPlot; scripts/setup installs them into web/node_modules) are built
-# into the binary.
+# npm packages it uses (uPlot, and three.js for the 3D view: its ES module build, which
+# imports three.core.js beside it; scripts/setup installs them into web/node_modules) are
+# built into the binary.
 # GLOBAL: code that includes httplib.h must see the same -DCPPHTTPLIB_*_SUPPORT flags that
 # the library was built with (they change its classes' layout); the tests link it too.
 pkg_check_modules(ARMLAB_HTTPLIB REQUIRED IMPORTED_TARGET GLOBAL cpp-httplib)
@@ -10,9 +11,17 @@ set(ARMLAB_STATION_ASSETS
     "/index.html=${_web}/index.html"
     "/station.js=${_web}/station.js"
     "/controls.js=${_web}/controls.js"
+    "/views.js=${_web}/views.js"
+    "/labels.js=${_web}/labels.js"
+    "/plots.js=${_web}/plots.js"
+    "/guide.js=${_web}/guide.js"
+    "/contest.js=${_web}/contest.js"
+    "/view3d.js=${_web}/view3d.js"
     "/station.css=${_web}/station.css"
     "/uPlot.iife.min.js=${_web}/node_modules/uplot/dist/uPlot.iife.min.js"
-    "/uPlot.min.css=${_web}/node_modules/uplot/dist/uPlot.min.css")
+    "/uPlot.min.css=${_web}/node_modules/uplot/dist/uPlot.min.css"
+    "/three.module.js=${_web}/node_modules/three/build/three.module.js"
+    "/three.core.js=${_web}/node_modules/three/build/three.core.js")
 set(_asset_files "")
 foreach(_a IN LISTS ARMLAB_STATION_ASSETS)
   string(REGEX REPLACE "^[^=]*=" "" _f "${_a}")

@@ -41,7 +41,7 @@ export function stopProcess(p) {
 }
 
 // The cell and the station; `fps` the camera's rate. Returns {dir, url, hilControl, camera,
-// controller (its HOST:PORT), stop()}.
+// controller (its HOST:PORT), board (the contest, level and seed it started with), stop()}.
 export async function startCell({ fps = 15, contest = 'pick-n-sort', level = 1, seed = 2 } = {}) {
   const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'armlab-station-'));
   const procs = [];
@@ -64,7 +64,7 @@ export async function startCell({ fps = 15, contest = 'pick-n-sort', level = 1, 
     const station = await start(hostExe, ['--config', config, '--controller', controller.match[1], 'station', '--listen',
       '127.0.0.1:0', '--camera', camera, '--hil', hilControl, '--teach-dir', dir], /armlab-host station: (http:\S+)/, dir, 'station');
     procs.push(station.proc);
-    return { dir, url: station.match[1], hilControl, camera, controller: controller.match[1], stop };
+    return { dir, url: station.match[1], hilControl, camera, controller: controller.match[1], board: { contest, level, seed }, stop };
   } catch (e) {
     await stop();
     throw e;

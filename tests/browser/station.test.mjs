@@ -12,120 +12,18 @@ import { execFileSync } from 'node:child_process';
 import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
-import { source, build, config, hilExe, controllerExe, hostExe, start, stopProcess, startCell, launchBrowser } from './cell.mjs';
-
-const shots = process.env.ARMLAB_SCREENSHOTS || path.join(build, 'screenshots');
-const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
-const deg = (r) => (r * 180) / Math.PI;
-const dist = (a, b) => Math.hypot(...a.map((v, i) => v - b[i]));
+import { config, hilExe, controllerExe, hostExe, start, stopProcess, startCell, launchBrowser } from './cell.mjs';
+import { ctx, sleep, deg, dist, truth, controllerState, truthTop, pixelOnPlane, job, clearJobs, api, clientPoint, ensureActive,
+  resetLatch, setSliders, faulty, retryOnFault, shot } from './helpers.mjs';
+import { guideTests } from './guide.mjs';
+import { layoutTests } from './layout.mjs';
+import { effortTests } from './effort.mjs';
+import { twinTests, teachRefusalTest } from './twin.mjs';
+import { timelineCheck } from './timeline.mjs';
+import { view3dTests } from './view3d.mjs';
 
 let cell, dir, browser, page, url, hilControl;
-const truth = () => JSON.parse(execFileSync(hostExe, ['--json', 'world', '--hil', hilControl]).toString());
-// The controller's own state (armlab-host state, an observer): its emergency stop's latch.
-const controllerState = () => JSON.parse(execFileSync(hostExe, ['--json', '--controller', cell.controller, 'state']).toString());
-const truthTop = (b) => [b.centre_mm[0], b.centre_mm[1], b.centre_mm[2] + b.size_mm / 2];
 
-// The twin's camera as its description has it (config/camera.yaml: a pinhole without
-// distortion, posed by position, look_at and roll with the image's top toward world +y):
-// where the ray through pixel (u, v) meets the plane z = `z` [mm].
-const cameraYaml = fs.readFileSync(path.join(source, 'config/camera.yaml'), 'utf8');
-const yamlNumbers = (key) => cameraYaml.match(new RegExp(`${key}:\\s*\\[([^\\]]*)\\]`))[1].split(',').map(Number);
-const yamlNumber = (key) => Number(cameraYaml.match(new RegExp(`\\b${key}:\\s*(-?[0-9.]+)`))[1]);
-const camera = {
-  fx: yamlNumber('fx'), fy: yamlNumber('fy'), cx: yamlNumber('cx'), cy: yamlNumber('cy'),
-  position: yamlNumbers('position').map((v) => v * 1000), lookAt: yamlNumbers('look_at').map((v) => v * 1000),
-  roll: yamlNumber('roll'),
-};
-const cross = (a, b) => [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
-const unit = (a) => { const n = Math.hypot(...a); return a.map((v) => v / n); };
-function pixelOnPlane(u, v, z) {
-  const zc = unit(camera.lookAt.map((l, i) => l - camera.position[i]));
-  const xc = unit(cross(zc, [0, 1, 0]));
-  const yc = cross(zc, xc);
-  const [c, s] = [Math.cos(camera.roll), Math.sin(camera.roll)];
-  const xr = xc.map((x, i) => c * x + s * yc[i]);   // the columns of R * Rz(roll)
-  const yr = xc.map((x, i) => -s * x + c * yc[i]);
-  const a = (u - camera.cx) / camera.fx, b = (v - camera.cy) / camera.fy;
-  const ray = [0, 1, 2].map((i) => a * xr[i] + b * yr[i] + zc[i]);
-  const t = (z - camera.position[2]) / ray[2];
-  return camera.position.map((p, i) => p + t * ray[i]);
-}
-const job = async (name, timeoutMs) => {
-  await page.waitForFunction((n) => window.station.jobs.some((j) => j.name === n), name, { timeout: timeoutMs, polling: 200 });
-  return page.evaluate((n) => window.station.jobs.filter((j) => j.name === n).pop(), name);
-};
-const clearJobs = () => page.evaluate(() => { window.station.jobs.length = 0; });
-async function api(p) {
-  const r = await fetch(url + p.replace(/^\//, ''));
-  return r.json();
-}
-// The client point over image pixel `p` of view canvas `id`.
-async function clientPoint(id, p) {
-  const box = await page.locator(`#${id}`).boundingBox();
-  const size = await page.evaluate((i) => window.station.viewSize(i.replace('view-', '')), id);
-  return [box.x + ((p[0] + 0.5) * box.width) / size[0], box.y + ((p[1] + 0.5) * box.height) / size[1]];
-}
-// The emulated bus under a loaded machine can leave the controller in FAULT ("no answer for
-// 25 cycles", issue 11's artefact): as an operator would, press Clear fault, and say so.
-async function ensureActive(what) {
-  const st = await page.evaluate(() => window.station.state.status);
-  if (st.lifecycle !== 'FAULT') return 0;
-  console.log(`${what}: the controller was in FAULT (${st.fault}); pressing Clear fault`);
-  for (let i = 0; i < 10; ++i) {
-    await page.click('button[data-command="clear-fault"]');
-    try {
-      await page.waitForFunction(() => window.station.state.status.lifecycle !== 'FAULT', null, { timeout: 2000 });
-      return 1;
-    } catch (e) {
-      // the bus not answering yet: press again
-    }
-  }
-  throw new Error(`${what}: the controller stayed in FAULT after ten presses of Clear fault`);
-}
-// The controller latches an emergency stop: press the header's Reset emergency stop, as an
-// operator would, and wait for the controller's state to say it is clear.
-async function resetLatch(what) {
-  if (!(await page.evaluate(() => window.station.state.status.estop_latched))) return;
-  await page.click('#latch-reset');
-  try {
-    await page.waitForFunction(() => !window.station.state.status.estop_latched, null, { timeout: 5000 });
-  } catch (e) {
-    const note = await page.locator('#latch .note').allTextContents();
-    throw new Error(`${what}: the latch stayed after Reset emergency stop (${note.join('; ') || 'no refusal shown'})`);
-  }
-}
-// The jog sliders: the waist to `waist` [deg], the other joints where they are commanded.
-const setSliders = (waist) => page.evaluate((t) => {
-  const s = document.querySelector('input.jog[data-joint="0"]');
-  s.value = t;
-  s.dispatchEvent(new Event('input'));
-  for (const o of document.querySelectorAll('input.jog')) if (o !== s && o.dataset.joint !== '0') {
-    const q = window.station.state.joints[Number(o.dataset.joint)].commanded;
-    o.value = (q * 180 / Math.PI).toFixed(1);
-  }
-}, waist);
-// Runs `step` again (at most twice) when the emulated bus's FAULT got in its way, or when a
-// loaded machine delivered a press only after the move it was to stop had ended.
-const faulty = (text) => /FAULT|bus stopped answering|ended before the press/.test(text);
-async function retryOnFault(what, step) {
-  for (let attempt = 0; ; ++attempt) {
-    try {
-      return await step();
-    } catch (e) {
-      if (attempt >= 2 || !faulty(e.message)) throw e;
-      console.log(`${what}: interrupted by a FAULT of the emulated bus (${e.message.slice(0, 120)}); again`);
-      await page.waitForFunction(() => !window.station.state.status.moving, null, { timeout: 10000 });
-      await ensureActive(what);
-    }
-  }
-}
-async function shot(name) {
-  fs.mkdirSync(shots, { recursive: true });
-  // From the top: a full-page capture of a scrolled page draws the sticky header where the
-  // view was, over the panels.
-  await page.evaluate(() => window.scrollTo(0, 0));
-  await page.screenshot({ path: path.join(shots, `${name}.png`), fullPage: true });
-}
 
 describe('the station in Chromium', () => {
   before(async () => {
@@ -133,6 +31,7 @@ describe('the station in Chromium', () => {
     ({ dir, url, hilControl } = cell);
     browser = await launchBrowser();
     page = await browser.newPage({ viewport: { width: 1600, height: 1200 } });
+    Object.assign(ctx, { cell, dir, browser, page, url, hilControl });
     page.on('pageerror', (e) => console.log(`page error: ${e.message}`));
     await page.goto(url);
     await page.waitForFunction(() => window.station && window.station.ready, null, { timeout: 10000 });
@@ -164,6 +63,13 @@ describe('the station in Chromium', () => {
     await page.uncheck('input[data-view="depth"]');
     await page.uncheck('input[data-view="birdseye"]');
   });
+
+  // The first-run guide (torque on, home, calibrate) while the cell is as it started; the
+  // arm's effort while it holds; the layout at laptop and desktop sizes; the 3D view.
+  guideTests();
+  effortTests();
+  layoutTests();
+  view3dTests();
 
   test('hovering a block top shows its world coordinates within 3 mm of the twin', async () => {
     await page.waitForFunction(() => window.station.overlay.blocks.some((b) => !b.distractor && b.pixel),
@@ -347,6 +253,8 @@ describe('the station in Chromium', () => {
     assert.ok(Math.abs(deg(reached) - target) < 0.6, `the waist is at ${deg(reached)} deg, asked ${target} deg`);
   });
 
+  teachRefusalTest();
+
   test('teach and repeat through the buttons', async () => {
     await ensureActive('teach');
     await clearJobs();
@@ -440,6 +348,8 @@ describe('the station in Chromium', () => {
     assert.ok(after.every((q, i) => Math.abs(q - before[i]) < 1e-6), `the arm moved: ${before} -> ${after}`);
   });
 
+  twinTests();
+
   test('a contest started from the page runs and shows its score', async () => {
     await page.selectOption('#twin-contest', 'pick-n-sort');
     await page.selectOption('#twin-level', '1');
@@ -458,6 +368,7 @@ describe('the station in Chromium', () => {
     assert.ok(done.result && done.result.score, `no score: ${JSON.stringify(done)}`);
     assert.match(text, /score: \d+ points/);
     assert.ok(done.result.score.total > 0, `scored ${done.result.score.total}`);
+    await timelineCheck(done);
     await shot('station-after-contest');
   });
 });

@@ -3,6 +3,8 @@
 // (torque, gripper, faults, stop, the emergency stop's reset, teach's steps, the twin's panel).
 // Each handler checks its body, naming what is wrong, and calls the operation of host/ops the
 // command line calls.
+#include <spdlog/spdlog.h>
+
 #include <cmath>
 
 #include "armlab/common/contests.hpp"
@@ -12,6 +14,7 @@
 #include "armlab/host/ops/move.hpp"
 #include "armlab/host/ops/pick_place.hpp"
 #include "armlab/host/ops/teach.hpp"
+#include "armlab/host/score/score.hpp"
 #include "armlab/host/vision/calibration.hpp"
 #include "controller.pb.h"
 #include "hil.pb.h"
@@ -149,6 +152,23 @@ ops::ContestRequest contest_request(const Impl& s, const json& body) {
   return req;
 }
 
+// The score so far from the twin's truth, after a step that changes the board (a place
+// checked, a block given up): {total, time_s}; nullopt without a twin or when it cannot say.
+std::optional<json> score_so_far(const ops::ContestRequest& req, const task::CellOptions& o,
+                                 const task::Event& e) {
+  if (req.hil.empty() || (e.kind != "landed" && e.kind != "off-target" && e.kind != "give-up"))
+    return std::nullopt;
+  try {
+    const Endpoint ep = parse_endpoint(req.hil, "--hil", false);
+    HilClient hil(ep.host, ep.port);
+    const task::ScoreReport r = task::score(req.contest, req.level, hil.world(), e.time, o.board);
+    return json{{"total", r.total}, {"points", r.points}, {"full", r.full}, {"time_s", e.time}};
+  } catch (const std::exception& x) {
+    spdlog::debug("station: the score so far: {}", x.what());
+    return std::nullopt;
+  }
+}
+
 json run_contest(Impl& s, const ops::ContestRequest& req) {
   const auto cal = s.calibrated(false);
   task::CellOptions o = s.cell_options(cal.get());
@@ -157,10 +177,13 @@ json run_contest(Impl& s, const ops::ContestRequest& req) {
   s.log.add("contest", std::string(contest::to_string(req.contest)) + " level " +
                            std::to_string(req.level) + ": time budget " +
                            std::to_string(static_cast<int>(planned.time_budget)) + " s");
-  const ops::ContestResult r = ops::run_contest(
-      s.client, s.options.config, o, req, planned, s.hooks("cell"), [&s](const task::Event& e) {
-        s.log.add("contest", e.text, json{{"t", e.time}, {"event", e.kind}});
-      });
+  const ops::ContestResult r = ops::run_contest(s.client, s.options.config, o, req, planned,
+                                                s.hooks("cell"), [&](const task::Event& e) {
+                                                  json data{{"t", e.time}, {"event", e.kind}};
+                                                  if (const auto so_far = score_so_far(req, o, e))
+                                                    data["score"] = *so_far;
+                                                  s.log.add("contest", e.text, std::move(data));
+                                                });
   // Recalibrations during the run stay.
   s.calibration.set(std::make_shared<const vision::Calibration>(r.calibration));
   return ops::to_json(req, r);
@@ -177,6 +200,10 @@ json torque(Impl& s, const json& body) {
   if (!body.contains("on") || !body["on"].is_boolean())
     throw Error("torque: give {\"on\": true} or {\"on\": false}");
   s.client.set_torque(body["on"].get<bool>());
+  if (!body["on"].get<bool>()) {
+    const std::lock_guard lock(s.mutex);
+    s.homed = false;  // the arm may be moved by hand now
+  }
   return json{{"torque", body["on"]}};
 }
 
@@ -218,6 +245,7 @@ json teach_start(Impl& s, const json&) {
   const std::lock_guard lock(s.mutex);
   s.idle_or_busy("teach");
   s.teach.start();
+  s.homed = false;
   s.log.add("teach", "teach: torque off; move the arm by hand and record waypoints");
   return json{{"steps", 0}};
 }
@@ -291,6 +319,28 @@ json twin_contest(Impl& s, const json& body) {
   return json{{"blocks", w.blocks_size()}};
 }
 
+// The board the twin has now: {contest, level, seed, blocks, truth}; contest "" when the
+// scene is not a contest's (a scene file, a random scene); truth the blocks as they are
+// (the 3D view draws them beside the detections): [{id, colour, size_mm, centre_mm, yaw_deg}].
+json twin_board(Impl& s, const json&) {
+  HilClient hil = twin(s, "twin-board");
+  const auto w = hil.world();
+  const bool contest = w.has_contest() && !w.contest().contest().empty();
+  const auto mm = [](double v) { return std::round(v * 1e4) / 10; };
+  json truth = json::array();
+  for (const auto& b : w.blocks())
+    truth.push_back(json{{"id", b.id()},
+                         {"colour", b.colour()},
+                         {"size_mm", mm(b.size())},
+                         {"centre_mm", {mm(b.x()), mm(b.y()), mm(b.z())}},
+                         {"yaw_deg", std::round(b.yaw() * 1800 / kPi) / 10}});
+  return json{{"contest", contest ? w.contest().contest() : std::string()},
+              {"level", contest ? w.contest().level() : 0},
+              {"seed", contest ? w.contest().seed() : 0},
+              {"blocks", w.blocks_size()},
+              {"truth", std::move(truth)}};
+}
+
 // Outside Impl: there the names would find Jobs' own members (stop) first.
 const std::vector<Impl::Command>& commands_table() {
   static const std::vector<Impl::Command> commands{
@@ -317,6 +367,7 @@ const std::vector<Impl::Command>& commands_table() {
       {"teach-steps", false, teach_steps},
       {"twin-back-drive", false, twin_back_drive},
       {"twin-contest", false, twin_contest},
+      {"twin-board", false, twin_board},
   };
   return commands;
 }

@@ -9,6 +9,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
+#include <filesystem>
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -179,6 +180,11 @@ class Feed {
  private:
   std::unique_ptr<Impl> impl_;
 };
+
+// The board of `board_file` (workspace::load_board) for the page's 3D view: {x_mm: [min,
+// max], y_mm, grid_mm, tag_size_mm, tags: [{id, centre_mm: [x, y], yaw_deg}]} (world frame).
+// Throws ConfigError as load_board does.
+[[nodiscard]] json board_json(const std::filesystem::path& board_file);
 
 // This machine's wall clock [ms since the epoch]: the stamps the page compares with its own.
 [[nodiscard]] double wall_ms();

@@ -22,6 +22,7 @@ constexpr int kMaxFrameWidth = 8192;
 constexpr auto kStateWait = std::chrono::milliseconds(250);
 constexpr int kBacklog = 1024;  // connections waiting for the accept (the kernel caps it)
 constexpr const char* kCookie = "armlab_station";
+constexpr std::size_t kCompressUpTo = 256 * 1024;  // [bytes] page files httplib may compress
 
 // The text of `j` for the page. A string in it that is not UTF-8 (an error quoting a file's
 // bytes) gets U+FFFD for each bad byte, where dump() would throw.
@@ -183,6 +184,7 @@ struct Station::Impl {
                 {"controller", options.controller},
                 {"camera", options.camera},
                 {"twin", !options.hil.empty()},
+                {"board", board_json(options.board)},
                 {"views", views->summary()},
                 {"commands", Station::command_names()},
                 {"contests", json::array({"pick-n-sort", "pick-n-stack", "line-em-up",
@@ -202,12 +204,19 @@ struct Station::Impl {
   }
 
   // The page's files, built into the binary.
+  // A large script (three.js: 2.2 MB) goes as application/javascript with its charset, a
+  // type httplib does not compress: it would brotli it at quality 11 for every page that
+  // asks, seconds per megabyte on a busy core.
   void page_routes() {
     for (const Asset& a : assets()) {
       const std::string path = a.path == "/index.html" ? "/" : std::string(a.path);
-      server.Get(path, [a](const httplib::Request&, httplib::Response& res) {
+      const bool large_script =
+          a.body.size() > kCompressUpTo && a.type.find("javascript") != a.type.npos;
+      const std::string type =
+          large_script ? "application/javascript; charset=utf-8" : std::string(a.type);
+      server.Get(path, [a, type](const httplib::Request&, httplib::Response& res) {
         res.set_header("Cache-Control", "no-cache");
-        res.set_content(a.body.data(), a.body.size(), std::string(a.type).c_str());
+        res.set_content(a.body.data(), a.body.size(), type.c_str());
       });
     }
     server.Get("/favicon.ico",

@@ -93,6 +93,7 @@ void Jobs::Impl::finish(const std::string& name, std::uint64_t id,
   const std::string line = outcome(name, result);  // before the copy: it marks result
   log.add("job", line, result);
   const std::lock_guard lock(mutex);
+  if (name == "home" && result["ok"].get<bool>()) homed = true;
   last = result;
   running.clear();
 }
@@ -180,6 +181,8 @@ json Jobs::status() const {
     out["seconds"] = std::chrono::duration<double>(Clock::now() - impl_->started).count();
   out["last"] = impl_->last;
   out["teach_steps"] = impl_->teach.steps().size();
+  out["teaching"] = impl_->teach.started();
+  out["homed"] = impl_->homed;
   return out;
 }
 

@@ -65,6 +65,9 @@ struct Jobs::Impl {
   Clock::time_point started;
   json last = nullptr;
   std::atomic<bool> stop_requested{false};
+  // A home job succeeded since the torque last went off by a command (the first-run guide's
+  // second step).
+  bool homed = false;
   ops::TeachRecorder teach;  // teach mode's recording
 
   // Last: they stop (joined) before the state above goes.

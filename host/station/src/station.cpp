@@ -5,7 +5,9 @@
 #include <optional>
 #include <sstream>
 
+#include "armlab/common/arm_solids.hpp"
 #include "armlab/common/kinematics.hpp"
+#include "armlab/common/workspace.hpp"
 #include "controller.pb.h"
 #include "core.hpp"
 
@@ -130,6 +132,7 @@ struct Feed::Impl {
       if (static_cast<std::size_t>(i) < q.size()) q[static_cast<std::size_t>(i)] = j.position();
     }
     const Eigen::Isometry3d tool = kinematics.fk_world(q);
+    json solids = solids_json(q, s);
     const kin::RollPitchYaw rpy = kin::to_rpy(tool.rotation());
     const auto deg = [](double r) { return std::round(r * 1800 / kPi) / 10; };
     json servos = json::array();
@@ -165,7 +168,33 @@ struct Feed::Impl {
                   {"pitch", deg(rpy.pitch)},
                   {"yaw", deg(rpy.yaw)}}},
                 {"servos", std::move(servos)},
+                {"solids", std::move(solids)},
                 {"status", status_json(st, offset)}};
+  }
+
+  // The arm's link solids at `q` (common/arm_solids.hpp), for the page's 3D view: each
+  // {part, half_mm: [3], m: world_from_solid's first three rows, row-major, translation [mm]}.
+  json solids_json(const kin::JointAngles& q, const pb::JointState& s) const {
+    const int g = options.config.joint_index(options.config.gripper.joint);
+    const double angle = g >= 0 && g < s.joints_size() ? s.joints(g).position() : 0.0;
+    const double fingers =
+        options.config.finger_offset(angle) - options.config.gripper.pad_thickness;
+    const auto r4 = [](double v) { return std::round(v * 1e4) / 1e4; };
+    json out = json::array();
+    for (const kin::Solid& x : kin::arm_solids(kinematics, q, fingers)) {
+      json m = json::array();
+      for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 3; ++c) m.push_back(r4(x.pose.linear()(r, c)));
+        m.push_back(std::round(x.pose.translation()(r) * 1e4) / 10);
+      }
+      const Eigen::Vector3d h = x.half_extents * 1e3;
+      out.push_back(json{
+          {"part", static_cast<int>(x.part)},
+          {"half_mm",
+           {std::round(h.x() * 10) / 10, std::round(h.y() * 10) / 10, std::round(h.z() * 10) / 10}},
+          {"m", std::move(m)}});
+    }
+    return out;
   }
 
   // The controller's status; `offset_ms` moves its clock onto this machine's wall clock. The latch
@@ -250,6 +279,21 @@ std::string Feed::csv() const {
     out << "\n";
   }
   return out.str();
+}
+
+json board_json(const std::filesystem::path& board_file) {
+  const workspace::Board b = workspace::load_board(board_file);
+  const auto mm = [](double v) { return std::round(v * 1e4) / 10; };
+  json tags = json::array();
+  for (const workspace::BoardTag& t : b.tags)
+    tags.push_back(json{{"id", t.id},
+                        {"centre_mm", {mm(t.centre.x()), mm(t.centre.y())}},
+                        {"yaw_deg", std::round(t.yaw * 1800 / kPi) / 10}});
+  return json{{"x_mm", {mm(b.x_min), mm(b.x_max)}},
+              {"y_mm", {mm(b.y_min), mm(b.y_max)}},
+              {"grid_mm", mm(b.grid)},
+              {"tag_size_mm", mm(b.tag_size)},
+              {"tags", std::move(tags)}};
 }
 
 }  // namespace armlab::host::station

@@ -1,6 +1,7 @@
 // armlab station: the commands and what the page says about them. A command sent from a
-// control (a button) that the station or the controller refuses, or a job it started that
-// fails, gets a note in words next to that control; the emergency stop's latch, as the
+// control (a button: the Arm panel's, the first-run guide's, any other) that the station or
+// the controller refuses, or a job it started that fails, gets a note in words next to that
+// control, with what to do about it where the page knows; the emergency stop's latch, as the
 // controller reports it, is a banner across the header with its reset. The page refuses
 // nothing itself: the station and the controller decide, the page shows what they said.
 
@@ -29,15 +30,26 @@ const jobControls = new Map();  // job id -> the control that started it
 // can end first): id -> the end, kept for the answer to find.
 const endedFirst = new Map();
 
-const latched = /emergency stop is latched/i;
+// What to do about a refusal, after what it said: the latch (reset it first), a job that
+// runs (wait for it; the station answers HTTP 409 "busy: home is running; ...").
+const advice = [
+  [/emergency stop is latched/i, 'Press "Reset emergency stop" at the top first.'],
+  [/busy: (\S+) is running/i, (m) => `Nothing was sent to the arm: try again when ${m[1]} has ended.`],
+];
+function words(text) {
+  for (const [rule, what] of advice) {
+    const m = text.match(rule);
+    if (m) return `${text.replace(/\.?$/, '.')} ${typeof what === 'function' ? what(m) : what}`;
+  }
+  return text;
+}
 function say(control, text) {
   clear(control);
   const n = document.createElement('span');
   n.className = 'note';
   n.setAttribute('role', 'alert');
   if (control.id) n.dataset.for = control.id;
-  // In words, and for the latch what to do about it.
-  n.textContent = latched.test(text) ? `${text.replace(/\.?$/, '.')} Press "Reset emergency stop" at the top first.` : text;
+  n.textContent = words(text);
   control.after(n);
   notes.set(control, n);
 }

@@ -4,7 +4,13 @@
 // measures itself (frames per second per view, event lag, the emergency stop's latency).
 
 // Commands go through controls.js: a refusal is said next to the control that sent it.
+// The views are views.js's, the plots plots.js's, the first-run guide guide.js's and the
+// contest's timeline contest.js's.
 import { command, hooks, jobEnded, send, showLatch } from './controls.js';
+import { contestEnded, contestEvent, contestRun, wireContest } from './contest.js';
+import { showGuide, wireGuide } from './guide.js';
+import { JointPlots } from './plots.js';
+import { startViews } from './views.js';
 
 const $ = (id) => document.getElementById(id);
 const deg = (r) => (r * 180) / Math.PI;
@@ -20,6 +26,7 @@ const station = {
   estop: { pressedAt: null, restAt: null, latencyMs: null, seenMs: null, history: [] },
   hover: null,
   jobs: [],
+  contest: contestRun(),  // the contest's plan, steps and score so far (contest.js)
 };
 window.station = station;
 
@@ -57,16 +64,13 @@ function addLog(e) {
 
 function onLog(e) {
   addLog(e);
-  if (e.kind === 'contest') $('contest-progress').textContent = e.text;
-  if (e.kind === 'job' && e.data && e.data.result !== undefined || (e.kind === 'job' && e.data && e.data.error)) {
+  if (e.kind === 'contest') contestEvent(e);
+  if (e.kind === 'twin') refreshBoard();
+  if (e.kind === 'job' && e.data && (e.data.result !== undefined || e.data.error)) {
     station.jobs.push(e.data);
     jobEnded(e.data);
     const r = e.data.result || {};
-    if (e.data.name === 'contest') {
-      $('contest-progress').textContent = e.data.ok ? `goal met in ${r.elapsed_s?.toFixed(1)} s` :
-        `ended: ${r.why || e.data.error}`;
-      showScore(r.score);
-    }
+    if (e.data.name === 'contest') contestEnded(e.data, station);
     if (e.data.name === 'calibrate' && e.data.ok) showCalibration(r);
     if (e.data.name === 'click') $('click-state').textContent = e.data.ok ?
       `moved the ${r.block}` : `click: ${r.why || e.data.error}`;
@@ -80,21 +84,8 @@ function showCalibration(c) {
   $('calibration').textContent = `calibrated: ${c.reprojection_rms_px.toFixed(2)} px RMS over tags ${c.tags_used.join(', ')}`;
 }
 
-function showScore(score) {
-  if (!score) return;
-  const lines = [`score: ${score.total} points` + (score.time_s !== undefined ? ` in ${score.time_s.toFixed(1)} s` : '')];
-  for (const r of score.lines || []) lines.push(`  ${r.points >= 0 ? '+' : ''}${r.points}  ${r.rule}${r.detail ? ': ' + r.detail : ''}`);
-  if (score.bonus_available) lines.push(`  +${score.bonus}  on-time bonus${score.bonus_detail ? ': ' + score.bonus_detail : ''}`);
-  $('score').textContent = lines.join('\n');
-  station.score = score;
-}
-
 // ---- state --------------------------------------------------------------------------
-const plotWindow = 20; // [s]
-const plotData = [];
-let plotOrigin = null; // [s] the controller's clock at the page's first state
-let plot = null;
-let lastPlot = 0;
+let plots = null;
 
 function setupArm(info) {
   const tbody = $('joints').querySelector('tbody');
@@ -103,7 +94,7 @@ function setupArm(info) {
     const tr = document.createElement('tr');
     const arm = i < info.arm_joints;
     tr.innerHTML = `<td>${j.name}</td><td class="q">-</td><td class="v">-</td><td class="e">-</td>` +
-      (arm ? `<td><input type="range" class="jog" data-joint="${i}" min="${deg(j.lower).toFixed(0)}" max="${deg(j.upper).toFixed(0)}" step="0.5" value="0"><span class="jog-text">0</span></td>` : '<td></td>');
+      (arm ? `<td class="jog-cell"><span class="jog-wrap"><input type="range" class="jog" data-joint="${i}" min="${deg(j.lower).toFixed(0)}" max="${deg(j.upper).toFixed(0)}" step="0.5" value="0"><span class="jog-text">0</span></span></td>` : '<td></td>');
     tbody.appendChild(tr);
   });
   tbody.querySelectorAll('input.jog').forEach((s) => s.addEventListener('input', () => {
@@ -119,18 +110,8 @@ function setupArm(info) {
     sbody.appendChild(tr);
   }
   const names = info.joints.map((j) => j.name);
-  plotData.length = 0;
-  plotData.push([]);
-  names.forEach(() => plotData.push([]));
-  const colours = ['#ff6b6b', '#ffd166', '#06d6a0', '#4ea1ff', '#c77dff', '#aaaaaa'];
-  plot = new uPlot({
-    width: Math.max(400, $('plot').clientWidth || 600), height: 220,
-    scales: { x: { time: false } },
-    // Time since the page's first state: short labels that do not run into each other
-    // (the controller's clock counts from its boot, tens of thousands of seconds).
-    axes: [{ stroke: '#8a94a3', label: 't [s] since the page opened', space: 60 }, { stroke: '#8a94a3', label: 'deg' }],
-    series: [{}, ...names.map((n, i) => ({ label: n, stroke: colours[i % colours.length], width: 1.5 }))],
-  }, plotData, $('plot'));
+  plots = new JointPlots(names);
+  station.plots = plots;
   for (const sel of [$('twin-joint')]) sel.innerHTML = names.map((n) => `<option>${n}</option>`).join('');
   for (const sel of [$('contest-name'), $('twin-contest')]) sel.innerHTML = info.contests.map((n) => `<option>${n}</option>`).join('');
   $('twin').hidden = !info.twin;
@@ -187,13 +168,7 @@ function onState(s) {
     e.seenMs = now - e.pressedAt;
     e.history.push(e.latencyMs);
   }
-  if (plotOrigin === null) plotOrigin = s.t;
-  const t = s.t - plotOrigin;
-  if (plotData.length) {
-    plotData[0].push(t);
-    s.joints.forEach((j, i) => plotData[i + 1] && plotData[i + 1].push(deg(j.position)));
-    while (plotData[0].length && plotData[0][0] < t - plotWindow) plotData.forEach((a) => a.shift());
-  }
+  if (plots) plots.push(s);
   if (!pendingState) {
     pendingState = true;
     requestAnimationFrame(render);
@@ -218,7 +193,8 @@ function render() {
     if (!tr) return;
     tr.querySelector('.q').textContent = deg(j.position).toFixed(1);
     tr.querySelector('.v').textContent = deg(j.velocity).toFixed(1);
-    tr.querySelector('.e').textContent = j.effort.toFixed(2);
+    // [-1..1] of the stall torque, shown in percent.
+    tr.querySelector('.e').textContent = (100 * j.effort).toFixed(1);
   });
   const tool = s.tool;
   $('tool').textContent = `tool (${tool.x.toFixed(1)}, ${tool.y.toFixed(1)}, ${tool.z.toFixed(1)}) mm, ` +
@@ -231,11 +207,8 @@ function render() {
     tr.querySelector('.err').textContent = h.error_text || (h.responding ? 'none' : 'not answering');
     tr.className = h.error || !h.responding ? 'error' : '';
   }
-  const now = performance.now();
-  if (plot && now - lastPlot > 100) {
-    lastPlot = now;
-    plot.setData(plotData);
-  }
+  showGuide(s);
+  if (plots) plots.draw();
   const l = [...station.stats.lagMs].sort((a, b) => a - b);
   if (l.length) {
     station.stats.lagP50 = l[Math.floor(l.length / 2)];
@@ -248,177 +221,6 @@ function connectEvents() {
   events.addEventListener('state', (m) => onState(JSON.parse(m.data)));
   events.addEventListener('log', (m) => onLog(JSON.parse(m.data)));
   events.onerror = () => { $('lifecycle').textContent = 'reconnecting'; };
-}
-
-// ---- views --------------------------------------------------------------------------
-const views = ['colour', 'depth', 'birdseye'];
-const frameTimes = {};
-const images = {};
-
-function viewOn(v) {
-  return document.querySelector(`input[data-view="${v}"]`).checked;
-}
-
-async function frameLoop(view) {
-  let after = 0;
-  frameTimes[view] = [];
-  station.stats.frames[view] = 0;
-  for (;;) {
-    if (!viewOn(view)) { await new Promise((r) => setTimeout(r, 300)); continue; }
-    try {
-      // As wide as the view is shown (device pixels), not wider: the station shrinks it.
-      const shown = $(`view-${view}`).getBoundingClientRect().width * (window.devicePixelRatio || 1);
-      const width = Math.max(160, Math.round(shown));
-      const r = await fetch(`/api/frame/${view}.jpg?after=${after}&width=${width}`, { cache: 'no-store' });
-      if (r.status === 200) {
-        after = Number(r.headers.get('X-Frame-Index'));
-        const scale = Number(r.headers.get('X-Frame-Scale')) || 1;
-        const bitmap = await createImageBitmap(await r.blob());
-        images[view] = { bitmap, index: after, scale };
-        draw(view);
-        station.stats.frames[view] += 1;
-        station.stats.lastIndex = Object.assign(station.stats.lastIndex || {}, { [view]: after });
-        const now = performance.now();
-        const t = frameTimes[view];
-        t.push(now);
-        while (t.length && now - t[0] > 2000) t.shift();
-        station.stats.fps[view] = t.length > 1 ? ((t.length - 1) * 1000) / (t[t.length - 1] - t[0]) : 0;
-        $('fps').textContent = views.filter(viewOn).map((v) => `${v} ${(station.stats.fps[v] || 0).toFixed(1)} fps`).join(', ');
-      } else if (r.status !== 204) {
-        await new Promise((res) => setTimeout(res, 1000));
-      }
-    } catch (e) {
-      await new Promise((res) => setTimeout(res, 500));
-    }
-  }
-}
-
-function polygon(ctx, pts) {
-  ctx.beginPath();
-  pts.forEach((p, i) => (i ? ctx.lineTo(p[0], p[1]) : ctx.moveTo(p[0], p[1])));
-  ctx.closePath();
-  ctx.stroke();
-}
-
-function draw(view) {
-  const img = images[view];
-  if (!img) return;
-  const canvas = $(`view-${view}`);
-  if (canvas.width !== img.bitmap.width) canvas.width = img.bitmap.width;
-  if (canvas.height !== img.bitmap.height) canvas.height = img.bitmap.height;
-  const ctx = canvas.getContext('2d');
-  ctx.setTransform(1, 0, 0, 1, 0, 0);
-  ctx.drawImage(img.bitmap, 0, 0);
-  if (!$('show-overlay').checked) return;
-  // The overlay is in the view's full-size pixels.
-  const k = 1 / img.scale;
-  ctx.setTransform(k, 0, 0, k, 0, 0);
-  ctx.lineWidth = 2 * img.scale;
-  ctx.font = `${Math.round(12 * img.scale)}px system-ui`;
-  const above = view === 'birdseye';
-  for (const b of station.overlay.blocks || []) {
-    const corners = above ? b.birdseye_corners : b.corners;
-    const centre = above ? b.birdseye_pixel : b.pixel;
-    if (!corners || corners.length < 4 || !centre) continue;
-    ctx.strokeStyle = b.distractor ? '#888' : '#fff';
-    polygon(ctx, corners);
-    ctx.fillStyle = '#fff';
-    ctx.fillText(`${b.colour} ${b.size} L${b.level}`, centre[0] + 8, centre[1] - 8);
-  }
-  if (!above) {
-    ctx.strokeStyle = '#4ea1ff';
-    for (const t of station.overlay.tags || []) {
-      polygon(ctx, t.corners);
-      ctx.fillStyle = '#4ea1ff';
-      ctx.fillText(`tag ${t.id}`, t.centre[0] - 14, t.centre[1] + 4);
-    }
-  }
-  if (clicks.grab && view === 'colour') {
-    ctx.strokeStyle = '#ffcf33';
-    ctx.beginPath();
-    ctx.arc(clicks.grab[0], clicks.grab[1], 10 * img.scale, 0, 2 * Math.PI);
-    ctx.stroke();
-  }
-  ctx.setTransform(1, 0, 0, 1, 0, 0);
-}
-
-async function overlayLoop() {
-  for (;;) {
-    try {
-      const r = await fetch('/api/overlay', { cache: 'no-store' });
-      if (r.ok) station.overlay = await r.json();
-    } catch (e) { /* the next try */ }
-    await new Promise((res) => setTimeout(res, 300));
-  }
-}
-
-// The view's full-size pixel under a mouse event.
-function imagePixel(canvas, e, view) {
-  const r = canvas.getBoundingClientRect();
-  const s = images[view] ? images[view].scale : 1;
-  return [((e.clientX - r.left) * canvas.width * s) / r.width - 0.5,
-          ((e.clientY - r.top) * canvas.height * s) / r.height - 0.5];
-}
-// The full-size size of a view's image (what pixels and the overlay are in).
-station.viewSize = (view) => {
-  const c = $(`view-${view}`);
-  const s = images[view] ? images[view].scale : 1;
-  return [c.width * s, c.height * s];
-};
-
-let hoverBusy = false;
-let hoverNext = null;
-async function hoverQuery(view, p) {
-  if (hoverBusy) { hoverNext = [view, p]; return; }
-  hoverBusy = true;
-  try {
-    const r = await fetch(`/api/pixel?view=${view}&u=${p[0].toFixed(1)}&v=${p[1].toFixed(1)}`, { cache: 'no-store' });
-    const a = await r.json();
-    if (r.ok) {
-      station.hover = a;
-      const w = a.world_mm;
-      $('hover').textContent = `${view} pixel (${p[0].toFixed(0)}, ${p[1].toFixed(0)})` +
-        (a.depth_mm !== null && a.depth_mm !== undefined ? `, depth ${a.depth_mm.toFixed(0)} mm` : '') +
-        (w ? `, world (${w[0].toFixed(1)}, ${w[1].toFixed(1)}, ${w[2].toFixed(1)}) mm` : ', not calibrated');
-    } else {
-      $('hover').textContent = a.error;
-    }
-  } catch (e) { /* leave the last readout */ }
-  hoverBusy = false;
-  if (hoverNext) { const [v, q] = hoverNext; hoverNext = null; hoverQuery(v, q); }
-}
-
-const clicks = { armed: false, grab: null };
-$('click-mode').addEventListener('click', () => {
-  clicks.armed = !clicks.armed;
-  clicks.grab = null;
-  $('click-mode').classList.toggle('on', clicks.armed);
-  $('click-state').textContent = clicks.armed ? 'click the block to grab' : '';
-});
-
-for (const view of views) {
-  const canvas = $(`view-${view}`);
-  canvas.addEventListener('mousemove', (e) => hoverQuery(view, imagePixel(canvas, e, view)));
-  if (view === 'colour') {
-    canvas.addEventListener('click', (e) => {
-      if (!clicks.armed) return;
-      const p = imagePixel(canvas, e, view);
-      if (!clicks.grab) {
-        clicks.grab = p;
-        $('click-state').textContent = 'now click where it goes (a free spot, or a block to stack on)';
-        return;
-      }
-      const grab = clicks.grab;
-      clicks.grab = null;
-      clicks.armed = false;
-      $('click-mode').classList.remove('on');
-      $('click-state').textContent = 'moving the block...';
-      command('click', { grab, drop: p }).catch((err) => { $('click-state').textContent = `Refused: ${err.message}`; });
-    });
-  }
-  document.querySelector(`input[data-view="${view}"]`).addEventListener('change', (e) => {
-    document.querySelector(`figure[data-view="${view}"]`).hidden = !e.target.checked;
-  });
 }
 
 // ---- buttons ------------------------------------------------------------------------
@@ -459,16 +261,6 @@ for (const name of ['teach-start', 'teach-waypoint', 'teach-open', 'teach-close'
 sends('teach-save', 'teach-save', () => ({ name: $('teach-name').value }));
 sends('teach-repeat', 'teach-repeat', () => ({ cycles: Number($('teach-cycles').value) }));
 
-$('contest-start').addEventListener('click', () => {
-  $('score').textContent = '';
-  $('contest-progress').textContent = 'starting...';
-  send($('contest-start'), 'contest', {
-    name: $('contest-name').value,
-    level: Number($('contest-level').value),
-    budget: Number($('contest-budget').value) || 0,
-  });
-});
-
 $('twin-angle').addEventListener('input', () => { $('twin-angle-text').textContent = `${$('twin-angle').value}\u00b0`; });
 sends('twin-back-drive', 'twin-back-drive', () => ({
   joint: $('twin-joint').value, position: rad(Number($('twin-angle').value)), velocity: 1.0,
@@ -476,6 +268,36 @@ sends('twin-back-drive', 'twin-back-drive', () => ({
 sends('twin-load', 'twin-contest', () => ({
   name: $('twin-contest').value, level: Number($('twin-level').value), seed: Number($('twin-seed').value),
 }));
+
+// The board the twin has loaded (whoever loaded it): shown, and the panel's fields set to
+// it when it changes, so that "Set the board" sets this board again unless they are changed.
+let board = null;
+async function refreshBoard() {
+  try {
+    const b = await command('twin-board');
+    station.twinBoard = b;
+    const key = `${b.contest} ${b.level} ${b.seed}`;
+    $('twin-board').textContent = b.contest ? `the twin's board: ${b.contest} level ${b.level} seed ${b.seed}, ${b.blocks} blocks` :
+      `the twin's board: not a contest's (a scene file or a random scene), ${b.blocks} blocks`;
+    if (key !== board && b.contest) {
+      $('twin-contest').value = b.contest;
+      $('twin-level').value = String(b.level);
+      $('twin-seed').value = String(b.seed);
+    }
+    board = key;
+    return true;
+  } catch (e) {
+    $('twin-board').textContent = `the twin's board: not known (${e.message})`;
+    return false;
+  }
+}
+// Every 3 s (30 s while the twin does not answer: each failure is a line in the log).
+async function twinLoop() {
+  for (;;) {
+    const ok = await refreshBoard();
+    await new Promise((res) => setTimeout(res, ok ? 3000 : 30000));
+  }
+}
 
 // ---- start --------------------------------------------------------------------------
 async function start() {
@@ -485,9 +307,11 @@ async function start() {
   const c = station.info.views.calibration;
   if (c) showCalibration(c);
   connectEvents();
-  views.forEach((v) => frameLoop(v));
-  overlayLoop();
+  startViews(station);
+  wireGuide();
+  wireContest();
   refreshSteps();
+  if (station.info.twin) twinLoop();
   setInterval(() => {
     const now = performance.now();
     station.stats.stateRate = station.stats.states - (station.stats.lastStates || 0);
