@@ -4,6 +4,7 @@
 
 #include <algorithm>
 
+#include "armlab/proto/wire_check.hpp"
 #include "command_server_impl.hpp"
 
 namespace armlab::controller {
@@ -24,7 +25,9 @@ void CommandServer::Impl::on_frame(io::FramedSession& s, std::string_view payloa
   if (it == clients.end()) return;
   io::SimClock* counted = it->second.lockstep;
   auto* m = google::protobuf::Arena::CreateMessage<pb::ClientMessage>(&parse_arena);
-  if (!m->ParseFromArray(payload.data(), static_cast<int>(payload.size()))) {
+  // lengths_fit first: protobuf would reserve a declared length before it finds it missing.
+  if (!proto::lengths_fit(*pb::ClientMessage::descriptor(), payload) ||
+      !m->ParseFromArray(payload.data(), static_cast<int>(payload.size()))) {
     ++malformed;
     if (!it->second.hello) pool.mark(it->second.id);
     ack(it->second, 0, false, pb::INVALID_ARGUMENT,

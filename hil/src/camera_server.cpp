@@ -19,6 +19,7 @@
 #include "armlab/common/framing.hpp"
 #include "armlab/hil/recorder.hpp"
 #include "armlab/io/framed_server.hpp"
+#include "armlab/proto/wire_check.hpp"
 #include "camera.pb.h"
 
 namespace armlab::hil {
@@ -92,7 +93,8 @@ struct CameraServer::Impl {
     h.on_frame = [this](io::FramedSession& s, std::string_view payload) {
       const auto sub = find(s.id());
       pb::CameraSubscribe m;
-      if (!sub || !m.ParseFromArray(payload.data(), static_cast<int>(payload.size()))) {
+      if (!sub || !proto::lengths_fit(*pb::CameraSubscribe::descriptor(), payload) ||
+          !m.ParseFromArray(payload.data(), static_cast<int>(payload.size()))) {
         spdlog::warn("camera: session {}: {} bytes that are no CameraSubscribe: closed", s.id(),
                      payload.size());
         s.close();  // not a camera client

@@ -14,6 +14,7 @@
 #include "armlab/common/text.hpp"
 #include "armlab/hil/contest_scenes.hpp"
 #include "armlab/io/framed_server.hpp"
+#include "armlab/proto/wire_check.hpp"
 #include "hil.pb.h"
 
 namespace armlab::hil {
@@ -267,7 +268,8 @@ std::string ControlServer::handle(ServoBus& bus, std::mutex& mutex, std::string_
   pb::HilRequest req;
   pb::HilResponse resp;
   malformed = false;
-  if (!req.ParseFromArray(request.data(), static_cast<int>(request.size()))) {
+  if (!proto::lengths_fit(*pb::HilRequest::descriptor(), request) ||
+      !req.ParseFromArray(request.data(), static_cast<int>(request.size()))) {
     malformed = true;
     resp.set_ok(false);
     resp.set_error("malformed request: " + std::to_string(request.size()) +
