@@ -19,7 +19,7 @@ import { guideTests } from './guide.mjs';
 import { layoutTests } from './layout.mjs';
 import { effortTests } from './effort.mjs';
 import { twinTests, teachRefusalTest } from './twin.mjs';
-import { timelineCheck } from './timeline.mjs';
+import { firstPlanned, planCheck, timelineCheck } from './timeline.mjs';
 import { view3dTests } from './view3d.mjs';
 
 let cell, dir, browser, page, url, hilControl;
@@ -360,7 +360,10 @@ describe('the station in Chromium', () => {
     await clearJobs();
     await page.selectOption('#contest-name', 'pick-n-sort');
     await page.selectOption('#contest-level', '1');
+    const start = truth();
+    await page.check('#show-3d');
     await page.click('#contest-start');
+    const planned = await firstPlanned();
     const done = await job('contest', 300000);
     console.log(`contest: ${JSON.stringify(done.result ? { ...done.result, score: done.result.score?.total } : done.error)}`);
     const text = await page.locator('#score').textContent();
@@ -369,6 +372,7 @@ describe('the station in Chromium', () => {
     assert.match(text, /score: \d+ points/);
     assert.ok(done.result.score.total > 0, `scored ${done.result.score.total}`);
     await timelineCheck(done);
+    planCheck(planned, start, truth());
     await shot('station-after-contest');
   });
 });

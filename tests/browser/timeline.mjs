@@ -3,7 +3,7 @@
 // blocks given up, and the score so far after the last place equal to the final score's
 // points (the board as it ended).
 import assert from 'node:assert/strict';
-import { ctx } from './helpers.mjs';
+import { ctx, dist } from './helpers.mjs';
 
 export async function timelineCheck(done) {
   const { page } = ctx;
@@ -32,4 +32,32 @@ export async function timelineCheck(done) {
   assert.ok(last, 'no score so far was shown');
   assert.equal(last.points, r.score.points, `score so far ${JSON.stringify(last)}, final ${JSON.stringify(r.score).slice(0, 200)}`);
   assert.equal(shown.now, `score so far: ${last.total} of ${last.full} points at ${last.time_s.toFixed(1)} s`);
+}
+
+// The 3D view's first planned move of a contest (it is shown from before the start): its
+// pick and place [mm]; the 3D view is then hidden again.
+export async function firstPlanned() {
+  const { page } = ctx;
+  try {
+    await page.waitForFunction(() => window.station.view3d && window.station.view3d.planned && window.station.view3d.planned.pick_mm,
+      null, { timeout: 60000, polling: 50 });
+    return await page.evaluate(() => window.station.view3d.planned);
+  } finally {
+    await page.uncheck('#show-3d');
+  }
+}
+
+// The planned move against the twin: it takes a block of its colour from where one stood
+// before the run, and that block ends where the plan put it.
+export function planCheck(planned, before, after) {
+  const colour = planned.what.split(' ')[0];
+  const taken = before.blocks.filter((b) => b.colour === colour)
+    .map((b) => ({ b, d: dist(b.centre_mm.slice(0, 2), planned.pick_mm.slice(0, 2)) })).sort((a, b) => a.d - b.d)[0];
+  const ended = after.blocks.find((b) => b.id === taken.b.id);
+  const off = dist(ended.centre_mm.slice(0, 2), planned.place_mm);
+  console.log(`3D view's first planned move "${planned.what}": pick (${planned.pick_mm.map((v) => v.toFixed(1)).join(', ')}) mm, ` +
+    `${taken.d.toFixed(1)} mm from the twin's ${colour} block ${taken.b.id}; place (${planned.place_mm.join(', ')}) mm, ` +
+    `where it ended ${off.toFixed(1)} mm away`);
+  assert.ok(taken.d < 10, `the planned pick is ${taken.d.toFixed(1)} mm from the nearest ${colour} block`);
+  assert.ok(off < 10, `the ${colour} block ended ${off.toFixed(1)} mm from the planned place`);
 }

@@ -14,6 +14,18 @@ export function contestRun() {
   return run;
 }
 
+// The move under way while the run is active, from its step's words (task/plans: "green
+// large to the large side at (100, -50) mm"): {what, colour, size, place_mm: [x, y]}; null
+// when no move is under way or its words name no place.
+export function nextMove() {
+  const step = run.active ? run.steps[run.steps.length - 1] : null;
+  if (!step || !['under way', 'holding'].includes(outcomeOf(step))) return null;
+  const at = step.what.match(/at \((-?[0-9.]+), (-?[0-9.]+)\) mm/);
+  const block = step.what.match(/^(\w+) (small|large)\b/);
+  if (!at) return null;
+  return { what: step.what, colour: block && block[1], size: block && block[2], place_mm: [Number(at[1]), Number(at[2])] };
+}
+
 function outcomeOf(step) {
   const kinds = step.outcomes.map((o) => o.event);
   if (kinds.includes('give-up')) return 'given up';

@@ -7,7 +7,7 @@
 // The views are views.js's, the plots plots.js's, the first-run guide guide.js's and the
 // contest's timeline contest.js's.
 import { command, hooks, jobEnded, send, showLatch } from './controls.js';
-import { contestEnded, contestEvent, contestRun, wireContest } from './contest.js';
+import { contestEnded, contestEvent, contestRun, nextMove, wireContest } from './contest.js';
 import { showGuide, wireGuide } from './guide.js';
 import { JointPlots } from './plots.js';
 import { startViews } from './views.js';
@@ -27,6 +27,7 @@ const station = {
   hover: null,
   jobs: [],
   contest: contestRun(),  // the contest's plan, steps and score so far (contest.js)
+  nextMove,  // the move under way in a contest (contest.js)
 };
 window.station = station;
 

@@ -2,7 +2,8 @@
 // like uPlot): the arm from the joint state as the project's link solids (the boxes of
 // common/arm_solids.hpp, placed by the station's FK in each state event), the board with
 // its grid and tags, the blocks as detected (solid), and with a twin the blocks as they
-// truly are (outlines in the same colours, beside them, so that their difference shows).
+// truly are (outlines in the same colours, beside them, so that their difference shows),
+// and while a contest runs the move under way: where it takes a block and where it puts it.
 // World frame: x to the right, y away from the arm over the board, z up; metres here.
 import * as THREE from 'three';
 
@@ -109,6 +110,35 @@ export class View3d {
     this.truth.clear();
     for (const b of truth || [])
       this.truth.add(blockMesh(b.colour, b.centre_mm.map(mm), mm(b.size_mm), (b.yaw_deg * Math.PI) / 180, true));
+  }
+
+  // The move under way (contest.js's nextMove) and the detected block it takes: a ring on
+  // that block's top, one where it goes, and the path between them over the board.
+  setPlan(move, blocks) {
+    if (!this.plan) {
+      this.plan = new THREE.Group();
+      this.scene.add(this.plan);
+    }
+    this.plan.clear();
+    this.planned = null;
+    if (!move) return;
+    const take = (blocks || []).filter((b) => !b.distractor && b.colour === move.colour && b.size === move.size)[0];
+    const place = [mm(move.place_mm[0]), mm(move.place_mm[1]), 0.002];
+    const ring = (p, color) => {
+      const r = new THREE.Mesh(new THREE.RingGeometry(0.018, 0.024, 32), new THREE.MeshBasicMaterial({ color, side: THREE.DoubleSide }));
+      r.position.set(p[0], p[1], p[2]);
+      this.plan.add(r);
+    };
+    ring(place, 0x4ea1ff);
+    const pick = take ? take.top_mm.map(mm) : null;
+    if (pick) {
+      ring([pick[0], pick[1], pick[2] + 0.002], 0xffcf33);
+      const up = Math.max(pick[2], place[2]) + 0.08;
+      const path = new THREE.BufferGeometry().setFromPoints([new THREE.Vector3(...pick), new THREE.Vector3(pick[0], pick[1], up),
+        new THREE.Vector3(place[0], place[1], up), new THREE.Vector3(...place)]);
+      this.plan.add(new THREE.Line(path, new THREE.LineBasicMaterial({ color: 0xffcf33 })));
+    }
+    this.planned = { what: move.what, pick_mm: pick && pick.map((v) => v * 1000), place_mm: place.slice(0, 2).map((v) => v * 1000) };
   }
 
   // What the view holds, in mm and degrees (what the browser test reads).

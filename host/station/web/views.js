@@ -67,8 +67,11 @@ export function overlayLabels(view, overlay, measure, size) {
   const above = view === 'birdseye';
   const wanted = [];
   if (!above) {
-    for (const t of overlay.tags || [])
-      wanted.push({ text: `tag ${t.id}`, kind: 'tag', colour: '#4ea1ff', anchor: t.centre, dx: -14, dy: -8 });
+    // Below the tag, centred: the tag's own pattern stays in view.
+    for (const t of overlay.tags || []) {
+      const bottom = Math.max(...t.corners.map((c) => c[1]));
+      wanted.push({ text: `tag ${t.id}`, kind: 'tag', colour: '#8cc8ff', anchor: [t.centre[0], bottom], centred: true, dy: 3 });
+    }
   }
   for (const b of overlay.blocks || []) {
     const centre = above ? b.birdseye_pixel : b.pixel;
@@ -77,7 +80,7 @@ export function overlayLabels(view, overlay, measure, size) {
   }
   const boxes = wanted.map((l) => {
     const [w, h] = measure(l.text);
-    return { ...l, x: l.anchor[0] + l.dx, y: l.anchor[1] + l.dy, w, h };
+    return { ...l, x: l.anchor[0] + (l.centred ? -w / 2 : l.dx), y: l.anchor[1] + l.dy, w, h };
   });
   return placeLabels(boxes, { bounds: { x: 0, y: 0, w: size[0], h: size[1] } });
 }
@@ -214,6 +217,7 @@ async function loop3d() {
   let view = null;
   let index = null;
   let truth = null;
+  let planned = null;
   for (;;) {
     if (!$('show-3d').checked) { await pause(300); continue; }
     if (!view) {
@@ -231,6 +235,9 @@ async function loop3d() {
     if (station.overlay.index !== index) { view.setDetected(station.overlay.blocks); index = station.overlay.index; }
     const t = station.twinBoard && station.twinBoard.truth;
     if (t && t !== truth) { view.setTruth(t); truth = t; }
+    const move = station.nextMove();
+    const key = move && JSON.stringify(move);
+    if (key !== planned) { view.setPlan(move, station.overlay.blocks); planned = key; }
     view.render();
     await pause(66);
   }
