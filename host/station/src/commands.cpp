@@ -319,28 +319,6 @@ json twin_contest(Impl& s, const json& body) {
   return json{{"blocks", w.blocks_size()}};
 }
 
-// The board the twin has now: {contest, level, seed, blocks, truth}; contest "" when the
-// scene is not a contest's (a scene file, a random scene); truth the blocks as they are
-// (the 3D view draws them beside the detections): [{id, colour, size_mm, centre_mm, yaw_deg}].
-json twin_board(Impl& s, const json&) {
-  HilClient hil = twin(s, "twin-board");
-  const auto w = hil.world();
-  const bool contest = w.has_contest() && !w.contest().contest().empty();
-  const auto mm = [](double v) { return std::round(v * 1e4) / 10; };
-  json truth = json::array();
-  for (const auto& b : w.blocks())
-    truth.push_back(json{{"id", b.id()},
-                         {"colour", b.colour()},
-                         {"size_mm", mm(b.size())},
-                         {"centre_mm", {mm(b.x()), mm(b.y()), mm(b.z())}},
-                         {"yaw_deg", std::round(b.yaw() * 1800 / kPi) / 10}});
-  return json{{"contest", contest ? w.contest().contest() : std::string()},
-              {"level", contest ? w.contest().level() : 0},
-              {"seed", contest ? w.contest().seed() : 0},
-              {"blocks", w.blocks_size()},
-              {"truth", std::move(truth)}};
-}
-
 // Outside Impl: there the names would find Jobs' own members (stop) first.
 const std::vector<Impl::Command>& commands_table() {
   static const std::vector<Impl::Command> commands{
@@ -367,12 +345,32 @@ const std::vector<Impl::Command>& commands_table() {
       {"teach-steps", false, teach_steps},
       {"twin-back-drive", false, twin_back_drive},
       {"twin-contest", false, twin_contest},
-      {"twin-board", false, twin_board},
   };
   return commands;
 }
 
 }  // namespace
+
+json twin_board(const StationOptions& options) {
+  if (options.hil.empty()) throw Error("the station has no twin (start it with --hil)");
+  const Endpoint ep = parse_endpoint(options.hil, "--hil", false);
+  HilClient hil(ep.host, ep.port);
+  const auto w = hil.world();
+  const bool contest = w.has_contest() && !w.contest().contest().empty();
+  const auto mm = [](double v) { return std::round(v * 1e4) / 10; };
+  json truth = json::array();
+  for (const auto& b : w.blocks())
+    truth.push_back(json{{"id", b.id()},
+                         {"colour", b.colour()},
+                         {"size_mm", mm(b.size())},
+                         {"centre_mm", {mm(b.x()), mm(b.y()), mm(b.z())}},
+                         {"yaw_deg", std::round(b.yaw() * 1800 / kPi) / 10}});
+  return json{{"contest", contest ? w.contest().contest() : std::string()},
+              {"level", contest ? w.contest().level() : 0},
+              {"seed", contest ? w.contest().seed() : 0},
+              {"blocks", w.blocks_size()},
+              {"truth", std::move(truth)}};
+}
 
 const std::vector<Jobs::Impl::Command>& Jobs::Impl::table() {
   return commands_table();

@@ -186,6 +186,13 @@ class Feed {
 // Throws ConfigError as load_board does.
 [[nodiscard]] json board_json(const std::filesystem::path& board_file);
 
+// The board the twin has now (GET /api/twin: on an HTTP thread, never the commands' thread
+// the emergency stop goes through): {contest, level, seed, blocks, truth}; contest "" when
+// the scene is not a contest's (a scene file, a random scene); truth the blocks as they are
+// (the 3D view draws them beside the detections): [{id, colour, size_mm, centre_mm,
+// yaw_deg}]. Throws armlab::Error without a twin, IoError when it does not answer.
+[[nodiscard]] json twin_board(const StationOptions& options);
+
 // This machine's wall clock [ms since the epoch]: the stamps the page compares with its own.
 [[nodiscard]] double wall_ms();
 

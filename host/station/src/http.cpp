@@ -223,13 +223,21 @@ struct Station::Impl {
                [](const httplib::Request&, httplib::Response& res) { res.status = 204; });
   }
 
-  // What the page asks about: the arm, the overlay, the job, the recording, a pixel.
+  // What the page asks about: the arm, the overlay, the twin's board, the job, the
+  // recording, a pixel.
   void query_routes() {
     server.Get("/api/info", [this](const httplib::Request&, httplib::Response& res) {
       reply(res, 200, info());
     });
     server.Get("/api/overlay", [this](const httplib::Request&, httplib::Response& res) {
       reply(res, 200, views->overlay());
+    });
+    server.Get("/api/twin", [this](const httplib::Request&, httplib::Response& res) {
+      try {
+        reply(res, 200, twin_board(options));
+      } catch (const std::exception& e) {
+        refuse(res, options.hil.empty() ? 404 : 502, e.what());
+      }
     });
     server.Get("/api/job", [this](const httplib::Request&, httplib::Response& res) {
       reply(res, 200, jobs->status());

@@ -275,7 +275,9 @@ sends('twin-load', 'twin-contest', () => ({
 let board = null;
 async function refreshBoard() {
   try {
-    const b = await command('twin-board');
+    const r = await fetch('/api/twin', { cache: 'no-store' });
+    const b = await r.json();
+    if (!r.ok) throw new Error(b.error || `HTTP ${r.status}`);
     station.twinBoard = b;
     const key = `${b.contest} ${b.level} ${b.seed}`;
     $('twin-board').textContent = b.contest ? `the twin's board: ${b.contest} level ${b.level} seed ${b.seed}, ${b.blocks} blocks` :
@@ -292,11 +294,12 @@ async function refreshBoard() {
     return false;
   }
 }
-// Every 3 s (30 s while the twin does not answer: each failure is a line in the log).
+// Every 3 s (GET /api/twin: on the station's page threads, not the commands' one that the
+// emergency stop goes through); 10 s while the twin does not answer.
 async function twinLoop() {
   for (;;) {
     const ok = await refreshBoard();
-    await new Promise((res) => setTimeout(res, ok ? 3000 : 30000));
+    await new Promise((res) => setTimeout(res, ok ? 3000 : 10000));
   }
 }
 

@@ -105,7 +105,7 @@ export class View3d {
     }
   }
 
-  // The twin's blocks (twin-board's truth: centre_mm, size_mm, yaw_deg, colour).
+  // The twin's blocks (GET /api/twin's truth: centre_mm, size_mm, yaw_deg, colour).
   setTruth(truth) {
     this.truth.clear();
     for (const b of truth || [])
