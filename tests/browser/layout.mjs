@@ -72,7 +72,13 @@ export function layoutTests() {
       const wide = await checkSize(1920, 1200);
       const narrow = await checkSize(1280, 720);
       assert.ok(narrow.plots[0].plot < wide.plots[0].plot - 50, `the joint plot kept its width: ${wide.plots[0].plot} -> ${narrow.plots[0].plot} px`);
+      // With the 3D view shown beside the camera's as well.
+      await page.check('#show-3d');
+      await page.waitForFunction(() => window.station.view3d, null, { timeout: 20000 });
+      const with3d = await checkSize(1280, 720);
+      assert.ok(with3d.count > narrow.count, `the 3D view's canvas is not among the boxes (${with3d.count} vs ${narrow.count})`);
     } finally {
+      await page.uncheck('#show-3d');
       await page.setViewportSize({ width: 1600, height: 1200 });
       await sleep(300);
     }
