@@ -12,7 +12,7 @@ const { placeLabels, overlaps } = await import(path.join(source, 'host/station/w
 
 // In the page: the boxes of what a person sees and uses, the pairs that overlap (neither
 // inside the other), those that stick out of their panel, and the plots' widths.
-function measure() {
+export function measure() {
   const selector = 'header > *, section.panel, main button, main input, main select, main canvas, .uplot, main table, #timeline';
   const name = (e) => e.tagName.toLowerCase() + (e.id ? `#${e.id}` : '') +
     (e.className && typeof e.className === 'string' ? `.${e.className.trim().split(/\s+/).join('.')}` : '') +
