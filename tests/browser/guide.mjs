@@ -19,15 +19,49 @@ async function waitStep(name, state, timeout = 10000) {
   }
   return step(await guide(), name).text;
 }
-// A note beside `selector`'s control, waited for.
-async function noteBeside(selector) {
-  const note = ctx.page.locator(`${selector} + .note`);
-  await note.waitFor({ timeout: 5000 });
-  return note.textContent();
+// Presses `busySelector` (starting the job `busy`) and, as soon as the station says that job
+// runs (GET /api/job, asked from the page: no round trip through the test), `selector`,
+// expecting the refusal beside it: its words. On a loaded machine `busy` can still end
+// before the press arrives, and then `name` runs instead: that try is said to have ended
+// before the press (retryOnFault tries again).
+async function refusedDuring(busySelector, busy, selector, name) {
+  const { page } = ctx;
+  const pressed = await page.evaluate(async ([b, n, p]) => {
+    document.querySelector(b).click();
+    for (let i = 0; i < 1000; ++i) {
+      const j = await (await fetch('/api/job', { cache: 'no-store' })).json();
+      if (j.running && j.name === n) { document.querySelector(p).click(); return true; }
+      await new Promise((r) => setTimeout(r, 5));
+    }
+    return false;
+  }, [busySelector, busy, selector]);
+  if (!pressed) throw new Error(`${busy} did not start`);
+  await page.waitForFunction(([sel, n]) => document.querySelector(`${sel} + .note`) ||
+    window.station.jobs.some((j) => j.name === n) || (window.station.state.job.running && window.station.state.job.name === n),
+  [selector, name], { timeout: 10000, polling: 20 });
+  const note = page.locator(`${selector} + .note`);
+  const said = (await note.count()) ? await note.textContent() : null;
+  const done = await job(busy, 30000);
+  if (!said) {
+    await job(name, 30000);
+    throw new Error(`${name} ran: ${busy} ended before the press reached the station`);
+  }
+  if (!done.ok) throw new Error(`${busy} failed: ${JSON.stringify(done)}`);
+  return said;
 }
-// Waits for the job `name` to be running (the state events say so).
-const running = (name) => ctx.page.waitForFunction((n) => window.station.state.job.running && window.station.state.job.name === n,
-  name, { timeout: 10000, polling: 20 });
+
+// The arm at its sleep pose (where it starts), so that Home takes long enough to press
+// Sleep during it: Sleep first when a try before left it elsewhere.
+async function atSleepPose() {
+  const { page } = ctx;
+  const away = await page.evaluate(() => window.station.state.joints.slice(0, 5)
+    .some((j, i) => Math.abs(j.position - window.station.info.sleep[i]) > 0.05));
+  if (!away) return;
+  await clearJobs();
+  await page.click('button[data-command="sleep"]');
+  const d = await job('sleep', 30000);
+  if (!d.ok) throw new Error(`sleep failed: ${JSON.stringify(d)}`);
+}
 
 async function atStart() {
   const { page } = ctx;
@@ -67,21 +101,11 @@ export function guideTests() {
     // beside the guide's button; then Home again, which runs and clears that note.
     const refusals = await retryOnFault('guide: home', async () => {
       await ensureActive('guide: home');
+      await atSleepPose();
       await clearJobs();
-      await page.click('#guide-home');
-      await running('home');
-      assert.equal(step(await guide(), 'home').state, 'running');
-      await page.click('button[data-command="sleep"]');
-      const sleep = await noteBeside('button[data-command="sleep"]');
-      const homed = await job('home', 30000);
-      if (!homed.ok) throw new Error(`home failed: ${JSON.stringify(homed)}`);
+      const sleep = await refusedDuring('#guide-home', 'home', 'button[data-command="sleep"]', 'sleep');
       await clearJobs();
-      await page.click('button[data-command="sleep"]');
-      await running('sleep');
-      await page.click('#guide-home');
-      const home = await noteBeside('#guide-home');
-      const slept = await job('sleep', 30000);
-      if (!slept.ok) throw new Error(`sleep failed: ${JSON.stringify(slept)}`);
+      const home = await refusedDuring('button[data-command="sleep"]', 'sleep', '#guide-home', 'home');
       await clearJobs();
       await page.click('#guide-home');
       const again = await job('home', 30000);
@@ -104,6 +128,7 @@ export function guideTests() {
       await ensureActive('guide: calibrate');
       await clearJobs();
       await page.click('#guide-calibrate');
+      await waitStep('calibrate', 'running');
       const d = await job('calibrate', 90000);
       if (!d.ok) throw new Error(`calibrate failed: ${JSON.stringify(d)}`);
       return d.result;

@@ -169,6 +169,8 @@ describe('the station in Chromium', () => {
         const jog = await job('jog', 10000);
         if (faulty(JSON.stringify(jog))) throw new Error(`press ${k}: ${JSON.stringify(jog)}`);
         if (jog.ok === true) throw new Error(`press ${k}: the jog ended before the press reached it (${jog.seconds?.toFixed(2)} s)`);
+        // At rest in the first state after the press: the move was ending as the press came.
+        if (l.rest <= 0) throw new Error(`press ${k}: the arm was at rest as the press came (the move ended before the press, ${l.seen} ms)`);
         return { ...l, jog };
       });
       latencies.push(latency.rest);
