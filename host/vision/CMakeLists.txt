@@ -5,7 +5,7 @@
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
 add_library(armlab_host_vision src/frame_source.cpp src/calibration.cpp src/intrinsics.cpp
             src/detection.cpp src/detection_outline.cpp src/detection_sides.cpp
-            src/detection_judge.cpp src/detection_output.cpp src/colour_model.cpp
+            src/detection_judge.cpp src/detection_seam.cpp src/detection_output.cpp src/colour_model.cpp
             src/colour_learning.cpp src/tag_detector.cpp src/tag_regions.cpp)
 add_library(armlab::host_vision ALIAS armlab_host_vision)
 target_include_directories(armlab_host_vision PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -315,6 +315,17 @@ std::vector<DetectedBlock> refine_parts(const Outline& face, std::vector<Detecte
   return parts;
 }
 
+// Two small cubes whose region has a bar's footprint and no seam between them: one bar.
+bool is_bar(const Outline& face, const std::vector<DetectedBlock>& parts, const FrameMaps& f) {
+  const auto small_cube = [](const DetectedBlock& d) {
+    return !d.distractor && d.size == workspace::BlockSize::kSmall;
+  };
+  if (parts.size() != 2 || !small_cube(parts[0]) || !small_cube(parts[1]) || !bar_footprint(face))
+    return false;
+  const SeamSeen seam = seam_between(parts[0], parts[1], face.z, f);
+  return !seam.seen();
+}
+
 }  // namespace
 
 std::vector<DetectedBlock> split_touching(const Outline& face, const cv::Rect& roi,
@@ -338,7 +349,9 @@ std::vector<DetectedBlock> split_touching(const Outline& face, const cv::Rect& r
         std::none_of(parts.begin(), parts.end(),
                      [](const DetectedBlock& d) { return !d.distractor; }))
       continue;
-    return refine_parts(face, std::move(parts), colour_index, f);
+    parts = refine_parts(face, std::move(parts), colour_index, f);
+    if (kk == 2 && is_bar(face, parts, f)) return {};
+    return parts;
   }
   return {};
 }

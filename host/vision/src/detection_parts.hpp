@@ -89,4 +89,32 @@ struct Outline {
                                                         std::size_t colour_index,
                                                         const FrameMaps& f);
 
+// A bar's footprint: a top of one small cube's width and two small cubes' length, within
+// kBarTolerance [mm]. Two small cubes touching with a gap under kBarTolerance make the same.
+inline constexpr double kBarTolerance = 4.0;  // [mm]
+[[nodiscard]] bool bar_footprint(const Outline& face);
+
+// The seam between two touching cubes `a` and `b` at height `z` [m], sampled every mm along
+// the line midway between their centres (4 mm short of their ends). At each sample: the
+// darkest pixel within 1 mm of that line over the mean brightness 5 mm to either side (a gap
+// shows the cubes' shaded sides or the board in it: darker), and whether a pixel there lies
+// kSeamDepth below the tops or off the paint (depth into a wide gap). A seam is seen when
+// the median of the brightness ratios is under kSeamShade or a share kSeamShare of the
+// samples looks into the gap. (On the twin's renders, a one-piece top's median ratio is
+// 0.965..1.0 under the lighting range, a pair's 0.93 at a 0.15 mm gap, under 0.89 from
+// 0.25 mm.)
+inline constexpr double kSeamShade = 0.94;
+inline constexpr double kSeamDepth = 0.008;  // [m]
+inline constexpr double kSeamShare = 0.3;
+struct SeamSeen {
+  int samples = 0;   // along the seam's line
+  int deep = 0;      // samples looking into the gap
+  double shade = 1;  // median over the samples of the darkest seam pixel over its flanks
+  [[nodiscard]] bool seen() const noexcept {
+    return samples > 0 && (shade < kSeamShade || static_cast<double>(deep) >= kSeamShare * samples);
+  }
+};
+[[nodiscard]] SeamSeen seam_between(const DetectedBlock& a, const DetectedBlock& b, double z,
+                                    const FrameMaps& f);
+
 }  // namespace armlab::host::vision::detail

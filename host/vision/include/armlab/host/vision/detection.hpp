@@ -27,6 +27,8 @@
 //      that is neither cube's. A region of touching blocks of one colour and height is split:
 //      k-means (2..4) gives each part's middle, each outline point goes to the part whose
 //      square it is nearest, and each part's sides are fitted to its own points.
+//      Two small cubes whose region is a bar's footprint (25 x 50 mm) stand only when the
+//      seam between them shows in shading or depth (docs/design.md); else it is one bar.
 //   6. Size class from the edge (25 vs 38 mm); stack level from the top's height.
 //   7. A distractor's shape (workspace::Shape, every one as tall as its top is long) from its
 //      top: a round top (fill of its rectangle near pi/4) about as long as wide is a
