@@ -142,6 +142,20 @@ void measure_shape(const Outline& face, double fill, double aspect, DetectedBloc
   blk.level = stack_level(face.z, length * 1e-3);
 }
 
+// A distractor told from its top's outline alone (its sides fit no square).
+DetectedBlock oblong_distractor(const Outline& face, double fill, double aspect,
+                                std::size_t colour_index) {
+  DetectedBlock blk;
+  blk.colour = workspace::kColours[colour_index];
+  blk.pixels = face.pixels;
+  blk.fill = fill;
+  blk.aspect = aspect;
+  blk.distractor = true;
+  blk.confidence = 0.5;
+  measure_shape(face, fill, aspect, blk);
+  return blk;
+}
+
 }  // namespace
 
 std::optional<DetectedBlock> judge(const Outline& face, const std::optional<cv::RotatedRect>& start,
@@ -157,6 +171,9 @@ std::optional<DetectedBlock> judge(const Outline& face, const std::optional<cv::
   const bool partial =
       face.hidden > static_cast<int>(o.max_occluded_share * static_cast<double>(face.world.size()));
   const std::optional<TopMeasure> m = measure_top(face, rect, partial);
+  // A small oblong top in full view whose sides collapse onto each other (a 25 mm
+  // semicircle's half disk, 12.5 mm wide: the curve pulls its far side in) is no cube's.
+  if (!m && !partial && aspect > 1.5) return oblong_distractor(face, fill, aspect, colour_index);
   if (!m || covered(*m, face.z, f)) return std::nullopt;
 
   DetectedBlock blk;
