@@ -114,6 +114,16 @@ if(ARMLAB_COMPONENTS STREQUAL "all")
   endif()
 endif()
 
+# The soak's short version (scripts/soak; an hour of it in docs/soak.md): 30 s of pick 'n
+# sort against a token-protected controller while scripts/hostile attacks the controller's and
+# the emulator's ports; it fails unless every run scored in full and no stranger's command was
+# taken. Not in sanitizer builds (scripts/soak builds its programs with scripts/build's flags).
+if(NOT ARMLAB_SANITIZE AND ARMLAB_COMPONENTS STREQUAL "all")
+  add_test(NAME soak_hostile_short COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/soak --minutes 0 --hostile)
+  set_tests_properties(soak_hostile_short PROPERTIES LABELS system RUN_SERIAL TRUE TIMEOUT 300
+                       ENVIRONMENT "ARMLAB_BUILD_DIR=${CMAKE_BINARY_DIR}")
+endif()
+
 # The architecture's folder rules (host/ never uses hil/, ...) on includes and target links.
 add_test(NAME folder_rules
          COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-layout ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/layout-links.txt)
