@@ -237,6 +237,9 @@ void CommandServer::Impl::on_tick() {
 CommandServer::CommandServer(const ArmConfig& config, ControlLoop& loop, const std::string& host,
                              std::uint16_t port, ServerLimits limits, std::string token)
     : impl_(std::make_unique<Impl>(config, loop, host, port, limits, std::move(token))) {
+  // The message's descriptor built here, before the server's thread: lengths_fit reads it
+  // there, and protobuf builds its descriptor pool lazily on first use.
+  (void)pb::ClientMessage::descriptor();
   impl_->server.post([this] { impl_->on_tick(); });
   impl_->server.start();
 }

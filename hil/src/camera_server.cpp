@@ -303,6 +303,9 @@ struct CameraServer::Impl {
 CameraServer::CameraServer(ServoBus& bus, World& world, std::mutex& mutex, CameraRenderer renderer,
                            CameraServerOptions options)
     : impl_(std::make_unique<Impl>(bus, world, mutex, std::move(renderer), std::move(options))) {
+  // The message's descriptor built here, before the server's thread: lengths_fit reads it
+  // there, and protobuf builds its descriptor pool lazily on first use.
+  (void)pb::CameraSubscribe::descriptor();
   if (!impl_->options.record_dir.empty()) {
     std::error_code ec;
     std::filesystem::create_directories(impl_->options.record_dir, ec);

@@ -395,6 +395,9 @@ struct ControlServer::Impl {
 ControlServer::ControlServer(ServoBus& bus, std::mutex& mutex, const std::string& host,
                              std::uint16_t port, TwinAccess twin, ControlLimits limits)
     : impl_(std::make_unique<Impl>(bus, mutex, std::move(twin), limits, host, port)) {
+  // The message's descriptor built here, before the server's thread: lengths_fit reads it
+  // there, and protobuf builds its descriptor pool lazily on first use.
+  (void)pb::HilRequest::descriptor();
   impl_->server.start();
 }
 
