@@ -16,6 +16,7 @@
 
 #include "armlab/common/framing.hpp"
 #include "armlab/io/framed_client.hpp"
+#include "functional/flood_support.hpp"
 #include "support/controller_fixture.hpp"
 
 namespace armlab::test {
@@ -23,16 +24,6 @@ namespace {
 
 using namespace std::chrono_literals;
 namespace pb = armlab::controller::v1;
-
-// A /proc/PID/status field in kB ("VmRSS", "VmHWM"); -1 when missing.
-long proc_status_kb(pid_t pid, const std::string& field) {
-  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.rfind(field + ":", 0) == 0) return std::stol(line.substr(field.size() + 1));
-  }
-  return -1;
-}
 
 // A raw TCP connection that writes what it is given (send timeout 3 s, no SIGPIPE) and is
 // held open until destroyed.
@@ -69,7 +60,7 @@ class RawConnection {
 
 TEST_F(ControllerTest, OneHundredFiftyHeldOversizedMessagesKeepMemoryUnder64MB) {
   const pid_t pid = controller_->pid();
-  const long before_kb = proc_status_kb(pid, "VmRSS");
+  const long before_kb = status_kb(pid, "VmRSS");
   // Given 150 connections, each announcing a 4 MiB message and sending all but its last byte
   constexpr std::size_t kAttackers = 150;
   constexpr std::size_t kAnnounced = 4U << 20;
@@ -81,7 +72,7 @@ TEST_F(ControllerTest, OneHundredFiftyHeldOversizedMessagesKeepMemoryUnder64MB) 
   std::atomic<bool> attacking{true};
   std::thread sampler([&] {
     while (attacking) {
-      peak_kb = std::max(peak_kb.load(), proc_status_kb(pid, "VmRSS"));
+      peak_kb = std::max(peak_kb.load(), status_kb(pid, "VmRSS"));
       std::this_thread::sleep_for(10ms);
     }
   });
@@ -98,8 +89,8 @@ TEST_F(ControllerTest, OneHundredFiftyHeldOversizedMessagesKeepMemoryUnder64MB) 
   std::this_thread::sleep_for(2500ms);
   attacking = false;
   sampler.join();
-  const long after_kb = proc_status_kb(pid, "VmRSS");
-  const long hwm_kb = proc_status_kb(pid, "VmHWM");
+  const long after_kb = status_kb(pid, "VmRSS");
+  const long hwm_kb = status_kb(pid, "VmHWM");
   std::printf(
       "controller VmRSS: %ld kB before, %ld kB peak sampled, %ld kB after; VmHWM %ld kB; "
       "%zu attack bytes written\n",

@@ -23,6 +23,7 @@
 #include <thread>
 
 #include "armlab/common/framing.hpp"
+#include "functional/flood_support.hpp"
 #include "support/controller_fixture.hpp"
 #include "support/env.hpp"
 #include "support/sanitizers.hpp"
@@ -38,16 +39,6 @@ constexpr const char* kToken = "5d1e7a9c3b2f4e6a8c0d1f3b5a7c9e2d";
 
 double ms_since(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
-
-// A /proc/PID/status field in kB ("VmRSS", "VmHWM"); -1 when missing.
-long proc_status_kb(pid_t pid, const std::string& field) {
-  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.rfind(field + ":", 0) == 0) return std::stol(line.substr(field.size() + 1));
-  }
-  return -1;
 }
 
 // A raw TCP connection to the controller: writes framed messages or bytes, never reads unless
@@ -203,11 +194,11 @@ void LockoutTest::flood_and_stop(std::size_t junk_clients) {
   std::vector<std::unique_ptr<host::ControllerClient>> observers;
   for (int k = 0; k < 7; ++k) observers.push_back(client("observer " + std::to_string(k), false));
   const pid_t pid = controller_->pid();
-  std::atomic<long> peak_kb{proc_status_kb(pid, "VmRSS")};
+  std::atomic<long> peak_kb{status_kb(pid, "VmRSS")};
   std::atomic<bool> sampling{true};
   std::thread sampler([&] {
     while (sampling) {
-      peak_kb = std::max(peak_kb.load(), proc_status_kb(pid, "VmRSS"));
+      peak_kb = std::max(peak_kb.load(), status_kb(pid, "VmRSS"));
       std::this_thread::sleep_for(10ms);
     }
   });
@@ -248,7 +239,7 @@ void LockoutTest::flood_and_stop(std::size_t junk_clients) {
   flood.stop();
   sampling = false;
   sampler.join();
-  const long hwm_kb = proc_status_kb(pid, "VmHWM");
+  const long hwm_kb = status_kb(pid, "VmHWM");
   std::sort(took_ms.begin(), took_ms.end());
   std::printf(
       "flood of %zu clients %.1f s, %llu junk connections; %d of %d stopped within 200 ms; connect "
